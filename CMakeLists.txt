@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.25)
+project(plasmaflow VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PLASMAFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PLASMAFLOW_WERROR "Treat warnings in plasmaflow's own code as errors" OFF)
+option(PLASMAFLOW_BUILD_TESTS "Build the test suite" ON)
+option(PLASMAFLOW_BUILD_BENCH "Build the benchmarks" ON)
+
+find_package(PkgConfig REQUIRED)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+# Warnings and sanitizers for our own targets only (system headers stay quiet).
+add_library(plasmaflow_warnings INTERFACE)
+# -Wno-restrict: GCC 12 reports false -Wrestrict positives inside std::string concatenation at -O3
+# (GCC bug 105329); our code has no restrict-qualified pointers.
+target_compile_options(plasmaflow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict> $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
+if(PLASMAFLOW_SANITIZE)
+  target_compile_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_subdirectory(core)
+add_subdirectory(nodes)
+add_subdirectory(cli)
+
+if(PLASMAFLOW_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PLASMAFLOW_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,272 @@
+#include "cli/cli.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+
+#include "cli/node_docs.hpp"
+#include "cli/progress.hpp"
+#include "core/atomic_file.hpp"
+#include "core/executor.hpp"
+#include "core/graph_json.hpp"
+#include "core/validate.hpp"
+#include "nodes/register_all_nodes.hpp"
+
+namespace pf {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kOk = 0;
+constexpr int kNodeFailed = 1;
+constexpr int kBadInput = 2;
+
+const char* kUsage =
+    "usage:\n"
+    "  plasmaflow run GRAPH.json [--set NODE.PARAM=VALUE ...] [--out DIR] [--report FILE]\n"
+    "                 [--threads N] [--output NODE ...] [--cache-mb MB]\n"
+    "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
+    "  plasmaflow nodes [--markdown]\n"
+    "exit codes: 0 ok, 1 a node failed, 2 bad graph or bad command line\n";
+
+struct RunArgs {
+    std::string graph;
+    std::vector<std::string> sets;
+    std::string out_dir = "out";
+    std::string report;
+    std::vector<std::string> targets;
+    int threads = 0;
+    std::size_t cache_mb = 2048;
+};
+
+// Parses the arguments after the subcommand; returns an error text on failure.
+std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std::size_t start, RunArgs& r,
+                                          bool allow_run_options) {
+    for (std::size_t i = start; i < a.size(); ++i) {
+        const std::string& s = a[i];
+        auto value = [&](const char* name) -> std::optional<std::string> {
+            if (i + 1 >= a.size()) return std::nullopt;
+            (void)name;
+            return a[++i];
+        };
+        auto need = [&](const char* name) -> std::string { return std::string(name) + " needs a value"; };
+        if (s == "--set") {
+            auto v = value("--set");
+            if (!v) return need("--set");
+            r.sets.push_back(*v);
+        } else if (allow_run_options && s == "--out") {
+            auto v = value("--out");
+            if (!v) return need("--out");
+            r.out_dir = *v;
+        } else if (allow_run_options && s == "--report") {
+            auto v = value("--report");
+            if (!v) return need("--report");
+            r.report = *v;
+        } else if (allow_run_options && s == "--output") {
+            auto v = value("--output");
+            if (!v) return need("--output");
+            r.targets.push_back(*v);
+        } else if (allow_run_options && (s == "--threads" || s == "--cache-mb")) {
+            auto v = value(s.c_str());
+            if (!v) return need(s.c_str());
+            try {
+                std::size_t used = 0;
+                long long n = std::stoll(*v, &used);
+                if (used != v->size() || n < (s == "--threads" ? 1 : 0) || n > (1ll << 40)) throw std::out_of_range("");
+                if (s == "--threads")
+                    r.threads = static_cast<int>(std::min<long long>(n, 4096));
+                else
+                    r.cache_mb = static_cast<std::size_t>(n);
+            } catch (const std::exception&) {
+                return s + " needs a positive integer, got '" + *v + "'";
+            }
+        } else if (!s.empty() && s[0] == '-') {
+            return "unknown option '" + s + "'";
+        } else if (r.graph.empty()) {
+            r.graph = s;
+        } else {
+            return "unexpected argument '" + s + "'";
+        }
+    }
+    if (r.graph.empty()) return std::string("missing GRAPH.json");
+    return std::nullopt;
+}
+
+// Applies `--set node.param=value`. A value for a path parameter typed on the command line is
+// relative to the current folder, so it is made absolute here (graph-file paths stay relative).
+Problems apply_sets(Graph& g, const NodeRegistry& registry, const std::vector<std::string>& sets) {
+    Problems problems;
+    for (const auto& s : sets) {
+        auto eq = s.find('=');
+        auto target = eq == std::string::npos ? std::nullopt : parse_endpoint(s.substr(0, eq));
+        if (!target) {
+            problems.push_back(Problem{{}, {}, {}, "--set '" + s + "': expected NODE.PARAM=VALUE"});
+            continue;
+        }
+        NodeInstance* n = g.find(target->node);
+        if (!n) {
+            problems.push_back(Problem{target->node, {}, {}, "--set '" + s + "': no node '" + target->node + "' in the graph"});
+            continue;
+        }
+        const NodeType* type = registry.find(n->type);
+        const ParamDecl* pd = type ? type->decl.find_param(target->key) : nullptr;
+        if (!pd) {
+            std::string list;
+            if (type)
+                for (const auto& p : type->decl.params) list += (list.empty() ? "" : ", ") + p.key;
+            problems.push_back(Problem{n->id, target->key, {},
+                                       "--set '" + s + "': " + n->type + " has no parameter '" + target->key + "'" +
+                                           (list.empty() ? "" : " (parameters: " + list + ")")});
+            continue;
+        }
+        std::string text = s.substr(eq + 1);
+        Value v;
+        if (pd->type == ValueType::String || pd->type == ValueType::Enum || pd->type == ValueType::FilePath) {
+            Value parsed = parse_param_literal(text);
+            v = std::holds_alternative<std::string>(parsed) ? parsed : Value{text};
+            if (pd->type == ValueType::FilePath && pd->file_role == FileRole::Input) {
+                const std::string& p = std::get<std::string>(v);
+                if (!p.empty() && fs::path(p).is_relative()) v = fs::absolute(p).lexically_normal().string();
+            }
+        } else {
+            v = parse_param_literal(text);
+        }
+        n->params[pd->key] = v;
+    }
+    return problems;
+}
+
+void print_problems(std::ostream& err, const std::string& file, const Problems& problems) {
+    for (const auto& p : problems) err << "error: " << file << ": " << p.format() << "\n";
+}
+
+std::optional<Graph> load_for_cli(const RunArgs& r, const NodeRegistry& registry, std::ostream& err) {
+    LoadResult loaded = load_graph_file(r.graph);
+    Problems problems = loaded.problems;
+    Problems set_problems = apply_sets(loaded.graph, registry, r.sets);
+    problems.insert(problems.end(), set_problems.begin(), set_problems.end());
+    if (loaded.ok()) {
+        Problems v = validate_graph(loaded.graph, registry);
+        problems.insert(problems.end(), v.begin(), v.end());
+    }
+    if (!problems.empty()) {
+        print_problems(err, r.graph, problems);
+        return std::nullopt;
+    }
+    return std::move(loaded.graph);
+}
+
+int cmd_validate(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err) {
+    auto g = load_for_cli(r, registry, err);
+    if (!g) return kBadInput;
+    out << "ok: " << r.graph << ": " << g->nodes.size() << " nodes, " << g->links.size() << " links\n";
+    return kOk;
+}
+
+void print_summary(const RunResult& result, std::ostream& out) {
+    for (const auto& n : result.nodes) {
+        for (const auto& [port, v] : n.outputs) {
+            if (!natural_type(v)) continue;  // data objects are summarised by size in the log
+            out << "  " << n.id << "." << port << " = " << plain_to_string(v) << "\n";
+        }
+    }
+}
+
+int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err,
+            const std::atomic<bool>* cancel) {
+    auto g = load_for_cli(r, registry, err);
+    if (!g) return kBadInput;
+    for (const auto& t : r.targets)
+        if (!g->find(t)) {
+            err << "error: --output '" << t << "': no node '" << t << "' in " << r.graph << "\n";
+            return kBadInput;
+        }
+    OutputCache cache(r.cache_mb << 20);
+    const bool live = ::isatty(STDERR_FILENO) && &err == &std::cerr;
+    RunResult result;
+    {
+        TerminalProgress progress(err, live);
+        RunOptions opt;
+        opt.targets = r.targets;
+        opt.threads = r.threads;
+        opt.output_dir = fs::absolute(r.out_dir);
+        opt.cancel = cancel;
+        opt.observer = &progress;
+        opt.cache = &cache;
+        try {
+            result = Executor(registry).run(*g, opt);
+        } catch (const UserError& e) {
+            err << "error: " << r.graph << ": " << e.format() << "\n";
+            return kBadInput;
+        }
+    }
+    for (const auto& n : result.nodes)
+        if (!n.error.empty() && n.status != NodeStatus::Failed) err << "error: " << n.error << "\n";
+    if (!r.report.empty()) {
+        try {
+            const std::string text = run_report_json(result);
+            write_file_atomically(r.report, [&](const fs::path& tmp) {
+                std::ofstream f(tmp, std::ios::binary);
+                f << text;
+                if (!f) throw UserError(ErrorCode::WriteFailed, "cannot write the run report", {{}, {}, {}, tmp.string(), {}});
+            });
+        } catch (const UserError& e) {
+            err << "error: --report: " << e.format() << "\n";
+            return kBadInput;
+        }
+    }
+    print_summary(result, out);
+    char t[64];
+    std::snprintf(t, sizeof t, "%.2f s", result.wall_seconds);
+    if (result.ok()) {
+        out << "done in " << t << ": " << result.count(NodeStatus::Computed) << " computed, "
+            << result.count(NodeStatus::Cached) << " from cache; outputs in " << fs::absolute(r.out_dir).string() << "\n";
+        return kOk;
+    }
+    err << "failed after " << t << ": " << result.count(NodeStatus::Failed) << " failed, "
+        << result.count(NodeStatus::Skipped) << " skipped, " << result.count(NodeStatus::Cancelled) << " cancelled\n";
+    return kNodeFailed;
+}
+
+}  // namespace
+
+int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
+            const std::atomic<bool>* cancel) {
+    NodeRegistry registry;
+    register_all_nodes(registry);
+    if (args.empty() || args[0] == "-h" || args[0] == "--help" || args[0] == "help") {
+        (args.empty() ? err : out) << kUsage;
+        return args.empty() ? kBadInput : kOk;
+    }
+    const std::string& cmd = args[0];
+    if (cmd == "nodes") {
+        bool markdown = false;
+        for (std::size_t i = 1; i < args.size(); ++i) {
+            if (args[i] == "--markdown") {
+                markdown = true;
+            } else {
+                err << "error: nodes: unknown option '" << args[i] << "'\n" << kUsage;
+                return kBadInput;
+            }
+        }
+        out << (markdown ? node_docs_markdown(registry) : node_docs_text(registry));
+        return kOk;
+    }
+    if (cmd == "run" || cmd == "validate") {
+        RunArgs r;
+        if (auto e = parse_run_args(args, 1, r, cmd == "run")) {
+            err << "error: " << cmd << ": " << *e << "\n" << kUsage;
+            return kBadInput;
+        }
+        return cmd == "run" ? cmd_run(r, registry, out, err, cancel) : cmd_validate(r, registry, out, err);
+    }
+    err << "error: unknown command '" << cmd << "'\n" << kUsage;
+    return kBadInput;
+}
+
+}  // namespace pf

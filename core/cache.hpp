@@ -1,0 +1,45 @@
+// Node output cache: outputs kept under a key made of the node type, its parameter values, the
+// keys of its inputs and (for file readers) the file's identity. Least-recently-used eviction
+// under a byte budget. Thread-safe.
+#pragma once
+
+#include <cstddef>
+#include <list>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <unordered_map>
+
+#include "core/node_type.hpp"
+
+namespace pf {
+
+class OutputCache {
+public:
+    explicit OutputCache(std::size_t budget_bytes = std::size_t{4} << 30);
+
+    std::optional<ValueMap> find(const std::string& key);
+    // Keeps `outputs` unless they alone exceed the budget; evicts least recently used entries.
+    void insert(const std::string& key, ValueMap outputs, std::size_t bytes);
+    void clear();
+
+    std::size_t budget() const { return budget_; }
+    std::size_t used_bytes() const;
+    std::size_t entries() const;
+    std::size_t evictions() const;
+
+private:
+    struct Entry {
+        std::string key;
+        ValueMap outputs;
+        std::size_t bytes;
+    };
+    mutable std::mutex mutex_;
+    std::size_t budget_;
+    std::size_t used_ = 0;
+    std::size_t evictions_ = 0;
+    std::list<Entry> lru_;  // front = most recent
+    std::unordered_map<std::string, std::list<Entry>::iterator> index_;
+};
+
+}  // namespace pf

@@ -1,0 +1,146 @@
+// Data that flows on ports. Heavy objects travel as std::shared_ptr<const T>: one producer,
+// many readers, never copied on the way (a node that changes data makes a new object).
+//
+// Field layout: axis 0 is x, axis 1 is y, axis 2 is z; storage is C order (axis 2 fastest),
+// the order HDF5, numpy and openPMD's dataOrder "C" use, so a (nx, ny, nz) dataset maps 1:1.
+// All lengths are metres (SI).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace pf {
+
+using Vec3 = std::array<double, 3>;
+using Int3 = std::array<std::int64_t, 3>;
+using Dims3 = std::array<std::size_t, 3>;
+
+enum class Precision { Float32, Float64 };
+const char* precision_name(Precision p);
+
+// The sampling lattice of a field: sample (i,j,k) sits at origin + (i,j,k) * spacing.
+struct Grid3 {
+    Dims3 dims{0, 0, 0};
+    Vec3 spacing{1.0, 1.0, 1.0};  // m
+    Vec3 origin{0.0, 0.0, 0.0};   // m
+
+    std::size_t size() const { return dims[0] * dims[1] * dims[2]; }
+    std::size_t index(std::size_t i, std::size_t j, std::size_t k) const {
+        return (i * dims[1] + j) * dims[2] + k;
+    }
+    bool operator==(const Grid3&) const = default;
+};
+
+// Sample storage in float32 or float64; visit() gives the typed vector.
+using SampleBuffer = std::variant<std::vector<float>, std::vector<double>>;
+
+class ScalarField3D {
+public:
+    ScalarField3D(Grid3 grid, SampleBuffer samples, std::string name = {}, std::string unit = {});
+
+    const Grid3& grid() const { return grid_; }
+    const std::string& name() const { return name_; }
+    const std::string& unit() const { return unit_; }
+    Precision precision() const;
+    std::size_t size() const { return grid_.size(); }
+    std::size_t byte_size() const;
+    double value(std::size_t linear_index) const;
+    double value(std::size_t i, std::size_t j, std::size_t k) const {
+        return value(grid_.index(i, j, k));
+    }
+    const SampleBuffer& samples() const { return samples_; }
+    template <class F>
+    decltype(auto) visit(F&& f) const { return std::visit(std::forward<F>(f), samples_); }
+
+private:
+    Grid3 grid_;
+    SampleBuffer samples_;
+    std::string name_;
+    std::string unit_;
+};
+
+// Three components on one grid, stored as three arrays (structure of arrays), all of one precision.
+class VectorField3D {
+public:
+    VectorField3D(Grid3 grid, std::array<SampleBuffer, 3> components, std::string name = {},
+                  std::string unit = {});
+
+    const Grid3& grid() const { return grid_; }
+    const std::string& name() const { return name_; }
+    const std::string& unit() const { return unit_; }
+    Precision precision() const;
+    std::size_t size() const { return grid_.size(); }
+    std::size_t byte_size() const;
+    const SampleBuffer& component(int c) const { return components_[static_cast<std::size_t>(c)]; }
+    Vec3 value(std::size_t linear_index) const;
+
+private:
+    Grid3 grid_;
+    std::array<SampleBuffer, 3> components_;
+    std::string name_;
+    std::string unit_;
+};
+
+// A per-particle quantity with its SI unit.
+struct ParticleAttribute {
+    std::vector<double> values;
+    std::string unit;
+};
+
+// A particle set: positions in metres plus named per-particle attributes
+// (conventional names: "px","py","pz" in kg m/s, "weight" in real particles per macro-particle).
+struct Particles {
+    std::string species;
+    std::array<std::vector<double>, 3> position;  // m
+    std::map<std::string, ParticleAttribute> attributes;
+    double charge = 0.0;  // C per real particle
+    double mass = 0.0;    // kg per real particle
+
+    std::size_t count() const { return position[0].size(); }
+    std::size_t byte_size() const;
+};
+
+struct TriangleMesh {
+    std::vector<std::array<float, 3>> vertices;      // m
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+    std::vector<std::array<float, 3>> normals;       // empty or one per vertex
+    std::map<std::string, std::vector<float>> vertex_scalars;  // each one per vertex
+
+    std::size_t byte_size() const;
+};
+
+// Many lines in one object: line l runs over vertices [offsets[l], offsets[l+1]).
+struct Polylines {
+    std::vector<std::array<float, 3>> vertices;  // m
+    std::vector<std::uint32_t> offsets{0};
+    std::map<std::string, std::vector<float>> vertex_scalars;
+
+    std::size_t line_count() const { return offsets.empty() ? 0 : offsets.size() - 1; }
+    std::size_t byte_size() const;
+};
+
+struct Image {
+    std::size_t width = 0;
+    std::size_t height = 0;
+    std::vector<std::uint8_t> rgba;  // row-major, top row first, 4 bytes per pixel
+
+    std::size_t byte_size() const { return rgba.size(); }
+};
+
+// Counts of values in equal bins over [edges.front(), edges.back()].
+struct Histogram {
+    std::vector<double> edges;  // bins + 1, in the unit of the data
+    std::vector<std::uint64_t> counts;
+    std::string unit;
+    std::uint64_t below = 0;  // values under the first edge
+    std::uint64_t above = 0;  // values over the last edge
+
+    std::size_t byte_size() const;
+};
+
+}  // namespace pf

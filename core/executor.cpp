@@ -1,0 +1,335 @@
+#include "core/executor.hpp"
+
+#include <oneapi/tbb/flow_graph.h>
+#include <oneapi/tbb/info.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+#include <new>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "core/validate.hpp"
+
+namespace pf {
+
+const char* node_status_name(NodeStatus s) {
+    switch (s) {
+        case NodeStatus::Computed: return "computed";
+        case NodeStatus::Cached: return "cached";
+        case NodeStatus::Failed: return "failed";
+        case NodeStatus::Skipped: return "skipped";
+        case NodeStatus::Cancelled: return "cancelled";
+    }
+    return "?";
+}
+
+bool RunResult::ok() const {
+    for (const auto& n : nodes)
+        if (n.status != NodeStatus::Computed && n.status != NodeStatus::Cached) return false;
+    return true;
+}
+
+const NodeRecord* RunResult::find(std::string_view id) const {
+    for (const auto& n : nodes)
+        if (n.id == id) return &n;
+    return nullptr;
+}
+
+std::size_t RunResult::count(NodeStatus s) const {
+    std::size_t c = 0;
+    for (const auto& n : nodes) c += n.status == s;
+    return c;
+}
+
+namespace {
+
+// 128-bit digest (two FNV-1a variants) of a cache key, as hex; names a node's result compactly
+// inside the keys of its dependants.
+std::string digest(const std::string& s) {
+    std::uint64_t a = 1469598103934665603ull, b = 0x9e3779b97f4a7c15ull;
+    for (unsigned char c : s) {
+        a = (a ^ c) * 1099511628211ull;
+        b = (b ^ c) * 0x100000001b3ull + 0x2545F4914F6CDD1Dull;
+        b ^= b >> 29;
+    }
+    char buf[33];
+    std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(a),
+                  static_cast<unsigned long long>(b));
+    return buf;
+}
+
+std::string file_identity(const std::filesystem::path& p) {
+    std::error_code ec;
+    auto canonical = std::filesystem::weakly_canonical(p, ec);
+    auto size = std::filesystem::file_size(p, ec);
+    if (ec) return canonical.string() + "|missing";
+    auto mtime = std::filesystem::last_write_time(p, ec).time_since_epoch().count();
+    return canonical.string() + "|" + std::to_string(size) + "|" + std::to_string(mtime);
+}
+
+class NodeEvents : public NodeObserver {
+public:
+    NodeEvents(const std::string& id, RunObserver* run, NodeRecord& record) : id_(id), run_(run), record_(record) {}
+    void progress(double fraction) override {
+        if (run_) run_->node_progress(id_, fraction);
+    }
+    void warning(const std::string& message) override {
+        std::lock_guard lock(mutex_);  // nodes may warn from inside parallel loops
+        record_.warnings.push_back(message);
+        if (run_) run_->node_warning(id_, message);
+    }
+
+private:
+    const std::string& id_;
+    RunObserver* run_;
+    NodeRecord& record_;
+    std::mutex mutex_;
+};
+
+struct Slot {
+    const NodeInstance* instance = nullptr;
+    const NodeType* type = nullptr;
+    std::vector<std::pair<const Link*, std::size_t>> inbound;  // link, upstream slot
+    NodeRecord record;
+};
+
+class Run {
+public:
+    Run(const Graph& graph, const NodeRegistry& registry, const RunOptions& options)
+        : graph_(graph), registry_(registry), options_(options) {}
+
+    RunResult execute(const std::vector<std::string>& needed) {
+        std::map<std::string, std::size_t, std::less<>> index;
+        slots_.resize(needed.size());
+        for (std::size_t i = 0; i < needed.size(); ++i) {
+            index[needed[i]] = i;
+            slots_[i].instance = graph_.find(needed[i]);
+            slots_[i].type = registry_.find(slots_[i].instance->type);
+            slots_[i].record.id = needed[i];
+            slots_[i].record.type = slots_[i].instance->type;
+        }
+        std::set<std::pair<std::size_t, std::size_t>> edges;
+        for (const auto& l : graph_.links) {
+            auto to = index.find(l.to.node);
+            if (to == index.end()) continue;
+            std::size_t from = index.at(l.from.node);  // ancestors of a needed node are needed
+            slots_[to->second].inbound.emplace_back(&l, from);
+            edges.emplace(from, to->second);
+        }
+
+        const int threads = options_.threads > 0 ? options_.threads : tbb::info::default_concurrency();
+        tbb::task_arena arena(threads);
+        const auto t0 = std::chrono::steady_clock::now();
+        arena.execute([&] {
+            tbb::flow::graph fg;
+            using Node = tbb::flow::continue_node<tbb::flow::continue_msg>;
+            std::vector<std::unique_ptr<Node>> flow;
+            flow.reserve(slots_.size());
+            for (std::size_t i = 0; i < slots_.size(); ++i)
+                flow.push_back(std::make_unique<Node>(fg, [this, i](const tbb::flow::continue_msg&) { run_guarded(i); }));
+            std::vector<bool> has_pred(slots_.size(), false);
+            for (auto [from, to] : edges) {
+                tbb::flow::make_edge(*flow[from], *flow[to]);
+                has_pred[to] = true;
+            }
+            for (std::size_t i = 0; i < slots_.size(); ++i)
+                if (!has_pred[i]) flow[i]->try_put(tbb::flow::continue_msg());
+            fg.wait_for_all();
+        });
+        RunResult result;
+        result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        for (auto& s : slots_) result.nodes.push_back(std::move(s.record));
+        return result;
+    }
+
+private:
+    bool cancelled() const { return options_.cancel && options_.cancel->load(std::memory_order_relaxed); }
+
+    void finish(Slot& s) {
+        if (options_.observer) options_.observer->node_finished(s.record);
+    }
+
+    // Nothing may escape a flow-graph body: an exception there would cancel every other branch.
+    void run_guarded(std::size_t i) {
+        try {
+            run_slot(i);
+        } catch (const std::exception& e) {
+            NodeRecord& rec = slots_[i].record;
+            rec.status = NodeStatus::Failed;
+            rec.error = "node '" + rec.id + "' (" + rec.type + "): internal error: " + e.what();
+            finish(slots_[i]);
+        }
+    }
+
+    void run_slot(std::size_t i) {
+        Slot& s = slots_[i];
+        NodeRecord& rec = s.record;
+        const NodeDecl& decl = s.type->decl;
+        if (cancelled()) {
+            rec.status = NodeStatus::Cancelled;
+            rec.error = "node '" + rec.id + "' (" + rec.type + "): cancelled before it started";
+            return finish(s);
+        }
+        // An upstream failure stops this node; say which node it was.
+        for (const auto& [link, up] : s.inbound) {
+            const NodeRecord& u = slots_[up].record;
+            if (u.status == NodeStatus::Computed || u.status == NodeStatus::Cached) continue;
+            rec.status = u.status == NodeStatus::Cancelled ? NodeStatus::Cancelled : NodeStatus::Skipped;
+            rec.error = "node '" + rec.id + "' (" + rec.type + "): not run because upstream node '" + u.id + "' " +
+                        (u.status == NodeStatus::Failed ? "failed" : "did not run");
+            return finish(s);
+        }
+
+        ValueMap inputs, params;
+        std::string key = decl.type;
+        std::string failure;
+        for (const auto& [link, up] : s.inbound) {
+            const NodeRecord& u = slots_[up].record;
+            auto out = u.outputs.find(link->from.key);
+            if (out == u.outputs.end() || is_empty(out->second)) {
+                failure = "upstream node '" + u.id + "' produced no output '" + link->from.key + "'";
+                continue;
+            }
+            if (decl.find_input(link->to.key)) {
+                inputs[link->to.key] = out->second;
+            } else {
+                const ParamDecl* pd = decl.find_param(link->to.key);
+                std::string why = check_param_value(*pd, out->second);
+                auto v = coerce_plain(out->second, pd->type);
+                if (!why.empty()) {
+                    failure = "parameter '" + pd->key + "' (linked from " + u.id + "." + link->from.key + "): " + why;
+                    continue;
+                }
+                params[pd->key] = v ? *v : Value{};
+            }
+            key += "|in:" + link->to.key + "=" + u.cache_key + "." + link->from.key;
+        }
+        for (const auto& pd : decl.params) {
+            if (!params.count(pd.key)) params[pd.key] = literal_param_value(*s.instance, pd);
+            const Value& v = params[pd.key];
+            key += "|p:" + pd.key + "=" + plain_to_string(v);
+            if (pd.file_role == FileRole::Input && !std::get<std::string>(v).empty()) {
+                std::filesystem::path p(std::get<std::string>(v));
+                if (p.is_relative()) p = graph_.base_dir / p;
+                key += "|file:" + file_identity(p);
+            } else if (pd.file_role == FileRole::Output) {
+                key += "|out:" + options_.output_dir.string();
+            }
+        }
+        rec.cache_key = digest(key);
+
+        if (options_.observer) options_.observer->node_started(rec.id);
+        const auto t0 = std::chrono::steady_clock::now();
+        auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+        if (!failure.empty()) {
+            rec.status = NodeStatus::Failed;
+            rec.error = "node '" + rec.id + "' (" + rec.type + "): " + failure;
+            return finish(s);
+        }
+        OutputCache* cache = decl.cacheable ? options_.cache : nullptr;
+        if (cache) {
+            if (auto hit = cache->find(key)) {
+                rec.outputs = std::move(*hit);
+                rec.status = NodeStatus::Cached;
+                record_sizes(rec);
+                rec.wall_seconds = elapsed();
+                return finish(s);
+            }
+        }
+        NodeEvents events(rec.id, options_.observer, rec);
+        ValueMap outputs;
+        try {
+            ComputeContext ctx(decl, rec.id, inputs, params, outputs, options_.cancel, &events, graph_.base_dir,
+                               options_.output_dir);
+            s.type->compute(ctx);
+            rec.status = NodeStatus::Computed;
+        } catch (UserError& e) {
+            if (e.where().node_id.empty()) {
+                e.where().node_id = rec.id;
+                e.where().node_type = rec.type;
+            }
+            rec.status = e.code() == ErrorCode::Cancelled ? NodeStatus::Cancelled : NodeStatus::Failed;
+            rec.error = e.format();
+        } catch (const Cancelled&) {
+            rec.status = NodeStatus::Cancelled;
+            rec.error = "node '" + rec.id + "' (" + rec.type + "): cancelled";
+        } catch (const std::bad_alloc&) {
+            rec.status = NodeStatus::Failed;
+            rec.error = "node '" + rec.id + "' (" + rec.type + "): out of memory";
+        } catch (const std::exception& e) {
+            rec.status = NodeStatus::Failed;
+            rec.error = "node '" + rec.id + "' (" + rec.type + "): internal error: " + e.what();
+        }
+        rec.wall_seconds = elapsed();
+        if (rec.status == NodeStatus::Computed) {
+            rec.outputs = std::move(outputs);
+            std::size_t bytes = record_sizes(rec);
+            if (cache) cache->insert(key, rec.outputs, bytes);
+        }
+        finish(s);
+    }
+
+    static std::size_t record_sizes(NodeRecord& rec) {
+        std::size_t total = 0;
+        for (const auto& [port, v] : rec.outputs) {
+            std::size_t b = byte_size(v);
+            rec.output_bytes[port] = b;
+            total += b;
+        }
+        return total;
+    }
+
+    const Graph& graph_;
+    const NodeRegistry& registry_;
+    const RunOptions& options_;
+    std::vector<Slot> slots_;
+};
+
+}  // namespace
+
+RunResult Executor::run(const Graph& graph, const RunOptions& options) const {
+    Problems problems = validate_graph(graph, registry_);
+    if (!problems.empty()) {
+        std::string more = problems.size() > 1 ? " (and " + std::to_string(problems.size() - 1) + " more)" : "";
+        throw UserError(ErrorCode::BadGraph, "invalid graph: " + problems.front().format() + more);
+    }
+    std::vector<std::string> targets = options.targets.empty() ? graph.sinks() : options.targets;
+    for (const auto& t : targets)
+        if (!graph.find(t)) throw UserError(ErrorCode::BadGraph, "requested output node '" + t + "' is not in the graph");
+    return Run(graph, registry_, options).execute(graph.ancestors_of(targets));
+}
+
+std::string run_report_json(const RunResult& result) {
+    using json = nlohmann::ordered_json;
+    json root;
+    root["ok"] = result.ok();
+    root["wall_seconds"] = result.wall_seconds;
+    json nodes = json::array();
+    for (const auto& n : result.nodes) {
+        json jn;
+        jn["id"] = n.id;
+        jn["type"] = n.type;
+        jn["status"] = node_status_name(n.status);
+        jn["from_cache"] = n.status == NodeStatus::Cached;
+        jn["wall_seconds"] = n.wall_seconds;
+        json outs = json::object();
+        for (const auto& [port, v] : n.outputs) {
+            json o;
+            o["bytes"] = n.output_bytes.count(port) ? n.output_bytes.at(port) : 0;
+            if (auto d = std::get_if<double>(&v)) o["value"] = *d;
+            if (auto i = std::get_if<std::int64_t>(&v)) o["value"] = *i;
+            outs[port] = std::move(o);
+        }
+        jn["outputs"] = std::move(outs);
+        if (!n.error.empty()) jn["error"] = n.error;
+        if (!n.warnings.empty()) jn["warnings"] = n.warnings;
+        nodes.push_back(std::move(jn));
+    }
+    root["nodes"] = std::move(nodes);
+    return root.dump(2) + "\n";
+}
+
+}  // namespace pf

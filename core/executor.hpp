@@ -1,0 +1,74 @@
+// Runs a validated Graph: demand-driven (only the ancestors of the requested nodes), independent
+// branches in parallel on a TBB flow graph inside a task arena of `threads` workers, outputs from
+// and into an OutputCache. A failed node stops only its dependants; cancellation stops work
+// between nodes and, through ComputeContext::progress/check_cancelled, inside them.
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/cache.hpp"
+#include "core/graph.hpp"
+#include "core/node_type.hpp"
+
+namespace pf {
+
+enum class NodeStatus { Computed, Cached, Failed, Skipped, Cancelled };
+const char* node_status_name(NodeStatus s);
+
+struct NodeRecord {
+    std::string id;
+    std::string type;
+    NodeStatus status = NodeStatus::Skipped;
+    double wall_seconds = 0.0;
+    std::string error;  // one line, naming the node (and the failed upstream node for Skipped)
+    std::vector<std::string> warnings;
+    ValueMap outputs;
+    std::map<std::string, std::size_t> output_bytes;
+    std::string cache_key;  // hash of the node's key
+};
+
+struct RunResult {
+    std::vector<NodeRecord> nodes;  // the nodes that were needed, in graph order
+    double wall_seconds = 0.0;
+
+    bool ok() const;
+    const NodeRecord* find(std::string_view id) const;
+    std::size_t count(NodeStatus s) const;
+};
+
+// Live events of a run; called from worker threads, possibly concurrently.
+class RunObserver {
+public:
+    virtual ~RunObserver() = default;
+    virtual void node_started(const std::string& /*id*/) {}
+    virtual void node_progress(const std::string& /*id*/, double /*fraction*/) {}
+    virtual void node_warning(const std::string& /*id*/, const std::string& /*message*/) {}
+    virtual void node_finished(const NodeRecord& /*record*/) {}
+};
+
+struct RunOptions {
+    std::vector<std::string> targets;  // node ids; empty = every sink
+    int threads = 0;                   // 0 = all hardware threads
+    std::filesystem::path output_dir;  // where relative output paths go; empty = current folder
+    const std::atomic<bool>* cancel = nullptr;
+    RunObserver* observer = nullptr;
+    OutputCache* cache = nullptr;      // nullptr = no caching
+};
+
+class Executor {
+public:
+    explicit Executor(const NodeRegistry& registry) : registry_(registry) {}
+    // The graph must be valid (validate_graph empty); throws UserError(BadGraph) otherwise.
+    RunResult run(const Graph& graph, const RunOptions& options) const;
+
+private:
+    const NodeRegistry& registry_;
+};
+
+// The run report as JSON text: per node its status, wall time, cache use and output sizes.
+std::string run_report_json(const RunResult& result);
+
+}  // namespace pf

@@ -1,0 +1,276 @@
+#include "core/graph_json.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "core/atomic_file.hpp"
+#include "core/errors.hpp"
+
+namespace pf {
+
+namespace {
+using json = nlohmann::json;
+using ordered_json = nlohmann::ordered_json;
+
+constexpr const char* kFormat = "plasmaflow-graph";
+constexpr int kVersion = 1;
+
+std::string kind_name(const json& j) {
+    switch (j.type()) {
+        case json::value_t::null: return "null";
+        case json::value_t::object: return "an object";
+        case json::value_t::array: return "an array";
+        case json::value_t::string: return "a string";
+        case json::value_t::boolean: return "a boolean";
+        case json::value_t::number_integer:
+        case json::value_t::number_unsigned: return "an integer";
+        case json::value_t::number_float: return "a number";
+        default: return "a value";
+    }
+}
+
+std::optional<Value> value_from_json(const json& j) {
+    if (j.is_boolean()) return Value{j.get<bool>()};
+    if (j.is_number_unsigned()) {
+        auto u = j.get<std::uint64_t>();
+        if (u > static_cast<std::uint64_t>(INT64_MAX)) return Value{static_cast<double>(u)};
+        return Value{static_cast<std::int64_t>(u)};
+    }
+    if (j.is_number_integer()) return Value{j.get<std::int64_t>()};
+    if (j.is_number_float()) return Value{j.get<double>()};
+    if (j.is_string()) return Value{j.get<std::string>()};
+    if (j.is_array() && j.size() == 3 && std::all_of(j.begin(), j.end(), [](const json& e) { return e.is_number(); })) {
+        if (std::all_of(j.begin(), j.end(), [](const json& e) { return e.is_number_integer(); }))
+            return Value{Int3{j[0].get<std::int64_t>(), j[1].get<std::int64_t>(), j[2].get<std::int64_t>()}};
+        return Value{Vec3{j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}};
+    }
+    return std::nullopt;
+}
+
+ordered_json value_to_json(const Value& v) {
+    return std::visit(
+        [](const auto& x) -> ordered_json {
+            using T = std::decay_t<decltype(x)>;
+            if constexpr (std::is_same_v<T, double> || std::is_same_v<T, std::int64_t> ||
+                          std::is_same_v<T, bool> || std::is_same_v<T, std::string>) {
+                return x;
+            } else if constexpr (std::is_same_v<T, Vec3> || std::is_same_v<T, Int3>) {
+                return ordered_json::array({x[0], x[1], x[2]});
+            } else {
+                return nullptr;  // data values never sit in a saved graph
+            }
+        },
+        v);
+}
+
+class Loader {
+public:
+    explicit Loader(Problems& problems) : problems_(problems) {}
+
+    void problem(std::string pointer, std::string message, std::string node = {}, std::string key = {}) {
+        problems_.push_back(Problem{std::move(node), std::move(key), std::move(pointer), std::move(message)});
+    }
+
+    void load(const json& root, Graph& g) {
+        if (!root.is_object()) {
+            problem("", "a graph file must hold a JSON object, got " + kind_name(root));
+            return;
+        }
+        static const std::set<std::string> kKnown{"format", "version", "nodes", "links", "layout", "metadata"};
+        for (const auto& [key, value] : root.items()) {
+            (void)value;
+            if (!kKnown.count(key))
+                problem("/" + key, "unknown top-level key '" + key +
+                                       "' (allowed: format, version, nodes, links, layout, metadata; "
+                                       "put free-form data under 'metadata')");
+        }
+        if (!root.contains("format") || root["format"] != kFormat)
+            problem("/format", std::string("expected \"format\": \"") + kFormat + "\"");
+        if (!root.contains("version") || !root["version"].is_number_integer())
+            problem("/version", "expected an integer \"version\"");
+        else if (root["version"].get<std::int64_t>() != kVersion)
+            problem("/version", "unsupported version " + root["version"].dump() + " (this build reads version " +
+                                    std::to_string(kVersion) + ")");
+        if (!root.contains("nodes") || !root["nodes"].is_array()) {
+            problem("/nodes", "expected an array \"nodes\"");
+        } else {
+            const json& nodes = root["nodes"];
+            for (std::size_t i = 0; i < nodes.size(); ++i) load_node(nodes[i], "/nodes/" + std::to_string(i), g);
+        }
+        if (root.contains("links")) {
+            const json& links = root["links"];
+            if (!links.is_array()) {
+                problem("/links", "expected an array, got " + kind_name(links));
+            } else {
+                for (std::size_t i = 0; i < links.size(); ++i) load_link(links[i], "/links/" + std::to_string(i), g);
+            }
+        }
+        if (root.contains("layout")) load_layout(root["layout"], g);
+        if (root.contains("metadata")) {
+            if (!root["metadata"].is_object())
+                problem("/metadata", "expected an object, got " + kind_name(root["metadata"]));
+            else
+                g.metadata_json = root["metadata"].dump();
+        }
+    }
+
+private:
+    void load_node(const json& j, const std::string& ptr, Graph& g) {
+        if (!j.is_object()) {
+            problem(ptr, "a node must be an object, got " + kind_name(j));
+            return;
+        }
+        NodeInstance n;
+        if (!j.contains("id") || !j["id"].is_string()) {
+            problem(ptr + "/id", "a node needs a string \"id\"");
+        } else {
+            n.id = j["id"].get<std::string>();
+        }
+        if (!j.contains("type") || !j["type"].is_string())
+            problem(ptr + "/type", "a node needs a string \"type\"", n.id);
+        else
+            n.type = j["type"].get<std::string>();
+        for (const auto& [key, value] : j.items()) {
+            (void)value;
+            if (key != "id" && key != "type" && key != "params")
+                problem(ptr + "/" + key, "unknown node key '" + key + "' (allowed: id, type, params)", n.id);
+        }
+        if (j.contains("params")) {
+            const json& params = j["params"];
+            if (!params.is_object()) {
+                problem(ptr + "/params", "expected an object, got " + kind_name(params), n.id);
+            } else {
+                for (const auto& [key, value] : params.items()) {
+                    auto v = value_from_json(value);
+                    if (!v)
+                        problem(ptr + "/params/" + key,
+                                "unsupported value " + kind_name(value) +
+                                    " (a parameter is a number, integer, bool, string or [x, y, z])",
+                                n.id, key);
+                    else
+                        n.params.emplace(key, std::move(*v));
+                }
+            }
+        }
+        g.nodes.push_back(std::move(n));
+    }
+
+    void load_link(const json& j, const std::string& ptr, Graph& g) {
+        if (!j.is_object() || !j.contains("from") || !j.contains("to") || !j["from"].is_string() ||
+            !j["to"].is_string()) {
+            problem(ptr, "a link must be {\"from\": \"node.output\", \"to\": \"node.input\"}");
+            return;
+        }
+        for (const auto& [key, value] : j.items()) {
+            (void)value;
+            if (key != "from" && key != "to") problem(ptr + "/" + key, "unknown link key '" + key + "'");
+        }
+        auto from = parse_endpoint(j["from"].get<std::string>());
+        auto to = parse_endpoint(j["to"].get<std::string>());
+        if (!from) problem(ptr + "/from", "expected \"node.output\", got \"" + j["from"].get<std::string>() + "\"");
+        if (!to) problem(ptr + "/to", "expected \"node.input\", got \"" + j["to"].get<std::string>() + "\"");
+        if (from && to) g.links.push_back(Link{*from, *to});
+    }
+
+    void load_layout(const json& j, Graph& g) {
+        if (!j.is_object()) {
+            problem("/layout", "expected an object of node id -> [x, y], got " + kind_name(j));
+            return;
+        }
+        for (const auto& [id, pos] : j.items()) {
+            if (!pos.is_array() || pos.size() != 2 || !pos[0].is_number() || !pos[1].is_number()) {
+                problem("/layout/" + id, "expected [x, y]", id);
+                continue;
+            }
+            g.layout[id] = EditorPosition{pos[0].get<double>(), pos[1].get<double>()};
+        }
+    }
+
+    Problems& problems_;
+};
+
+}  // namespace
+
+LoadResult graph_from_json_text(const std::string& text, const std::filesystem::path& base_dir) {
+    LoadResult result;
+    result.graph.base_dir = base_dir;
+    json root;
+    try {
+        root = json::parse(text);
+    } catch (const json::parse_error& e) {
+        result.problems.push_back(Problem{{}, {}, "", std::string("malformed JSON: ") + e.what()});
+        return result;
+    }
+    Loader(result.problems).load(root, result.graph);
+    return result;
+}
+
+LoadResult load_graph_file(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) {
+        LoadResult r;
+        r.problems.push_back(Problem{{}, {}, "", "cannot open graph file '" + file.string() + "'"});
+        return r;
+    }
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::filesystem::path base = std::filesystem::absolute(file).parent_path();
+    return graph_from_json_text(ss.str(), base);
+}
+
+std::string graph_to_json_text(const Graph& graph) {
+    ordered_json root;
+    root["format"] = kFormat;
+    root["version"] = kVersion;
+    ordered_json nodes = ordered_json::array();
+    for (const auto& n : graph.nodes) {
+        ordered_json jn;
+        jn["id"] = n.id;
+        jn["type"] = n.type;
+        if (!n.params.empty()) {
+            ordered_json params = ordered_json::object();
+            for (const auto& [key, value] : n.params) params[key] = value_to_json(value);  // std::map: sorted
+            jn["params"] = std::move(params);
+        }
+        nodes.push_back(std::move(jn));
+    }
+    root["nodes"] = std::move(nodes);
+    ordered_json links = ordered_json::array();
+    for (const auto& l : graph.links)
+        links.push_back(ordered_json{{"from", l.from.node + "." + l.from.key}, {"to", l.to.node + "." + l.to.key}});
+    root["links"] = std::move(links);
+    if (!graph.layout.empty()) {
+        ordered_json layout = ordered_json::object();
+        for (const auto& [id, p] : graph.layout) layout[id] = ordered_json::array({p.x, p.y});
+        root["layout"] = std::move(layout);
+    }
+    if (graph.metadata_json != "{}" && !graph.metadata_json.empty())
+        root["metadata"] = ordered_json::parse(graph.metadata_json);
+    return root.dump(2) + "\n";
+}
+
+void save_graph_file(const Graph& graph, const std::filesystem::path& file) {
+    const std::string text = graph_to_json_text(graph);
+    write_file_atomically(file, [&](const std::filesystem::path& tmp) {
+        std::ofstream out(tmp, std::ios::binary);
+        out << text;
+        out.close();
+        if (!out)
+            throw UserError(ErrorCode::WriteFailed, "cannot write graph file", ErrorContext{{}, {}, {}, tmp.string(), {}});
+    });
+}
+
+Value parse_param_literal(const std::string& text) {
+    try {
+        json j = json::parse(text);
+        if (auto v = value_from_json(j)) return *v;
+    } catch (const json::parse_error&) {
+    }
+    return Value{text};
+}
+
+}  // namespace pf

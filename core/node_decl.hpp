@@ -1,0 +1,78 @@
+// A node type's declaration, as data: the one place ports and parameters are described.
+// The JSON loader, validation, `plasmaflow nodes`, the cache key and the editor all read it.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/value.hpp"
+
+namespace pf {
+
+struct PortDecl {
+    std::string key;    // stable, used in saved graphs
+    std::string label;  // display text; may change freely
+    ValueType type = ValueType::Number;
+    bool optional = false;
+    std::string unit;   // SI unit of the data, if it has one ("C/m^3"); informative
+    std::string doc;
+};
+
+// How a FilePath parameter is used: the executor resolves the path and, for inputs,
+// puts the file's identity (path, size, modification time) in the cache key.
+enum class FileRole { None, Input, Output };
+
+struct ParamDecl {
+    std::string key;
+    std::string label;
+    ValueType type = ValueType::Number;
+    Value default_value;               // monostate = no default: the graph must set it
+    std::optional<double> min;         // inclusive; for vec3/int3 applies to each component
+    std::optional<double> max;
+    std::vector<std::string> options;  // enum option keys
+    std::string unit;                  // SI unit, "" for dimensionless
+    std::string doc;
+    FileRole file_role = FileRole::None;
+
+    bool required() const { return is_empty(default_value); }
+};
+
+struct NodeDecl {
+    std::string type;      // stable type id used in saved graphs, e.g. "ReadHDF5"
+    std::string label;
+    std::string category;  // "Sources", "Readers", "Filters", "Analysis", "Writers", ...
+    std::string doc;       // one line
+    std::vector<PortDecl> inputs;
+    std::vector<PortDecl> outputs;
+    std::vector<ParamDecl> params;
+    // Writers have effects outside the graph; they run every time instead of coming from the cache.
+    bool cacheable = true;
+
+    const PortDecl* find_input(std::string_view key) const;
+    const PortDecl* find_output(std::string_view key) const;
+    const ParamDecl* find_param(std::string_view key) const;
+};
+
+// Small helpers so declarations read as tables.
+PortDecl port(std::string key, ValueType type, std::string doc, std::string unit = {});
+PortDecl optional_port(std::string key, ValueType type, std::string doc, std::string unit = {});
+
+ParamDecl number_param(std::string key, double def, std::optional<double> min,
+                       std::optional<double> max, std::string unit, std::string doc);
+ParamDecl integer_param(std::string key, std::int64_t def, std::optional<double> min,
+                        std::optional<double> max, std::string doc);
+ParamDecl bool_param(std::string key, bool def, std::string doc);
+ParamDecl string_param(std::string key, std::string def, std::string doc);
+ParamDecl enum_param(std::string key, std::string def, std::vector<std::string> options,
+                     std::string doc);
+ParamDecl vec3_param(std::string key, Vec3 def, std::optional<double> min,
+                     std::optional<double> max, std::string unit, std::string doc);
+ParamDecl int3_param(std::string key, Int3 def, std::optional<double> min,
+                     std::optional<double> max, std::string doc);
+ParamDecl path_param(std::string key, std::string def, FileRole role, std::string doc);
+
+// A label made from a key: "max_memory_mb" -> "Max memory mb".
+std::string label_from_key(const std::string& key);
+
+}  // namespace pf

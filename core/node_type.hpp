@@ -1,0 +1,121 @@
+// A node type = its declaration + a compute function, and the registry that holds them.
+// Compute is a function of the inputs and parameters it receives through ComputeContext;
+// it keeps no state between runs and touches nothing global.
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/errors.hpp"
+#include "core/node_decl.hpp"
+
+namespace pf {
+
+using ValueMap = std::map<std::string, Value, std::less<>>;
+
+// Receives a running node's progress and warnings; called from worker threads.
+class NodeObserver {
+public:
+    virtual ~NodeObserver() = default;
+    virtual void progress(double fraction) = 0;
+    virtual void warning(const std::string& message) = 0;
+};
+
+class ComputeContext {
+public:
+    ComputeContext(const NodeDecl& decl, std::string node_id, const ValueMap& inputs,
+                   const ValueMap& params, ValueMap& outputs, const std::atomic<bool>* cancel,
+                   NodeObserver* observer, std::filesystem::path graph_dir,
+                   std::filesystem::path output_dir);
+
+    const NodeDecl& decl() const { return decl_; }
+    const std::string& node_id() const { return node_id_; }
+
+    // Inputs: empty when an optional port is not linked.
+    bool has_input(std::string_view key) const;
+    template <class T>
+    std::shared_ptr<const T> input(std::string_view key) const {
+        auto p = value_as<T>(input_value(key));
+        if (!p) throw error(ErrorCode::BadInput, key, "input is not connected");
+        return p;
+    }
+    template <class T>
+    std::shared_ptr<const T> optional_input(std::string_view key) const {
+        return value_as<T>(input_value(key));
+    }
+    const Value& input_value(std::string_view key) const;
+
+    // Parameters, already converted to their declared type and range-checked.
+    double number(std::string_view key) const;
+    std::int64_t integer(std::string_view key) const;
+    bool boolean(std::string_view key) const;
+    const std::string& string(std::string_view key) const;  // string, enum and path params
+    Vec3 vec3(std::string_view key) const;
+    Int3 int3(std::string_view key) const;
+    // A FilePath parameter resolved: inputs relative to the graph file's folder, outputs
+    // relative to the run's output folder. Empty when the parameter is empty.
+    std::filesystem::path path(std::string_view key) const;
+
+    void set_output(std::string_view key, Value v);
+
+    // Progress in [0,1]; also a cancellation point.
+    void progress(double fraction);
+    bool cancelled() const { return cancel_ && cancel_->load(std::memory_order_relaxed); }
+    void check_cancelled() const {
+        if (cancelled()) throw Cancelled();
+    }
+    void warn(const std::string& message);
+
+    // A UserError naming this node, the port or parameter `key` and optionally a file.
+    UserError error(ErrorCode code, std::string_view key, std::string message,
+                    std::string file = {}, std::string hint = {}) const;
+
+private:
+    const Value& param(std::string_view key) const;
+
+    const NodeDecl& decl_;
+    std::string node_id_;
+    const ValueMap& inputs_;
+    const ValueMap& params_;
+    ValueMap& outputs_;
+    const std::atomic<bool>* cancel_;
+    NodeObserver* observer_;
+    std::filesystem::path graph_dir_;
+    std::filesystem::path output_dir_;
+};
+
+using ComputeFn = std::function<void(ComputeContext&)>;
+
+struct NodeType {
+    NodeDecl decl;
+    ComputeFn compute;
+};
+
+class NodeRegistry {
+public:
+    // Throws std::logic_error on a duplicate type id or an inconsistent declaration
+    // (duplicate keys, default out of range, enum default not among options).
+    void add(NodeType type);
+    const NodeType* find(std::string_view type) const;
+    const std::vector<NodeType>& all() const { return types_; }
+
+private:
+    std::vector<NodeType> types_;
+};
+
+// Checks a declaration for internal consistency; returns the problems found.
+std::vector<std::string> check_declaration(const NodeDecl& decl);
+
+}  // namespace pf
+
+// The one registration line at the end of a node file. CMake collects node files and
+// generates the call of every register_node_<Name>() in register_all_nodes().
+#define PLASMAFLOW_REGISTER_NODE(Name, declare_fn, compute_fn)                  \
+    void register_node_##Name(::pf::NodeRegistry& registry) {                  \
+        registry.add(::pf::NodeType{declare_fn(), compute_fn});                \
+    }

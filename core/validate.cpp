@@ -1,0 +1,215 @@
+#include "core/validate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <set>
+
+namespace pf {
+
+namespace {
+
+std::string range_text(const ParamDecl& d) {
+    std::string lo = d.min ? plain_to_string(Value{*d.min}) : "-inf";
+    std::string hi = d.max ? plain_to_string(Value{*d.max}) : "+inf";
+    return "[" + lo + ", " + hi + "]";
+}
+
+bool in_range(const ParamDecl& d, double x) {
+    if (std::isnan(x)) return false;
+    if (d.min && x < *d.min) return false;
+    if (d.max && x > *d.max) return false;
+    return true;
+}
+
+std::string describe_type(const Value& v) {
+    auto t = natural_type(v);
+    return t ? std::string(value_type_name(*t)) : std::string("data");
+}
+
+}  // namespace
+
+std::string check_param_value(const ParamDecl& decl, const Value& raw) {
+    auto v = coerce_plain(raw, decl.type);
+    if (!v)
+        return "expected " + std::string(value_type_name(decl.type)) + ", got " + describe_type(raw) + " " +
+               plain_to_string(raw);
+    switch (decl.type) {
+        case ValueType::Number: {
+            double x = std::get<double>(*v);
+            if (!std::isfinite(x)) return "value must be finite";
+            if (!in_range(decl, x))
+                return "value " + plain_to_string(*v) + " out of range " + range_text(decl) +
+                       (decl.unit.empty() ? "" : " " + decl.unit);
+            break;
+        }
+        case ValueType::Integer: {
+            double x = static_cast<double>(std::get<std::int64_t>(*v));
+            if (!in_range(decl, x)) return "value " + plain_to_string(*v) + " out of range " + range_text(decl);
+            break;
+        }
+        case ValueType::Vec3:
+        case ValueType::Int3: {
+            auto c = coerce_plain(*v, ValueType::Vec3);
+            const Vec3& a = std::get<Vec3>(*c);
+            for (double x : a) {
+                if (!std::isfinite(x)) return "components must be finite";
+                if (!in_range(decl, x))
+                    return "value " + plain_to_string(*v) + " has a component out of range " + range_text(decl) +
+                           (decl.unit.empty() ? "" : " " + decl.unit);
+            }
+            break;
+        }
+        case ValueType::Enum: {
+            const std::string& s = std::get<std::string>(*v);
+            bool found = false;
+            std::string list;
+            for (const auto& o : decl.options) {
+                found = found || o == s;
+                list += (list.empty() ? "" : ", ") + o;
+            }
+            if (!found) return "'" + s + "' is not one of: " + list;
+            break;
+        }
+        default:
+            break;
+    }
+    return {};
+}
+
+Value literal_param_value(const NodeInstance& node, const ParamDecl& decl) {
+    auto it = node.params.find(decl.key);
+    const Value& raw = it == node.params.end() ? decl.default_value : it->second;
+    if (is_empty(raw)) return {};
+    auto v = coerce_plain(raw, decl.type);
+    return v ? *v : Value{};
+}
+
+Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
+    Problems problems;
+    auto add = [&](std::string node, std::string key, std::string ptr, std::string msg) {
+        problems.push_back(Problem{std::move(node), std::move(key), std::move(ptr), std::move(msg)});
+    };
+
+    // Nodes, their types and parameter values.
+    std::map<std::string, const NodeDecl*, std::less<>> decls;
+    std::set<std::string, std::less<>> seen;
+    for (std::size_t i = 0; i < graph.nodes.size(); ++i) {
+        const NodeInstance& n = graph.nodes[i];
+        const std::string ptr = "/nodes/" + std::to_string(i);
+        if (!is_valid_node_id(n.id))
+            add(n.id, {}, ptr + "/id",
+                "invalid node id '" + n.id + "' (letters, digits, '_' and '-', starting with a letter or '_')");
+        if (!seen.insert(n.id).second) add(n.id, {}, ptr + "/id", "duplicate node id '" + n.id + "'");
+        const NodeType* type = registry.find(n.type);
+        if (!type) {
+            add(n.id, {}, ptr + "/type", "unknown node type '" + n.type + "' (see `plasmaflow nodes`)");
+            continue;
+        }
+        const NodeDecl& d = type->decl;
+        decls.emplace(n.id, &d);
+        for (const auto& [key, value] : n.params) {
+            const ParamDecl* pd = d.find_param(key);
+            if (!pd) {
+                std::string list;
+                for (const auto& p : d.params) list += (list.empty() ? "" : ", ") + p.key;
+                add(n.id, key, ptr + "/params/" + key,
+                    "unknown parameter '" + key + "' of " + n.type + " (parameters: " + list + ")");
+                continue;
+            }
+            std::string why = check_param_value(*pd, value);
+            if (!why.empty()) add(n.id, key, ptr + "/params/" + key, why);
+        }
+    }
+
+    // Links: endpoints exist, types are compatible, one link per input or parameter.
+    std::map<Endpoint, int> arrivals;
+    std::set<std::string, std::less<>> linked_params;
+    std::map<std::string, std::vector<std::string>, std::less<>> successors;
+    for (std::size_t i = 0; i < graph.links.size(); ++i) {
+        const Link& l = graph.links[i];
+        const std::string ptr = "/links/" + std::to_string(i);
+        const std::string text = l.from.node + "." + l.from.key + " -> " + l.to.node + "." + l.to.key;
+        auto from = decls.find(l.from.node);
+        auto to = decls.find(l.to.node);
+        if (!graph.find(l.from.node)) add(l.from.node, {}, ptr + "/from", "link " + text + ": no node '" + l.from.node + "'");
+        if (!graph.find(l.to.node)) add(l.to.node, {}, ptr + "/to", "link " + text + ": no node '" + l.to.node + "'");
+        if (from == decls.end() || to == decls.end()) continue;
+        const PortDecl* out = from->second->find_output(l.from.key);
+        if (!out) {
+            std::string list;
+            for (const auto& p : from->second->outputs) list += (list.empty() ? "" : ", ") + p.key;
+            add(l.from.node, l.from.key, ptr + "/from",
+                "link " + text + ": " + from->second->type + " has no output '" + l.from.key + "' (outputs: " + list + ")");
+        }
+        const PortDecl* in = to->second->find_input(l.to.key);
+        const ParamDecl* param = in ? nullptr : to->second->find_param(l.to.key);
+        if (!in && !param) {
+            std::string list;
+            for (const auto& p : to->second->inputs) list += (list.empty() ? "" : ", ") + p.key;
+            add(l.to.node, l.to.key, ptr + "/to",
+                "link " + text + ": " + to->second->type + " has no input or parameter '" + l.to.key +
+                    "' (inputs: " + list + ")");
+        }
+        if (out && (in || param)) {
+            ValueType want = in ? in->type : param->type;
+            if (!link_compatible(out->type, want))
+                add(l.to.node, l.to.key, ptr,
+                    "link " + text + ": incompatible types, " + std::string(value_type_name(out->type)) + " into " +
+                        std::string(value_type_name(want)));
+        }
+        if (++arrivals[l.to] == 2)
+            add(l.to.node, l.to.key, ptr, "'" + l.to.key + "' has more than one incoming link");
+        if (param) linked_params.insert(l.to.node + "." + l.to.key);
+        successors[l.from.node].push_back(l.to.node);
+    }
+
+    // Required inputs linked; required parameters set or linked.
+    for (std::size_t i = 0; i < graph.nodes.size(); ++i) {
+        const NodeInstance& n = graph.nodes[i];
+        auto it = decls.find(n.id);
+        if (it == decls.end()) continue;
+        for (const auto& in : it->second->inputs)
+            if (!in.optional && !arrivals.count(Endpoint{n.id, in.key}))
+                add(n.id, in.key, "/nodes/" + std::to_string(i),
+                    "required input '" + in.key + "' (" + std::string(value_type_name(in.type)) + ") is not linked");
+        for (const auto& p : it->second->params)
+            if (p.required() && !n.params.count(p.key) && !linked_params.count(n.id + "." + p.key))
+                add(n.id, p.key, "/nodes/" + std::to_string(i) + "/params",
+                    "missing required parameter '" + p.key + "' (" + std::string(value_type_name(p.type)) + ")");
+    }
+
+    // Cycles: depth-first search; each back edge closes a cycle, reported once with its nodes.
+    enum class Mark { White, Grey, Black };
+    std::map<std::string, Mark, std::less<>> mark;
+    std::vector<std::string> path;
+    std::set<std::set<std::string>> reported;
+    std::function<void(const std::string&)> visit = [&](const std::string& id) {
+        mark[id] = Mark::Grey;
+        path.push_back(id);
+        for (const auto& next : successors[id]) {
+            Mark m = mark[next];
+            if (m == Mark::White) {
+                visit(next);
+            } else if (m == Mark::Grey) {
+                auto start = std::find(path.begin(), path.end(), next);
+                std::vector<std::string> cycle(start, path.end());
+                std::set<std::string> key(cycle.begin(), cycle.end());
+                if (reported.insert(key).second) {
+                    std::string text;
+                    for (const auto& c : cycle) text += c + " -> ";
+                    add(next, {}, "/links", "cycle: " + text + next);
+                }
+            }
+        }
+        path.pop_back();
+        mark[id] = Mark::Black;
+    };
+    for (const auto& n : graph.nodes)
+        if (mark[n.id] == Mark::White) visit(n.id);
+
+    return problems;
+}
+
+}  // namespace pf

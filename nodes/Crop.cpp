@@ -1,0 +1,83 @@
+// Crop: keeps an axis-aligned box of a scalar field, given in cell indices [begin, end).
+// The result's origin moves to the first kept sample, so physical positions are unchanged.
+// Cost: one copy of the kept samples. Related: Downsample (coarser sampling), ReadHDF5's
+// hyperslab parameters (which avoid reading the rest of the file at all).
+#include <algorithm>
+
+#include "core/node_type.hpp"
+
+namespace pf {
+namespace {
+
+constexpr const char* kField = "field";
+constexpr const char* kBegin = "begin";
+constexpr const char* kEnd = "end";
+
+NodeDecl declare() {
+    NodeDecl d;
+    d.type = "Crop";
+    d.label = "Crop";
+    d.category = "Filters";
+    d.doc = "Keeps the cells [begin, end) of a scalar field (indices; -1 in end means the last cell).";
+    d.inputs = {port(kField, ValueType::ScalarField3D, "field to crop")};
+    d.outputs = {port(kField, ValueType::ScalarField3D, "the cropped field")};
+    d.params = {
+        int3_param(kBegin, {0, 0, 0}, 0, std::nullopt, "first kept index per axis (x, y, z)"),
+        int3_param(kEnd, {-1, -1, -1}, -1, std::nullopt,
+                   "one past the last kept index per axis; -1 keeps up to the end"),
+    };
+    return d;
+}
+
+}  // namespace
+
+namespace kernels {
+
+// Returns nullopt-like empty dims on an empty box; callers check the box first.
+ScalarField3D crop(const ScalarField3D& in, const Dims3& begin, const Dims3& end) {
+    const Grid3& g = in.grid();
+    Grid3 out;
+    for (std::size_t a = 0; a < 3; ++a) {
+        out.dims[a] = end[a] - begin[a];
+        out.spacing[a] = g.spacing[a];
+        out.origin[a] = g.origin[a] + static_cast<double>(begin[a]) * g.spacing[a];
+    }
+    SampleBuffer samples = in.visit([&](const auto& src) -> SampleBuffer {
+        std::remove_cvref_t<decltype(src)> dst(out.size());
+        for (std::size_t i = 0; i < out.dims[0]; ++i)
+            for (std::size_t j = 0; j < out.dims[1]; ++j) {
+                const auto* row = &src[g.index(begin[0] + i, begin[1] + j, begin[2])];
+                std::copy(row, row + out.dims[2], &dst[out.index(i, j, 0)]);
+            }
+        return dst;
+    });
+    return ScalarField3D(out, std::move(samples), in.name(), in.unit());
+}
+
+}  // namespace kernels
+
+namespace {
+
+void compute(ComputeContext& ctx) {
+    auto field = ctx.input<ScalarField3D>(kField);
+    const Dims3& dims = field->grid().dims;
+    const Int3 b = ctx.int3(kBegin);
+    const Int3 e = ctx.int3(kEnd);
+    Dims3 begin{}, end{};
+    for (std::size_t a = 0; a < 3; ++a) {
+        const auto n = static_cast<std::int64_t>(dims[a]);
+        const std::int64_t stop = e[a] < 0 ? n : e[a];
+        if (b[a] >= stop || stop > n)
+            throw ctx.error(ErrorCode::BadParameter, b[a] >= stop ? kBegin : kEnd,
+                            "empty or out-of-bounds box on axis " + std::to_string(a) + ": [" + std::to_string(b[a]) +
+                                ", " + std::to_string(stop) + ") of " + std::to_string(n) + " cells");
+        begin[a] = static_cast<std::size_t>(b[a]);
+        end[a] = static_cast<std::size_t>(stop);
+    }
+    ctx.set_output(kField, std::make_shared<const ScalarField3D>(kernels::crop(*field, begin, end)));
+}
+
+}  // namespace
+}  // namespace pf
+
+PLASMAFLOW_REGISTER_NODE(Crop, pf::declare, pf::compute)

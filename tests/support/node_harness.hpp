@@ -1,0 +1,57 @@
+// Runs one node type outside a graph, the way the executor would (defaults, coercion and range
+// checks of parameters), so per-node tests need no graph plumbing.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/node_type.hpp"
+
+namespace pf::test {
+
+const NodeRegistry& registry();  // every built-in node
+
+struct NodeRun {
+    ValueMap outputs;
+    std::vector<std::string> warnings;
+
+    template <class T>
+    std::shared_ptr<const T> get(const std::string& port) const {
+        auto it = outputs.find(port);
+        return it == outputs.end() ? nullptr : value_as<T>(it->second);
+    }
+    double number(const std::string& port) const;
+};
+
+// Throws UserError (node id "test") as the node or parameter checking would.
+NodeRun run_node(const std::string& type, ValueMap inputs, std::map<std::string, Value> params = {},
+                 const std::filesystem::path& graph_dir = {}, const std::filesystem::path& output_dir = {});
+
+// A fresh empty folder under the system temp folder, removed at scope exit.
+class TempDir {
+public:
+    TempDir();
+    ~TempDir();
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+    const std::filesystem::path& path() const { return path_; }
+    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+private:
+    std::filesystem::path path_;
+};
+
+// A field of the given dims, spacing 1 m, float64, value f(i, j, k).
+template <class F>
+std::shared_ptr<const ScalarField3D> make_field(Dims3 dims, F f, Vec3 spacing = {1, 1, 1}, Vec3 origin = {0, 0, 0}) {
+    Grid3 g{dims, spacing, origin};
+    std::vector<double> v(g.size());
+    for (std::size_t i = 0; i < dims[0]; ++i)
+        for (std::size_t j = 0; j < dims[1]; ++j)
+            for (std::size_t k = 0; k < dims[2]; ++k) v[g.index(i, j, k)] = f(i, j, k);
+    return std::make_shared<const ScalarField3D>(g, std::move(v), "test", "C/m^3");
+}
+
+}  // namespace pf::test
