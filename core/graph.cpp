@@ -1,6 +1,7 @@
 #include "core/graph.hpp"
 
 #include <algorithm>
+#include <map>
 #include <set>
 
 namespace pf {
@@ -34,14 +35,17 @@ std::vector<std::string> Graph::sinks() const {
 }
 
 std::vector<std::string> Graph::ancestors_of(const std::vector<std::string>& targets) const {
-    std::set<std::string, std::less<>> needed;
-    std::vector<std::string> stack(targets.begin(), targets.end());
+    std::map<std::string_view, std::vector<std::string_view>, std::less<>> upstream;
+    for (const auto& l : links) upstream[l.to.node].push_back(l.from.node);
+    std::set<std::string_view, std::less<>> needed;
+    std::vector<std::string_view> stack(targets.begin(), targets.end());
     while (!stack.empty()) {
-        std::string id = std::move(stack.back());
+        std::string_view id = stack.back();
         stack.pop_back();
         if (!needed.insert(id).second) continue;
-        for (const auto& l : links)
-            if (l.to.node == id && !needed.count(l.from.node)) stack.push_back(l.from.node);
+        if (auto it = upstream.find(id); it != upstream.end())
+            for (std::string_view from : it->second)
+                if (!needed.count(from)) stack.push_back(from);
     }
     std::vector<std::string> out;
     for (const auto& n : nodes)
