@@ -31,7 +31,7 @@ std::string UserError::format() const {
     }
     if (!where_.key.empty()) {
         sep();
-        out += "'" + where_.key + "'";
+        out += where_.key;  // already says what it is: "parameter 'file'", "input 'field'"
     }
     if (!where_.file.empty()) {
         sep();

@@ -24,7 +24,7 @@ const char* error_code_name(ErrorCode c);
 struct ErrorContext {
     std::string node_id;
     std::string node_type;
-    std::string key;   // port or parameter key
+    std::string key;   // what was wrong, as shown: "parameter 'file'", "input 'field'"
     std::string file;
     std::string hint;
 };

@@ -1,0 +1,142 @@
+#include "cli/cli.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tests/support/node_harness.hpp"
+
+namespace pf::test {
+namespace {
+
+struct CliResult {
+    int code;
+    std::string out;
+    std::string err;
+};
+
+CliResult cli(std::vector<std::string> args) {
+    std::ostringstream out, err;
+    int code = run_cli(args, out, err);
+    return {code, out.str(), err.str()};
+}
+
+void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+// A small version of the main job: wakefield -> statistics, wakefield -> writer.
+const char* kSmallGraph = R"({
+  "format": "plasmaflow-graph", "version": 1,
+  "nodes": [
+    {"id": "wake", "type": "SyntheticWakefield", "params": {"dims": [12, 16, 16], "particles_per_species": 100}},
+    {"id": "stats", "type": "FieldStatistics"},
+    {"id": "crop", "type": "Crop", "params": {"begin": [1, 1, 1]}},
+    {"id": "write", "type": "WriteHDF5", "params": {"file": "small.h5"}}
+  ],
+  "links": [
+    {"from": "wake.rho", "to": "stats.field"},
+    {"from": "wake.rho", "to": "crop.field"},
+    {"from": "crop.field", "to": "write.field"}
+  ]
+})";
+
+TEST(Cli, NodesListsEveryDeclaration) {
+    CliResult r = cli({"nodes"});
+    EXPECT_EQ(r.code, 0);
+    for (const auto& t : registry().all()) EXPECT_NE(r.out.find(t.decl.type), std::string::npos) << t.decl.type;
+    CliResult md = cli({"nodes", "--markdown"});
+    EXPECT_EQ(md.code, 0);
+    EXPECT_NE(md.out.find("## Crop"), std::string::npos);
+    EXPECT_NE(md.out.find("| `begin` | int3 | [0, 0, 0] |"), std::string::npos) << md.out;
+}
+
+TEST(Cli, RunWritesOutputsReportAndSummary) {
+    TempDir dir;
+    write(dir / "g.json", kSmallGraph);
+    CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string(), "--report",
+                       (dir / "report.json").string(), "--threads", "2"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / "small.h5"));
+    EXPECT_NE(r.out.find("stats.max = "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("outputs in"), std::string::npos) << r.out;
+    std::ifstream rep(dir / "report.json");
+    auto report = nlohmann::json::parse(rep);
+    EXPECT_EQ(report["ok"], true);
+    EXPECT_EQ(report["nodes"].size(), 4u);
+}
+
+TEST(Cli, SetOverridesParametersAndPathsAreRelativeToTheCurrentFolder) {
+    TempDir dir;
+    write(dir / "g.json", kSmallGraph);
+    CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "o").string(), "--set",
+                       "stats.high_percentile=90", "--set", "write.file=other.h5", "--output", "write"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(dir / "o" / "other.h5"));
+    EXPECT_EQ(r.out.find("stats."), std::string::npos) << "stats is not needed by write, so it must not run";
+}
+
+TEST(Cli, BadCommandLinesExitWithTwo) {
+    TempDir dir;
+    write(dir / "g.json", kSmallGraph);
+    const std::string g = (dir / "g.json").string();
+    EXPECT_EQ(cli({}).code, 2);
+    EXPECT_EQ(cli({"frobnicate"}).code, 2);
+    EXPECT_EQ(cli({"run"}).code, 2);
+    EXPECT_EQ(cli({"run", g, "--threads", "zero"}).code, 2);
+    EXPECT_EQ(cli({"run", g, "--bogus"}).code, 2);
+    CliResult noparam = cli({"run", g, "--set", "stats.nope=1"});
+    EXPECT_EQ(noparam.code, 2);
+    EXPECT_NE(noparam.err.find("FieldStatistics has no parameter 'nope'"), std::string::npos) << noparam.err;
+    CliResult nonode = cli({"run", g, "--set", "ghost.x=1"});
+    EXPECT_NE(nonode.err.find("no node 'ghost'"), std::string::npos) << nonode.err;
+    CliResult range = cli({"run", g, "--set", "stats.high_percentile=120"});
+    EXPECT_EQ(range.code, 2);
+    EXPECT_NE(range.err.find("node 'stats', 'high_percentile'"), std::string::npos) << range.err;
+    EXPECT_EQ(cli({"run", g, "--output", "ghost"}).code, 2);
+}
+
+TEST(Cli, ValidateListsEveryProblemOneLineEach) {
+    TempDir dir;
+    write(dir / "ok.json", kSmallGraph);
+    CliResult ok = cli({"validate", (dir / "ok.json").string()});
+    EXPECT_EQ(ok.code, 0) << ok.err;
+    EXPECT_NE(ok.out.find("ok:"), std::string::npos);
+    write(dir / "bad.json", R"({"format": "plasmaflow-graph", "version": 1,
+      "nodes": [{"id": "a", "type": "Nope"}, {"id": "s", "type": "FieldStatistics", "params": {"bins": -1}}],
+      "links": []})");
+    CliResult bad = cli({"validate", (dir / "bad.json").string()});
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("unknown node type 'Nope'"), std::string::npos) << bad.err;
+    EXPECT_NE(bad.err.find("'bins'"), std::string::npos) << bad.err;
+    EXPECT_NE(bad.err.find("'field'"), std::string::npos) << bad.err;
+    int lines = 0;
+    for (char c : bad.err) lines += c == '\n';
+    EXPECT_EQ(lines, 3) << bad.err;
+    write(dir / "broken.json", "{ nope");
+    EXPECT_EQ(cli({"validate", (dir / "broken.json").string()}).code, 2);
+}
+
+TEST(Cli, AFailingNodeExitsWithOneAndNamesIt) {
+    TempDir dir;
+    write(dir / "g.json", R"({"format": "plasmaflow-graph", "version": 1,
+      "nodes": [{"id": "read", "type": "ReadHDF5", "params": {"file": "missing.h5", "dataset": "/rho"}},
+                {"id": "stats", "type": "FieldStatistics"}],
+      "links": [{"from": "read.field", "to": "stats.field"}]})");
+    CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "o").string()});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("node 'read' (ReadHDF5)"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("missing.h5"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("upstream node 'read' failed"), std::string::npos) << r.err;
+}
+
+TEST(Cli, ShippedGraphsValidate) {
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(PLASMAFLOW_SOURCE_DIR) / "graphs")) {
+        if (e.path().extension() != ".json") continue;
+        CliResult r = cli({"validate", e.path().string()});
+        EXPECT_EQ(r.code, 0) << e.path() << ": " << r.err;
+    }
+}
+
+}  // namespace
+}  // namespace pf::test
