@@ -14,7 +14,9 @@ namespace {
 
 // Sources default to the paper's full resolution; shrink them so the generic run stays fast.
 const std::map<std::string, std::map<std::string, Value>> kTinyParams{
-    {"SyntheticWakefield", {{"dims", Int3{8, 12, 12}}, {"particles_per_species", std::int64_t{64}}}},
+    {"SyntheticWakefield",
+     {{"dims", Int3{24, 24, 24}}, {"box_size", Vec3{2.4e-6, 2.4e-6, 2.4e-6}}, {"bubble_radius", Vec3{6e-7, 6e-7, 6e-7}},
+      {"sheath_thickness", 1e-7}, {"particles_per_species", std::int64_t{64}}}},
 };
 
 Value tiny_input(ValueType t) {
