@@ -130,6 +130,29 @@ TEST(Cli, AFailingNodeExitsWithOneAndNamesIt) {
     EXPECT_NE(r.err.find("upstream node 'read' failed"), std::string::npos) << r.err;
 }
 
+// The README's main job, on a coarse grid of the same box: it runs, writes its files and its
+// statistics describe the wakefield (ion background e*n0 inside the bubble, dense negative bunch).
+TEST(Cli, MainGraphRunsOnACoarseGrid) {
+    TempDir dir;
+    const std::string graph = (std::filesystem::path(PLASMAFLOW_SOURCE_DIR) / "graphs" / "wakefield.json").string();
+    CliResult r = cli({"run", graph, "--set", "wake.dims=[61,101,101]", "--set", "wake.particles_per_species=2000",
+                       "--out", dir.path().string(), "--report", (dir / "report.json").string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(dir / "wakefield.h5"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "protons.h5"));
+    std::ifstream rep(dir / "report.json");
+    auto report = nlohmann::json::parse(rep);
+    double max = 0, min = 0;
+    for (const auto& n : report["nodes"])
+        if (n["id"] == "stats") {
+            max = n["outputs"]["max"]["value"].get<double>();
+            min = n["outputs"]["min"]["value"].get<double>();
+        }
+    const double e_n0 = 1.602176634e-19 * 5e24;  // the default background charge density, C/m^3
+    EXPECT_NEAR(max, e_n0, 0.1 * e_n0);
+    EXPECT_LT(min, -3 * e_n0);
+}
+
 TEST(Cli, ShippedGraphsValidate) {
     for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(PLASMAFLOW_SOURCE_DIR) / "graphs")) {
         if (e.path().extension() != ".json") continue;

@@ -4,6 +4,7 @@
 #include <functional>
 
 #include "nodes/support/hdf5_file.hpp"
+#include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
@@ -50,26 +51,6 @@ fs::path make_file(const TempDir& dir) {
 NodeRun read(const fs::path& file, std::map<std::string, Value> params) {
     params["file"] = file.string();
     return run_node("ReadHDF5Particles", {}, std::move(params));
-}
-
-std::string error_of(const std::function<void()>& f, ErrorCode code) {
-    testing::internal::CaptureStderr();
-    std::string text;
-    try {
-        f();
-        ADD_FAILURE() << "no UserError";
-    } catch (const UserError& e) {
-        text = e.format();
-        EXPECT_EQ(e.code(), code) << text;
-    }
-    EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "HDF5 printed to stderr";
-    EXPECT_EQ(text.find('\n'), std::string::npos) << text;
-    return text;
-}
-
-void expect_names(const std::string& text, const std::string& param, const fs::path& file) {
-    EXPECT_NE(text.find("parameter '" + param + "'"), std::string::npos) << text;
-    EXPECT_NE(text.find(file.string()), std::string::npos) << text;
 }
 
 TEST(ReadHDF5Particles, ReadsAnNx3DatasetWithAttributes) {

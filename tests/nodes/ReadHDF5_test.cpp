@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "nodes/support/hdf5_file.hpp"
+#include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
@@ -33,27 +34,6 @@ void add_dataset(hid_t file, const std::string& path, hid_t file_type, hid_t mem
                  const std::vector<T>& data) {
     h5::Dataset ds = h5::create_dataset(file, path, file_type, shape, 0, "test.h5");
     if (!data.empty()) h5::write_all(ds, mem_type, data.data(), path, "test.h5");
-}
-
-// Runs f, expecting a UserError and nothing on stderr; returns the error's one-line text.
-std::string error_of(const std::function<void()>& f, ErrorCode code) {
-    testing::internal::CaptureStderr();
-    std::string text;
-    try {
-        f();
-        ADD_FAILURE() << "no UserError";
-    } catch (const UserError& e) {
-        text = e.format();
-        EXPECT_EQ(e.code(), code) << text;
-    }
-    EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "HDF5 printed to stderr";
-    EXPECT_EQ(text.find('\n'), std::string::npos) << text;
-    return text;
-}
-
-void expect_names(const std::string& text, const std::string& param, const fs::path& file) {
-    EXPECT_NE(text.find("parameter '" + param + "'"), std::string::npos) << text;
-    EXPECT_NE(text.find(file.string()), std::string::npos) << text;
 }
 
 NodeRun read(const fs::path& file, std::map<std::string, Value> params = {}) {

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "nodes/support/hdf5_file.hpp"
+#include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
@@ -55,21 +56,6 @@ auto histogram() {
     h->below = 1;
     h->above = 2;
     return h;
-}
-
-std::string error_of(const std::function<void()>& f, ErrorCode code) {
-    testing::internal::CaptureStderr();
-    std::string text;
-    try {
-        f();
-        ADD_FAILURE() << "no UserError";
-    } catch (const UserError& e) {
-        text = e.format();
-        EXPECT_EQ(e.code(), code) << text;
-    }
-    EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "HDF5 printed to stderr";
-    EXPECT_EQ(text.find('\n'), std::string::npos) << text;
-    return text;
 }
 
 std::string file_text(const fs::path& p) {
