@@ -26,8 +26,9 @@ add_library(plasmaflow_warnings INTERFACE)
 target_compile_options(plasmaflow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
                        $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict> $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
 if(PLASMAFLOW_SANITIZE)
-  target_compile_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                         -fno-sanitize-recover=undefined)
+  # Recoverable UBSan checks so that tests/ubsan.supp can silence TBB's header false positive;
+  # halt_on_error=1 (set where the tests run) still stops at the first real report.
+  target_compile_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 

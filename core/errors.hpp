@@ -37,7 +37,7 @@ public:
     const std::string& message() const { return message_; }
     const ErrorContext& where() const { return where_; }
     ErrorContext& where() { return where_; }
-    // One line: "node 'read' (ReadHDF5), parameter 'dataset', file 'a.h5': <message> (hint: ...)".
+    // One line: "node 'read' (SomeReader), parameter 'dataset', file 'a.h5': <message> (hint: ...)".
     std::string format() const;
 
 private:

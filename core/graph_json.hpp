@@ -1,6 +1,6 @@
 // The saved graph format (JSON), version 1:
 //   { "format": "plasmaflow-graph", "version": 1,
-//     "nodes":  [ {"id": "read", "type": "ReadHDF5", "params": {"file": "rho.h5"}} ],
+//     "nodes":  [ {"id": "read", "type": "SomeReader", "params": {"file": "rho.h5"}} ],
 //     "links":  [ {"from": "read.field", "to": "stats.field"} ],
 //     "layout": { "read": [120, 40] },          // editor positions, optional
 //     "metadata": { ... } }                      // free-form, kept verbatim, optional

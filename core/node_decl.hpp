@@ -39,7 +39,7 @@ struct ParamDecl {
 };
 
 struct NodeDecl {
-    std::string type;      // stable type id used in saved graphs, e.g. "ReadHDF5"
+    std::string type;      // stable type id used in saved graphs, e.g. "SomeReader"
     std::string label;
     std::string category;  // "Sources", "Readers", "Filters", "Analysis", "Writers", ...
     std::string doc;       // one line

@@ -11,7 +11,6 @@ ctest --test-dir build --output-on-failure -j "$jobs"
 
 if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   scripts/build.sh asan
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  ctest --test-dir build-asan --output-on-failure -j "$jobs"
 fi
 echo "all tests passed"

@@ -13,5 +13,10 @@ target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_cli plasmaflow_nodes p
 target_compile_definitions(plasmaflow_tests PRIVATE
   PLASMAFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PLASMAFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+if(PLASMAFLOW_SANITIZE)
+  target_sources(plasmaflow_tests PRIVATE sanitizer/default_options.cpp)
+  target_compile_definitions(plasmaflow_tests PRIVATE
+    PLASMAFLOW_UBSAN_SUPPRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/ubsan.supp")
+endif()
 # Every test gets a timeout so a deadlock fails fast instead of hanging CI.
 gtest_discover_tests(plasmaflow_tests DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
