@@ -18,6 +18,14 @@ find_package(PkgConfig REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# FFTW ships no CMake config; pkg-config leaves out the threads libraries, found by hand.
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_library(FFTW3F_THREADS_LIBRARY fftw3f_threads REQUIRED)
+find_library(FFTW3_THREADS_LIBRARY fftw3_threads REQUIRED)
+add_library(plasmaflow_fftw INTERFACE)
+target_link_libraries(plasmaflow_fftw INTERFACE ${FFTW3F_THREADS_LIBRARY} ${FFTW3_THREADS_LIBRARY}
+                      PkgConfig::FFTW3F PkgConfig::FFTW3)
 
 # Warnings and sanitizers for our own targets only (system headers stay quiet).
 add_library(plasmaflow_warnings INTERFACE)

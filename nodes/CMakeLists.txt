@@ -32,4 +32,4 @@ std::size_t built_in_node_count() { return ${node_count}; }
 add_library(plasmaflow_nodes STATIC ${node_sources} ${support_sources} ${generated})
 target_include_directories(plasmaflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core
-  PRIVATE HDF5::HDF5 nlohmann_json::nlohmann_json plasmaflow_warnings)
+  PRIVATE HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json plasmaflow_warnings)

@@ -4,7 +4,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libtbb-dev nlohmann-json3-dev libhdf5-dev
+  libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
   libgtest-dev libbenchmark-dev
 )
 

@@ -9,7 +9,7 @@ file(GLOB test_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_executable(plasmaflow_tests ${test_sources})
 target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_cli plasmaflow_nodes plasmaflow_core
-  HDF5::HDF5 nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main plasmaflow_warnings)
+  HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main plasmaflow_warnings)
 target_compile_definitions(plasmaflow_tests PRIVATE
   PLASMAFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PLASMAFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
