@@ -13,6 +13,7 @@
 
 #include "core/node_type.hpp"
 #include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/synthetic_wakefield.hpp"
 
 namespace pf {
 namespace {
@@ -43,7 +44,9 @@ NodeDecl declare() {
     d.outputs = {port(kField, ValueType::ScalarField3D, "the samples read, with spacing and origin in metres"),
                  port(kShape, ValueType::Int3, "shape of the whole dataset in the file (before the hyperslab)")};
     d.params = {
-        path_param(kFile, "", FileRole::Input, "HDF5 file to read (relative paths: from the graph's folder)"),
+        path_param(kFile, "", FileRole::Input,
+                   "HDF5 file to read (relative paths: from the graph's folder); empty = the built-in synthetic "
+                   "wakefield (SyntheticWakefield's defaults: rho, 241 x 401 x 401 cells of 0.1 um)"),
         string_param(kDataset, "", "path of the 3D dataset, e.g. /rho; empty = the file's only 3D dataset"),
         int3_param(kOffset, {0, 0, 0}, 0, std::nullopt, "first sample read on each axis (x, y, z)"),
         int3_param(kCount, {0, 0, 0}, 0, std::nullopt, "samples read per axis; 0 = as many as fit to the end"),
@@ -253,10 +256,45 @@ SampleBuffer read_field(ComputeContext& ctx, hid_t ds, const kernels::Hyperslab&
     });
 }
 
+// No file: the built-in dataset, so a saved graph runs with nothing to download. The hyperslab,
+// precision and memory limit apply as they would to a file; dataset, spacing and origin do not.
+void read_builtin(ComputeContext& ctx) {
+    const kernels::WakefieldParams params;  // SyntheticWakefield's defaults
+    kernels::Hyperslab slab;
+    std::string bad_key, why;
+    if (!kernels::plan_hyperslab(params.dims, ctx.int3(kOffset), ctx.int3(kCount), ctx.int3(kStride), slab, bad_key, why))
+        throw ctx.error(ErrorCode::BadParameter, bad_key, "built-in wakefield: " + why);
+    const Precision precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
+    check_memory(ctx, slab, precision, "the built-in wakefield", {});
+    auto full = std::make_shared<const ScalarField3D>(
+        kernels::wakefield_rho(params, precision, [&](double f) { ctx.progress(0.9 * f); }));
+    const Grid3& g = full->grid();
+    const Int3 shape{static_cast<std::int64_t>(g.dims[0]), static_cast<std::int64_t>(g.dims[1]),
+                     static_cast<std::int64_t>(g.dims[2])};
+    ctx.set_output(kShape, shape);
+    if (slab.count == g.dims) {  // the whole grid: no copy
+        ctx.set_output(kField, full);
+        return ctx.progress(1.0);
+    }
+    const Grid3 grid = kernels::hyperslab_grid(slab, g.spacing, g.origin);
+    SampleBuffer samples = full->visit([&](const auto& src) -> SampleBuffer {
+        std::remove_cvref_t<decltype(src)> dst(grid.size());
+        for (std::size_t i = 0; i < grid.dims[0]; ++i)
+            for (std::size_t j = 0; j < grid.dims[1]; ++j)
+                for (std::size_t k = 0; k < grid.dims[2]; ++k)
+                    dst[grid.index(i, j, k)] = src[g.index(slab.offset[0] + i * slab.stride[0],
+                                                           slab.offset[1] + j * slab.stride[1],
+                                                           slab.offset[2] + k * slab.stride[2])];
+        return dst;
+    });
+    ctx.set_output(kField, std::make_shared<const ScalarField3D>(grid, std::move(samples), full->name(), full->unit()));
+    ctx.progress(1.0);
+}
+
 void compute(ComputeContext& ctx) {
     h5::Silence silence;
     const fs::path fpath = ctx.path(kFile);
-    if (fpath.empty()) throw ctx.error(ErrorCode::BadParameter, kFile, "no file set");
+    if (fpath.empty()) return read_builtin(ctx);
     const std::string file = fpath.string();
     ctx.progress(0.0);
     h5::File f = h5::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });

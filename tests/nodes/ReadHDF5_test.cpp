@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 
@@ -168,8 +169,6 @@ TEST(ReadHDF5, MissingOrUnreadableFilesAreOneLineErrors) {
     auto cut_text = error_of([&] { read(cut); }, ErrorCode::BadFile);
     expect_names(cut_text, "file", cut);
     EXPECT_NE(cut_text.find("truncated"), std::string::npos) << cut_text;
-    const auto text = error_of([&] { run_node("ReadHDF5", {}, {}); }, ErrorCode::BadParameter);
-    EXPECT_NE(text.find("parameter 'file'"), std::string::npos) << text;
 }
 
 TEST(ReadHDF5, BadDatasetsAreOneLineErrorsNamingParameterAndFile) {
@@ -258,6 +257,31 @@ TEST(ReadHDF5, AbsurdDeclaredSizeIsRefusedBeforeReading) {
     // A small box of it reads (unwritten chunks hold the fill value 0).
     auto f = read(file, {{"count", Int3{2, 2, 2}}, {"stride", Int3{1000, 1000, 1000}}}).get<ScalarField3D>("field");
     EXPECT_EQ(f->value(1, 1, 1), 0.0);
+}
+
+}  // namespace
+}  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+// No file: the built-in wakefield, so saved graphs run with nothing to download; the hyperslab
+// still applies, picking the same samples a file read would.
+TEST(ReadHDF5, WithoutAFileReadsTheBuiltInWakefield) {
+    NodeRun run = run_node("ReadHDF5", {}, {{"offset", Int3{10, 100, 150}}, {"count", Int3{5, 6, 7}}, {"stride", Int3{3, 2, 4}}});
+    auto f = run.get<ScalarField3D>("field");
+    ASSERT_TRUE(f);
+    EXPECT_TRUE(run.warnings.empty());
+    EXPECT_EQ(f->grid().dims, (Dims3{5, 6, 7}));
+    EXPECT_EQ(f->unit(), "C/m^3");
+    EXPECT_EQ(std::get<Int3>(run.outputs.at("shape")), (Int3{241, 401, 401}));
+    const ScalarField3D full = kernels::wakefield_rho(kernels::WakefieldParams{}, Precision::Float32);
+    EXPECT_NEAR(f->grid().spacing[2], 4 * full.grid().spacing[2], 1e-20);
+    EXPECT_NEAR(f->grid().origin[1], full.grid().origin[1] + 100 * full.grid().spacing[1], 1e-18);
+    for (std::size_t i = 0; i < 5; ++i)
+        for (std::size_t k = 0; k < 7; ++k)
+            EXPECT_EQ(f->value(i, 5, k), full.value(10 + 3 * i, 100 + 2 * 5, 150 + 4 * k));
+    EXPECT_THROW(run_node("ReadHDF5", {}, {{"offset", Int3{241, 0, 0}}}), UserError);
 }
 
 }  // namespace
