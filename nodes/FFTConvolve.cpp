@@ -1,0 +1,196 @@
+// FFTConvolve: the linear (non-periodic) convolution of a field f with a kernel g by FFT,
+// result(i) = sum_j f(j) g(i - j + c), c = floor(N_g / 2) per axis: the kernel's centre is its
+// sample floor(N_g/2), so an odd symmetric kernel leaves features in place. Discrete sum: no
+// cell-volume factor (multiply the kernel by dV for an integral). The result is on f's grid.
+// Algorithm: zero padding per axis to the smallest 7-smooth size >= N_f + N_g - 1 (so no wrap-
+// around), real-to-complex FFTW transforms (plans cached, FFTW threads on TBB), both inputs
+// scaled by powers of two so float32 never overflows. The kernel's spectrum is cached (small LRU
+// keyed by its samples' hash, dims and padded size) while kernel and grid stay the same.
+// Accuracy: float64 ~1e-15, float32 ~1e-6 relative to max |result| (tests, vs a direct sum).
+// Cost: ~2 (3 without the cached kernel) real 3D FFTs of the padded size. Related:
+// PotentialFromDensity (the Coulomb kernel, pruned transforms).
+#include <cmath>
+#include <complex>
+#include <list>
+#include <mutex>
+#include <string>
+#include <tuple>
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include "core/node_type.hpp"
+#include "nodes/support/fft.hpp"
+#include "nodes/support/poisson.hpp"
+
+namespace pf {
+namespace {
+
+constexpr const char* kField = "field";
+constexpr const char* kKernel = "kernel";
+constexpr const char* kResult = "result";
+constexpr const char* kPrecision = "precision";
+constexpr const char* kFftEffort = "fft_effort";
+
+NodeDecl declare() {
+    NodeDecl d;
+    d.type = "FFTConvolve";
+    d.label = "FFT convolve";
+    d.category = "Filters";
+    d.doc = "Linear (zero-padded, non-periodic) convolution of a scalar field with a kernel field by FFT.";
+    d.inputs = {port(kField, ValueType::ScalarField3D, "field to convolve"),
+                port(kKernel, ValueType::ScalarField3D, "kernel, centred at its sample floor(n/2) per axis")};
+    d.outputs = {port(kResult, ValueType::ScalarField3D, "sum_j field(j) kernel(i - j + centre), on the field's grid")};
+    d.params = {
+        enum_param(kPrecision, "float64", {"float32", "float64"},
+                   "transform precision and output storage: float32 ~2x faster, relative error ~1e-6"),
+        enum_param(kFftEffort, "estimate", {"estimate", "measure"},
+                   "FFTW planning: estimate (instant) or measure (faster transforms, slow first plan, kept as wisdom)"),
+    };
+    return d;
+}
+
+}  // namespace
+
+namespace kernels {
+
+using std::size_t;
+
+struct Padded {
+    Dims3 m;
+    size_t hh;
+    size_t complex_size() const { return m[0] * m[1] * hh; }
+};
+
+// Loads f * 2^-e into the real view of an in-place r2c array (zero padded) and transforms it.
+template <class T>
+fft::Buffer<std::complex<T>> forward(const ScalarField3D& f, const Padded& p, double scale, fft::Effort effort) {
+    using C = std::complex<T>;
+    fft::Buffer<C> buf(p.complex_size());
+    T* R = reinterpret_cast<T*>(buf.data());
+    const auto P = [](size_t v) { return static_cast<std::ptrdiff_t>(v); };
+    const Dims3& m = p.m;
+    auto plan = fft::plan<T>({fft::Kind::R2C,
+                              {{P(m[0]), P(m[1] * 2 * p.hh), P(m[1] * p.hh)}, {P(m[1]), P(2 * p.hh), P(p.hh)}, {P(m[2]), 1, 1}},
+                              {}, effort, 0},
+                             R, buf.data());
+    const Grid3& g = f.grid();
+    f.visit([&](const auto& src) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, m[0]), [&](const auto& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i)
+                for (size_t j = 0; j < m[1]; ++j) {
+                    T* row = R + (i * m[1] + j) * 2 * p.hh;
+                    size_t k = 0;
+                    if (i < g.dims[0] && j < g.dims[1])
+                        for (const auto* in = &src[g.index(i, j, 0)]; k < g.dims[2]; ++k)
+                            row[k] = std::isfinite(in[k]) ? static_cast<T>(static_cast<double>(in[k]) * scale) : T(0);
+                    std::fill(row + k, row + 2 * p.hh, T(0));
+                }
+        });
+    });
+    plan.r2c(R, buf.data());
+    return buf;
+}
+
+// A small process-wide LRU of kernel spectra, keyed by a hash of the kernel's samples, its dims,
+// the padded size and the precision; a mutex guards it (nodes run concurrently).
+template <class T>
+std::shared_ptr<const fft::Buffer<std::complex<T>>> kernel_spectrum(const ScalarField3D& g, const Padded& p,
+                                                                     double scale, fft::Effort effort) {
+    using Entry = std::pair<std::tuple<std::uint64_t, Dims3, Dims3, double>,
+                            std::shared_ptr<const fft::Buffer<std::complex<T>>>>;
+    static std::mutex mutex;
+    static std::list<Entry> lru;
+    std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the samples
+    g.visit([&](const auto& v) {
+        const auto* b = reinterpret_cast<const unsigned char*>(v.data());
+        for (size_t i = 0, n = v.size() * sizeof(v[0]); i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    });
+    const auto key = std::make_tuple(h, g.grid().dims, p.m, scale);
+    {
+        std::lock_guard lock(mutex);
+        for (auto it = lru.begin(); it != lru.end(); ++it)
+            if (it->first == key) {
+                lru.splice(lru.begin(), lru, it);
+                return it->second;
+            }
+    }
+    auto spec = std::make_shared<const fft::Buffer<std::complex<T>>>(forward<T>(g, p, scale, effort));
+    std::lock_guard lock(mutex);
+    lru.emplace_front(key, spec);
+    if (lru.size() > 2) lru.pop_back();
+    return spec;
+}
+
+template <class T>
+std::vector<T> fft_convolve(const ScalarField3D& f, const ScalarField3D& g, fft::Effort effort,
+                            const std::function<void()>& check) {
+    const Dims3 nf = f.grid().dims, ng = g.grid().dims;
+    Padded p;
+    for (size_t a = 0; a < 3; ++a) p.m[a] = fft::good_size(nf[a] + ng[a] - 1);
+    p.hh = p.m[2] / 2 + 1;
+    const double mf = poisson::scan_samples(f).max_abs, mg = poisson::scan_samples(g).max_abs;
+    std::vector<T> out(f.size(), T(0));
+    if (mf == 0 || mg == 0) return out;
+    const int ef = std::ilogb(mf), eg = std::ilogb(mg);
+    auto F = forward<T>(f, p, std::ldexp(1.0, -ef), effort);
+    check();
+    auto G = kernel_spectrum<T>(g, p, std::ldexp(1.0, -eg), effort);
+    check();
+    std::complex<T>* A = F.data();
+    const std::complex<T>* B = G->data();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.complex_size()), [&](const auto& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) A[i] *= B[i];
+    });
+    const auto P = [](size_t v) { return static_cast<std::ptrdiff_t>(v); };
+    const Dims3& m = p.m;
+    T* R = reinterpret_cast<T*>(A);
+    auto plan = fft::plan<T>({fft::Kind::C2R,
+                              {{P(m[0]), P(m[1] * p.hh), P(m[1] * 2 * p.hh)}, {P(m[1]), P(p.hh), P(2 * p.hh)}, {P(m[2]), 1, 1}},
+                              {}, fft::Effort::Estimate, 0},
+                             A, R);  // estimate: a measure plan would overwrite the data
+    plan.c2r(A, R);
+    check();
+    const double factor = std::ldexp(1.0, ef + eg) / (static_cast<double>(m[0]) * static_cast<double>(m[1]) * static_cast<double>(m[2]));
+    const Grid3& fg = f.grid();
+    const Dims3 c{ng[0] / 2, ng[1] / 2, ng[2] / 2};
+    for (size_t i = 0; i < nf[0]; ++i)
+        for (size_t j = 0; j < nf[1]; ++j) {
+            const T* row = R + ((i + c[0]) * m[1] + j + c[1]) * 2 * p.hh + c[2];
+            for (size_t k = 0; k < nf[2]; ++k) out[fg.index(i, j, k)] = static_cast<T>(static_cast<double>(row[k]) * factor);
+        }
+    return out;
+}
+
+}  // namespace kernels
+
+namespace {
+
+void compute(ComputeContext& ctx) {
+    auto f = ctx.input<ScalarField3D>(kField);
+    auto g = ctx.input<ScalarField3D>(kKernel);
+    for (const auto& [key, field] : {std::pair{kField, f.get()}, std::pair{kKernel, g.get()}})
+        if (const auto s = poisson::scan_samples(*field); s.bad) {
+            const Dims3& n = field->grid().dims;
+            const size_t i = s.first_bad / (n[1] * n[2]), j = s.first_bad / n[2] % n[1], k = s.first_bad % n[2];
+            throw ctx.error(ErrorCode::BadInput, key,
+                            "non-finite sample (NaN or Inf) at voxel (" + std::to_string(i) + ", " + std::to_string(j) +
+                                ", " + std::to_string(k) + ")");
+        }
+    const fft::Effort effort = fft::effort_from_name(ctx.string(kFftEffort));
+    const auto check = [&] { ctx.check_cancelled(); };
+    SampleBuffer out;
+    if (ctx.string(kPrecision) == "float32")
+        out = kernels::fft_convolve<float>(*f, *g, effort, check);
+    else
+        out = kernels::fft_convolve<double>(*f, *g, effort, check);
+    ctx.progress(1.0);
+    std::string unit = f->unit();
+    if (!g->unit().empty()) unit = unit.empty() ? g->unit() : unit + " " + g->unit();
+    ctx.set_output(kResult, std::make_shared<const ScalarField3D>(f->grid(), std::move(out), f->name(), unit));
+}
+
+}  // namespace
+}  // namespace pf
+
+PLASMAFLOW_REGISTER_NODE(FFTConvolve, pf::declare, pf::compute)

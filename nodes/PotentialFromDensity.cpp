@@ -1,0 +1,111 @@
+// PotentialFromDensity: the electric potential V = k * integral rho(r') / |r - r'| dV' (volts,
+// k = 1/(4 pi eps0)) of a charge density in C/m^3, on the density's grid (paper section 4.2).
+// boundary=free: Hockney & Eastwood's method (Computer Simulation Using Particles, 1981): the
+// Green's function on a grid padded per axis to an even 7-smooth size >= 2N-1, linear
+// convolution by real FFTs pruned to the non-zero lines, the kernel's real octant spectrum cached.
+// periodic: spectral -|k|^2 V = -rho/eps0, k = 0 mode zero (neutralising background). dirichlet:
+// V = 0 one spacing outside each face, sine transforms (RODFT00). kernel=point: 1/|r| with the
+// self cell's exact mean of 1/r; integrated: exact mean of 1/r over every cell (closed-form
+// antiderivative, multipole form beyond 24 cells): better for sharp features, same cost (cached).
+// Accuracy (tests, float64): Gaussian charge, 64^3 cells over +-5 sigma: max error 8.8e-4 (point),
+// 1.0e-3 (integrated) of max V, order 1.94 as h halves; uniform sphere 40^3: 2.6e-3; fft = direct
+// to 1e-13 (float64) / 2e-6 (float32). Cost, 241x401x401 float32 free (padded 486x810x810): 2.3 s
+// CPU (1.2-1.5 s wall on 2 cores), 2.2 s CPU more the first time (kernel spectrum), peak RSS 1.2 GB.
+// method=direct: O(N^2) TBB sum, the reference (free only). float32 above 3e38 V: error.
+#include <cmath>
+#include <string>
+
+#include "core/node_type.hpp"
+#include "nodes/support/poisson.hpp"
+
+namespace pf {
+namespace {
+
+constexpr const char* kDensity = "density";
+constexpr const char* kPotential = "potential";
+constexpr const char* kBoundary = "boundary";
+constexpr const char* kKernel = "kernel";
+constexpr const char* kPrecision = "precision";
+constexpr const char* kMethod = "method";
+constexpr const char* kNonfinite = "nonfinite";
+constexpr const char* kFftEffort = "fft_effort";
+
+NodeDecl declare() {
+    NodeDecl d;
+    d.type = "PotentialFromDensity";
+    d.label = "Potential from density";
+    d.category = "Analysis";
+    d.doc = "Electric potential (V) of a charge density (C/m^3) by FFT convolution with the Coulomb kernel or a Poisson solve.";
+    d.inputs = {port(kDensity, ValueType::ScalarField3D, "charge density on a grid with SI spacing", "C/m^3")};
+    d.outputs = {port(kPotential, ValueType::ScalarField3D, "potential V on the same grid", "V")};
+    d.params = {
+        enum_param(kBoundary, "free", {"free", "periodic", "dirichlet"},
+                   "free: isolated charges, V -> 0 at infinity (Hockney, 8x padded volume); periodic: the grid "
+                   "repeats, mean charge neutralised, no padding; dirichlet: grounded box V = 0 one spacing outside "
+                   "the grid, no padding"),
+        enum_param(kKernel, "point", {"point", "integrated"},
+                   "Green's function (free boundary): point 1/|r| with the exact self-cell mean of 1/r, or integrated: "
+                   "the exact mean of 1/|r| over each cell (better for sharp features)"),
+        enum_param(kPrecision, "float32", {"float32", "float64"},
+                   "transform precision and output storage: float32 is ~2x faster, relative error ~1e-6"),
+        enum_param(kMethod, "fft", {"fft", "direct"},
+                   "fft: O(N log N); direct: the O(N^2) sum with the same kernel, the reference for small grids "
+                   "(free boundary only)"),
+        enum_param(kNonfinite, "error", {"error", "zero"},
+                   "NaN/Inf in the density: error naming the first bad voxel, or treat as zero charge with a warning"),
+        enum_param(kFftEffort, "estimate", {"estimate", "measure"},
+                   "FFTW planning: estimate (instant) or measure (faster transforms; minutes per new size, then "
+                   "kept as wisdom in ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM)"),
+    };
+    return d;
+}
+
+}  // namespace
+
+namespace kernels {
+
+poisson::Options potential_options(const std::string& boundary, const std::string& kernel, const std::string& precision,
+                                   const std::string& method, const std::string& effort) {
+    poisson::Options o;
+    o.boundary = boundary == "periodic"    ? poisson::Boundary::Periodic
+                 : boundary == "dirichlet" ? poisson::Boundary::Dirichlet
+                                           : poisson::Boundary::Free;
+    o.kernel = kernel == "integrated" ? poisson::Kernel::Integrated : poisson::Kernel::Point;
+    o.precision = precision == "float64" ? Precision::Float64 : Precision::Float32;
+    o.method = method == "direct" ? poisson::Method::Direct : poisson::Method::Fft;
+    o.effort = fft::effort_from_name(effort);
+    return o;
+}
+
+}  // namespace kernels
+
+namespace {
+
+void compute(ComputeContext& ctx) {
+    auto rho = ctx.input<ScalarField3D>(kDensity);
+    const auto opt = kernels::potential_options(ctx.string(kBoundary), ctx.string(kKernel), ctx.string(kPrecision),
+                                                ctx.string(kMethod), ctx.string(kFftEffort));
+    if (opt.method == poisson::Method::Direct && opt.boundary != poisson::Boundary::Free)
+        throw ctx.error(ErrorCode::BadParameter, kMethod, "method 'direct' supports boundary 'free' only");
+    const auto scan = poisson::scan_samples(*rho);
+    if (scan.bad) {
+        const Dims3& n = rho->grid().dims;
+        const std::size_t i = scan.first_bad / (n[1] * n[2]), j = scan.first_bad / n[2] % n[1], k = scan.first_bad % n[2];
+        const std::string where = "(" + std::to_string(i) + ", " + std::to_string(j) + ", " + std::to_string(k) + ")";
+        const std::string what = std::to_string(scan.bad) + " non-finite sample(s) (NaN or Inf), the first at voxel " + where;
+        if (ctx.string(kNonfinite) == "error")
+            throw ctx.error(ErrorCode::BadInput, kDensity, what, {}, "set nonfinite=zero to treat them as zero charge");
+        ctx.warn("input 'density': " + what + " treated as zero charge");
+    }
+    poisson::Hooks hooks{[&] { return ctx.cancelled(); }, [&](double f) { ctx.progress(f); }};
+    try {
+        ctx.set_output(kPotential, std::make_shared<const ScalarField3D>(poisson::potential(*rho, opt, hooks)));
+    } catch (const poisson::NotRepresentable& e) {
+        throw ctx.error(ErrorCode::BadParameter, kPrecision, e.what());
+    }
+}
+
+}  // namespace
+}  // namespace pf
+
+PLASMAFLOW_REGISTER_NODE(PotentialFromDensity, pf::declare, pf::compute)
