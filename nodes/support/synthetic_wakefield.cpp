@@ -3,6 +3,8 @@
 // distance computation, and exp() runs only in the thin sheath shell.
 #include "nodes/support/synthetic_wakefield.hpp"
 
+#include "core/sample_memory.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -239,7 +241,7 @@ ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const
 
     auto fill = [&](auto& samples) {
         using T = typename std::remove_reference_t<decltype(samples)>::value_type;
-        samples.resize(grid.size());
+        samples = large_sample_vector<T>(grid.size());
         run_chunked(n[0], progress, [&](std::size_t i0, std::size_t i1) {
             tbb::parallel_for(tbb::blocked_range2d<std::size_t>(i0, i1, 1, 0, n[1], 16),
                               [&](const tbb::blocked_range2d<std::size_t>& br) {

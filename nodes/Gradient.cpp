@@ -1,0 +1,207 @@
+// Gradient: -grad f (negate, default: E = -grad V of a potential in V gives V/m) or grad f of a
+// scalar field as a VectorField3D on the same grid, for field lines and |E| of a potential.
+// Finite differences per axis with that axis's spacing: central of order 2 or 4 inside; at the
+// edges one-sided of the same order (order 2: the 3-point formula; order 4: 5-point formulas on the
+// first and last two samples). An axis too short for the stencil uses the highest order that
+// fits (order 4 needs 5 samples, order 2 3; 2 samples: first-order difference; 1: derivative 0).
+// Every stencil is a sum of w * (f[a] - f[b]): constants give exactly 0, linear fields are exact
+// to round-off, order 2 is exact for quadratics and order 4 for quartics (edges included).
+// Sums in double, rounded once to the input's precision. NaN/Inf propagate to the derivatives
+// whose stencils hold them (not an error here). Knob: order; on 241 x 401 x 401 float32, 2 threads,
+// order 2 takes 0.057 s and order 4 0.075 s, of which ~0.04 s is faulting in the 465 MB of output
+// (bench/README.md "Gradient"). Parallel over x-slabs in 8 passes (progress, cancellation between).
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <oneapi/tbb/blocked_range2d.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_invoke.h>
+
+#include "core/node_type.hpp"
+#include "core/sample_memory.hpp"
+
+namespace pf {
+namespace {
+
+constexpr const char* kField = "field";
+constexpr const char* kGradient = "gradient";
+constexpr const char* kOrder = "order";
+constexpr const char* kNegate = "negate";
+constexpr const char* kOrder2 = "2";
+constexpr const char* kOrder4 = "4";
+
+NodeDecl declare() {
+    NodeDecl d;
+    d.type = "Gradient";
+    d.label = "Gradient";
+    d.category = "Analysis";
+    d.doc = "-grad (or grad) of a scalar field by finite differences of order 2 or 4, e.g. E = -grad V.";
+    d.inputs = {port(kField, ValueType::ScalarField3D, "scalar field, e.g. the potential V", "V")};
+    d.outputs = {port(kGradient, ValueType::VectorField3D,
+                      "-grad field (named E) or grad field (named grad_<name>), unit <unit>/m, same precision",
+                      "V/m")};
+    d.params = {
+        enum_param(kOrder, kOrder2, {kOrder2, kOrder4},
+                   "accuracy order of the differences: central inside, one-sided of the same order at the edges"),
+        bool_param(kNegate, true, "output -grad field (the electric field of a potential) instead of grad field"),
+    };
+    return d;
+}
+
+}  // namespace
+
+namespace kernels {
+
+// One derivative at one position: sum over terms of w * (f[p + a] - f[p + b]) (offsets in samples).
+struct GradientStencil {
+    struct Term {
+        int a = 0;
+        int b = 0;
+        double w = 0;
+    };
+    std::array<Term, 4> terms{};
+    int count = 0;
+};
+
+// The stencil of every position along an axis of n samples, spacing h; weights include 1/h and sign.
+struct GradientAxis {
+    std::vector<GradientStencil> at;  // at[p], p in [0, n)
+    int reach = 0;            // positions [reach, n - reach) use the interior stencil at[reach]
+};
+
+GradientAxis gradient_axis(std::size_t n, double h, int order, double sign) {
+    GradientAxis s;
+    s.at.resize(n);
+    auto set = [&](std::size_t p, std::initializer_list<GradientStencil::Term> terms, double scale) {
+        GradientStencil& st = s.at[p];
+        for (const auto& t : terms) st.terms[static_cast<std::size_t>(st.count++)] = {t.a, t.b, sign * t.w / (scale * h)};
+    };
+    if (n < 2) return s;  // one sample: derivative 0
+    if (n == 2) {
+        set(0, {{1, 0, 1}}, 1);
+        set(1, {{0, -1, 1}}, 1);
+        s.reach = 1;
+        return s;
+    }
+    if (order == 4 && n >= 5) {
+        s.reach = 2;
+        for (std::size_t p = 2; p + 2 < n; ++p) set(p, {{1, -1, 8}, {2, -2, -1}}, 12);
+        set(0, {{1, 0, 48}, {2, 0, -36}, {3, 0, 16}, {4, 0, -3}}, 12);
+        set(1, {{-1, 0, -3}, {1, 0, 18}, {2, 0, -6}, {3, 0, 1}}, 12);
+        set(n - 2, {{1, 0, 3}, {-1, 0, -18}, {-2, 0, 6}, {-3, 0, -1}}, 12);
+        set(n - 1, {{-1, 0, -48}, {-2, 0, 36}, {-3, 0, -16}, {-4, 0, 3}}, 12);
+        return s;
+    }
+    s.reach = 1;
+    for (std::size_t p = 1; p + 1 < n; ++p) set(p, {{1, -1, 1}}, 2);
+    set(0, {{1, 0, 4}, {2, 0, -1}}, 2);
+    set(n - 1, {{-1, 0, -4}, {-2, 0, 1}}, 2);
+    return s;
+}
+
+// out[k] = sum_t w_t (f[k + a_t * stride] - f[k + b_t * stride]) for k in [0, len); N terms.
+template <int N, class T>
+void apply_stencil(const T* f, std::ptrdiff_t stride, const GradientStencil& s, T* __restrict out, std::size_t len) {
+    const T* pa[N > 0 ? N : 1];
+    const T* pb[N > 0 ? N : 1];
+    double w[N > 0 ? N : 1];
+    for (int t = 0; t < N; ++t) {
+        pa[t] = f + s.terms[static_cast<std::size_t>(t)].a * stride;
+        pb[t] = f + s.terms[static_cast<std::size_t>(t)].b * stride;
+        w[t] = s.terms[static_cast<std::size_t>(t)].w;
+    }
+    for (std::size_t k = 0; k < len; ++k) {
+        double acc = 0;
+        for (int t = 0; t < N; ++t) acc += w[t] * (static_cast<double>(pa[t][k]) - static_cast<double>(pb[t][k]));
+        out[k] = static_cast<T>(acc);
+    }
+}
+
+template <class T>
+void apply_stencil(const T* f, std::ptrdiff_t stride, const GradientStencil& s, T* __restrict out, std::size_t len) {
+    switch (s.count) {
+        case 0: std::fill(out, out + len, T(0)); break;
+        case 1: apply_stencil<1>(f, stride, s, out, len); break;
+        case 2: apply_stencil<2>(f, stride, s, out, len); break;
+        case 3: apply_stencil<3>(f, stride, s, out, len); break;
+        default: apply_stencil<4>(f, stride, s, out, len); break;
+    }
+}
+
+// The three derivatives of the x-slabs [i0, i1), rows [j0, j1) into gx, gy, gz.
+template <class T>
+void gradient_block(const T* f, const Grid3& g, const std::array<GradientAxis, 3>& st, std::size_t i0,
+                    std::size_t i1, std::size_t j0, std::size_t j1, std::array<T*, 3> out) {
+    const std::size_t ny = g.dims[1], nz = g.dims[2];
+    const auto sx = static_cast<std::ptrdiff_t>(ny * nz), sy = static_cast<std::ptrdiff_t>(nz);
+    const auto rz = std::min<std::size_t>(static_cast<std::size_t>(st[2].reach), nz);
+    for (std::size_t i = i0; i < i1; ++i)
+        for (std::size_t j = j0; j < j1; ++j) {
+            const std::size_t row = g.index(i, j, 0);
+            apply_stencil(f + row, sx, st[0].at[i], out[0] + row, nz);
+            apply_stencil(f + row, sy, st[1].at[j], out[1] + row, nz);
+            for (std::size_t k = 0; k < rz; ++k) apply_stencil(f + row + k, 1, st[2].at[k], out[2] + row + k, 1);
+            if (nz > 2 * rz) apply_stencil(f + row + rz, 1, st[2].at[rz], out[2] + row + rz, nz - 2 * rz);
+            for (std::size_t k = std::max(nz - rz, rz); k < nz; ++k)
+                apply_stencil(f + row + k, 1, st[2].at[k], out[2] + row + k, 1);
+        }
+}
+
+// grad f (sign +1) or -grad f (sign -1) of `src` on grid g. Runs the slabs in `chunks` parallel
+// passes; between passes, on the calling thread, calls between(fraction done), which may throw.
+template <class T, class Between>
+std::array<std::vector<T>, 3> gradient(const std::vector<T>& src, const Grid3& g, int order, double sign,
+                                       std::size_t chunks, const Between& between) {
+    between(0.0);
+    std::array<GradientAxis, 3> st;
+    for (std::size_t a = 0; a < 3; ++a) st[a] = gradient_axis(g.dims[a], g.spacing[a], order, sign);
+    std::array<std::vector<T>, 3> out;
+    tbb::parallel_invoke([&] { out[0] = large_sample_vector<T>(src.size()); },
+                         [&] { out[1] = large_sample_vector<T>(src.size()); },
+                         [&] { out[2] = large_sample_vector<T>(src.size()); });
+    const std::size_t nx = g.dims[0], ny = g.dims[1];
+    chunks = std::clamp<std::size_t>(chunks, 1, std::max<std::size_t>(nx, 1));
+    for (std::size_t c = 0; c < chunks; ++c) {
+        if (c > 0) between(static_cast<double>(c) / static_cast<double>(chunks));
+        const std::size_t i0 = nx * c / chunks, i1 = nx * (c + 1) / chunks;
+        tbb::parallel_for(tbb::blocked_range2d<std::size_t>(i0, i1, 1, 0, ny, 16), [&](const auto& r) {
+            gradient_block(src.data(), g, st, r.rows().begin(), r.rows().end(), r.cols().begin(), r.cols().end(),
+                           {out[0].data(), out[1].data(), out[2].data()});
+        });
+    }
+    between(1.0);
+    return out;
+}
+
+// "V" -> "V/m", "" -> "1/m", "C/m^3" -> "C/m^3/m".
+std::string gradient_unit(const std::string& unit) { return (unit.empty() ? std::string("1") : unit) + "/m"; }
+
+}  // namespace kernels
+
+namespace {
+
+void compute(ComputeContext& ctx) {
+    auto field = ctx.input<ScalarField3D>(kField);
+    const int order = ctx.string(kOrder) == kOrder4 ? 4 : 2;
+    const bool negate = ctx.boolean(kNegate);
+    auto between = [&](double done) {
+        ctx.check_cancelled();
+        ctx.progress(done);
+    };
+    std::array<SampleBuffer, 3> comps = field->visit([&](const auto& src) {
+        auto g = kernels::gradient(src, field->grid(), order, negate ? -1.0 : 1.0, 8, between);
+        return std::array<SampleBuffer, 3>{std::move(g[0]), std::move(g[1]), std::move(g[2])};
+    });
+    const std::string name = negate ? "E" : "grad_" + field->name();
+    ctx.set_output(kGradient, std::make_shared<const VectorField3D>(field->grid(), std::move(comps), name,
+                                                                     kernels::gradient_unit(field->unit())));
+}
+
+}  // namespace
+}  // namespace pf
+
+PLASMAFLOW_REGISTER_NODE(Gradient, pf::declare, pf::compute)
