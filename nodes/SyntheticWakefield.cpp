@@ -31,6 +31,7 @@ constexpr const char* kBoxSize = "box_size";
 constexpr const char* kDensity = "density";
 constexpr const char* kBubbleRadius = "bubble_radius";
 constexpr const char* kSheathDensityFactor = "sheath_density_factor";
+constexpr const char* kNeutralSheath = "neutral_sheath";
 constexpr const char* kSheathThickness = "sheath_thickness";
 constexpr const char* kBunchCharge = "bunch_charge";
 constexpr const char* kBunchSize = "bunch_size";
@@ -71,7 +72,10 @@ NodeDecl declare() {
         vec3_param(kBubbleRadius, def.bubble_radius, 1e-8, 1.0, "m",
                    "semi-axes of the ellipsoidal bubble (longitudinal x, transverse y, z); about half a plasma wavelength"),
         number_param(kSheathDensityFactor, def.sheath_density_factor, 0.0, 1000.0, "",
-                     "peak electron density of the sheath / n0 (0: no sheath)"),
+                     "peak electron density of the sheath / n0 (0: no sheath); ignored, but for 0, with neutral_sheath"),
+        bool_param(kNeutralSheath, def.neutral_sheath,
+                   "scale the sheath to hold exactly the electrons expelled from the bubble, so the wake is "
+                   "charge-neutral apart from the bunch (as in a real wake)"),
         number_param(kSheathThickness, def.sheath_thickness, 1e-9, 1e-2, "m",
                      "rms thickness of the sheath; also the width of the bubble's soft edge"),
         number_param(kBunchCharge, def.bunch_charge, 0.0, 1e-6, "C", "charge magnitude of the injected bunch (0: none)"),
@@ -106,6 +110,7 @@ void compute(ComputeContext& ctx) {
     p.density = ctx.number(kDensity);
     p.bubble_radius = ctx.vec3(kBubbleRadius);
     p.sheath_density_factor = ctx.number(kSheathDensityFactor);
+    p.neutral_sheath = ctx.boolean(kNeutralSheath);
     p.sheath_thickness = ctx.number(kSheathThickness);
     p.bunch_charge = ctx.number(kBunchCharge);
     p.bunch_size = ctx.vec3(kBunchSize);

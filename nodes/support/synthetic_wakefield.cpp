@@ -147,14 +147,29 @@ double wakefield_bunch_electrons(const WakefieldParams& p) {
     return n;
 }
 
-double wakefield_sheath_electrons(const WakefieldParams& p) {
-    // Gaussian shell of rms s around a convex surface: by Steiner's formula the parallel surface at
-    // distance d has area A + 2 M d + 4 pi d^2, so the integral is n F sqrt(2 pi) s (A + 4 pi s^2).
+namespace {
+// Electrons in a sheath of peak density n0 (factor 1). A Gaussian shell of rms s around a convex
+// surface: by Steiner's formula the parallel surface at distance d has area A + 2 M d + 4 pi d^2,
+// so the integral is n sqrt(2 pi) s (A + 4 pi s^2), times the fraction inside the cut-off.
+double unit_sheath_electrons(const WakefieldParams& p) {
     const double s = p.sheath_thickness;
     const double cut = std::erf(wake::sheath_cutoff / std::numbers::sqrt2);
-    return p.density * p.sheath_density_factor * std::sqrt(2.0 * std::numbers::pi) * s * cut *
+    return p.density * std::sqrt(2.0 * std::numbers::pi) * s * cut *
            (ellipsoid_area(p.bubble_radius) + 4.0 * std::numbers::pi * s * s);
 }
+}  // namespace
+
+double wakefield_sheath_factor(const WakefieldParams& p) {
+    if (p.sheath_density_factor <= 0.0) return 0.0;
+    if (!p.neutral_sheath) return p.sheath_density_factor;
+    // The bubble's soft edge is symmetric about the surface, so to first order in the edge width
+    // the bubble is missing n0 times the ellipsoid's volume.
+    const Vec3& r = p.bubble_radius;
+    const double expelled = p.density * 4.0 / 3.0 * std::numbers::pi * r[0] * r[1] * r[2];
+    return expelled / unit_sheath_electrons(p);
+}
+
+double wakefield_sheath_electrons(const WakefieldParams& p) { return wakefield_sheath_factor(p) * unit_sheath_electrons(p); }
 
 std::size_t wakefield_bunch_count(const WakefieldParams& p, std::size_t count) {
     const bool bunch = p.bunch_charge > 0.0, sheath = p.sheath_density_factor > 0.0;
@@ -170,7 +185,7 @@ ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const
     const Vec3& r = p.bubble_radius;
     const double n0 = p.density;
     const double sigma = p.sheath_thickness;
-    const double sheath_peak = n0 * p.sheath_density_factor;
+    const double sheath_peak = n0 * wakefield_sheath_factor(p);
     const double inv_2s2 = 1.0 / (2.0 * sigma * sigma);
     const double shell = std::max(wake::sheath_cutoff * sigma, sigma);  // where anything but n0 or 0 happens
     const double r_min = min_radius(r);

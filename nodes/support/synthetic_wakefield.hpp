@@ -33,7 +33,8 @@ struct WakefieldParams {
     Vec3 cell_size{1e-7, 1e-7, 1e-7};         // m
     double density = 5e24;                     // background n0, m^-3
     Vec3 bubble_radius{7e-6, 6e-6, 6e-6};     // semi-axes, m
-    double sheath_density_factor = 4.0;        // peak sheath density / n0
+    double sheath_density_factor = 4.0;        // peak sheath density / n0 (0: no sheath)
+    bool neutral_sheath = true;                // scale the sheath to hold the bubble's electrons
     double sheath_thickness = 3e-7;            // rms width of the sheath, m
     double bunch_charge = 50e-12;              // |Q| of the injected bunch, C
     Vec3 bunch_size{8e-7, 5e-7, 5e-7};         // rms sizes, m
@@ -74,6 +75,10 @@ ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const
 // Real electrons in the box of each sampled population (what the particle weights add up to).
 double wakefield_bunch_electrons(const WakefieldParams& p);
 double wakefield_sheath_electrons(const WakefieldParams& p);
+// The peak sheath density / n0 in use: 0 without a sheath; with neutral_sheath, the value that
+// puts exactly the electrons expelled from the bubble (n0 x its volume) into the sheath, so the
+// wake is charge-neutral apart from the injected bunch; else sheath_density_factor.
+double wakefield_sheath_factor(const WakefieldParams& p);
 // How many of `count` electron macro-particles are bunch electrons (they come first).
 std::size_t wakefield_bunch_count(const WakefieldParams& p, std::size_t count);
 

@@ -105,7 +105,7 @@ TEST(SyntheticWakefield, NamesUnitsAndGridMetadata) {
 }
 
 TEST(SyntheticWakefield, ChargeIsNeutralFarAwayPositiveInTheBubbleNegativeInSheathAndBunch) {
-    auto rho = wake({{"noise", 0.0}}).get<ScalarField3D>("rho");
+    auto rho = wake({{"noise", 0.0}, {"neutral_sheath", false}}).get<ScalarField3D>("rho");  // factor 4 as given
     const double en0 = kE * kN0;
     EXPECT_EQ(rho->value(0, 0, 0), 0.0);                         // corner, far from everything
     EXPECT_EQ(rho->value(60, 40, 40), 0.0);  // front of the box, on axis
@@ -387,6 +387,31 @@ TEST(SyntheticWakefield, ReportsProgressFromTheCallingThreadAndHonoursCancel) {
         EXPECT_TRUE(std::is_sorted(rec.fractions.begin(), rec.fractions.end()));
         EXPECT_NEAR(rec.fractions.back(), 1.0, 1e-12);
     }
+}
+
+}  // namespace
+}  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+// A real wake is neutral: the sheath holds the electrons the bubble lost, so the net charge is
+// the injected bunch's; without neutral_sheath it is whatever sheath_density_factor makes it.
+TEST(SyntheticWakefield, NeutralSheathLeavesOnlyTheBunchAsNetCharge) {
+    const std::map<std::string, Value> small{{"dims", Int3{61, 101, 101}}, {"noise", 0.0},
+                                             {"particles_per_species", std::int64_t{0}}};
+    auto net_charge = [&](std::map<std::string, Value> extra) {
+        extra.insert(small.begin(), small.end());
+        auto rho = run_node("SyntheticWakefield", {}, extra).get<ScalarField3D>("rho");
+        const Vec3& h = rho->grid().spacing;
+        double q = 0;
+        for (std::size_t i = 0; i < rho->size(); ++i) q += rho->value(i);
+        return q * h[0] * h[1] * h[2];
+    };
+    const double bunch = 50e-12;
+    EXPECT_NEAR(net_charge({}), -bunch, 0.1 * bunch);
+    EXPECT_NEAR(net_charge({{"bunch_charge", 0.0}}), 0.0, 0.1 * bunch);
+    EXPECT_LT(net_charge({{"neutral_sheath", false}, {"sheath_density_factor", 8.0}}), -5 * bunch);
 }
 
 }  // namespace
