@@ -280,29 +280,36 @@ std::vector<T> free_direct(const ScalarField3D& rho, double s, const Options& op
     check_cancel(hooks);
     std::vector<T> out(g.size());
     // Each task owns target rows (i, j); the inner loop is an axpy over the target row's k,
-    // contiguous in both the accumulator and the mirrored table row: it vectorises.
-    tbb::parallel_for(tbb::blocked_range2d<size_t>(0, n[0], 0, n[1]), [&](const auto& r) {
-        std::vector<T> acc(n[2]);
-        for (size_t i = r.rows().begin(); i != r.rows().end() && !stop(hooks); ++i)
-            for (size_t j = r.cols().begin(); j != r.cols().end(); ++j) {
-                std::fill(acc.begin(), acc.end(), T(0));
-                T* __restrict a = acc.data();
-                for (size_t i2 = 0; i2 < n[0]; ++i2)
-                    for (size_t j2 = 0; j2 < n[1]; ++j2) {
-                        const size_t di = i > i2 ? i - i2 : i2 - i, dj = j > j2 ? j - j2 : j2 - j;
-                        const T* grow = &gm[(di * n[1] + dj) * w + n[2] - 1];
-                        const T* src = &q[g.index(i2, j2, 0)];
-                        for (size_t k2 = 0; k2 < n[2]; ++k2) {
-                            const T sv = src[k2];
-                            if (sv == T(0)) continue;
-                            const T* __restrict gr = grow - k2;
-                            for (size_t k = 0; k < n[2]; ++k) a[k] += sv * gr[k];
+    // contiguous in both the accumulator and the mirrored table row: it vectorises. The target
+    // x-planes go in chunks so progress is reported (from this thread) while the O(n^2) sum runs.
+    const size_t chunks = std::min<size_t>(n[0], 16);
+    for (size_t c = 0; c < chunks; ++c) {
+        report(hooks, 0.05 + 0.9 * static_cast<double>(c) / static_cast<double>(chunks));
+        check_cancel(hooks);
+        const size_t i0 = n[0] * c / chunks, i1 = n[0] * (c + 1) / chunks;
+        tbb::parallel_for(tbb::blocked_range2d<size_t>(i0, i1, 0, n[1]), [&](const auto& r) {
+            std::vector<T> acc(n[2]);
+            for (size_t i = r.rows().begin(); i != r.rows().end() && !stop(hooks); ++i)
+                for (size_t j = r.cols().begin(); j != r.cols().end(); ++j) {
+                    std::fill(acc.begin(), acc.end(), T(0));
+                    T* __restrict a = acc.data();
+                    for (size_t i2 = 0; i2 < n[0]; ++i2)
+                        for (size_t j2 = 0; j2 < n[1]; ++j2) {
+                            const size_t di = i > i2 ? i - i2 : i2 - i, dj = j > j2 ? j - j2 : j2 - j;
+                            const T* grow = &gm[(di * n[1] + dj) * w + n[2] - 1];
+                            const T* src = &q[g.index(i2, j2, 0)];
+                            for (size_t k2 = 0; k2 < n[2]; ++k2) {
+                                const T sv = src[k2];
+                                if (sv == T(0)) continue;
+                                const T* __restrict gr = grow - k2;
+                                for (size_t k = 0; k < n[2]; ++k) a[k] += sv * gr[k];
+                            }
                         }
-                    }
-                T* o = &out[g.index(i, j, 0)];
-                for (size_t k = 0; k < n[2]; ++k) o[k] = static_cast<T>(static_cast<double>(a[k]) * factor);
-            }
-    });
+                    T* o = &out[g.index(i, j, 0)];
+                    for (size_t k = 0; k < n[2]; ++k) o[k] = static_cast<T>(static_cast<double>(a[k]) * factor);
+                }
+        });
+    }
     check_cancel(hooks);
     factor = 1;
     return out;

@@ -112,6 +112,17 @@ TEST(ElectricField, PositiveChargeFieldPointsOutwardAndDipoleMatchesTheTextbookO
     EXPECT_LT(v->value(20, 20, 16), 0);
 }
 
+// Each costly node polls its cancel flag while it works, not only before it starts.
+TEST(ElectricField, PotentialGradientAndFieldLinesStopWhenCancelled) {
+    auto rho = make_field({48, 48, 48}, [](auto i, auto j, auto k) { return 1.0 * (i + j + k); }, {1e-7, 1e-7, 1e-7});
+    EXPECT_TRUE(stops_when_cancelled("PotentialFromDensity", {{"density", rho}}, {}, 0.01));
+    EXPECT_TRUE(stops_when_cancelled("PotentialFromDensity", {{"density", rho}}, {{"method", std::string("direct")}}, 0.01));
+    EXPECT_TRUE(stops_when_cancelled("Gradient", {{"field", rho}}, {}, 0.01));
+    auto e = run_node("Gradient", {{"field", rho}}).get<VectorField3D>("gradient");
+    EXPECT_TRUE(stops_when_cancelled("FieldLines", {{"field", e}}, {}, 0.01));
+    EXPECT_TRUE(stops_when_cancelled("SyntheticWakefield", {}, {{"dims", Int3{48, 64, 64}}}, 0.01));
+}
+
 // The saved graph, driven by node ids as other tools drive it.
 TEST(ElectricField, EfieldGraphComputesPotentialAndFieldOfAnyDensityFile) {
     TempDir dir;

@@ -39,23 +39,65 @@ public:
 };
 }  // namespace
 
-NodeRun run_node(const std::string& type, ValueMap inputs, std::map<std::string, Value> params,
-                 const std::filesystem::path& graph_dir, const std::filesystem::path& output_dir) {
+namespace {
+class CancelAt : public NodeObserver {
+public:
+    CancelAt(std::atomic<bool>& flag, double at) : flag_(flag), at_(at) {}
+    void progress(double f) override {
+        if (f >= at_) flag_ = true;
+    }
+    void warning(const std::string&) override {}
+
+private:
+    std::atomic<bool>& flag_;
+    double at_;
+};
+
+ValueMap resolve_params(const NodeType& t, std::map<std::string, Value> params);
+}  // namespace
+
+bool stops_when_cancelled(const std::string& type, ValueMap inputs, std::map<std::string, Value> params,
+                          double fraction) {
     const NodeType* t = registry().find(type);
     if (!t) throw std::runtime_error("no node type " + type);
-    NodeInstance inst{"test", type, std::move(params)};
+    ValueMap resolved = resolve_params(*t, std::move(params));
+    std::atomic<bool> cancel{false};
+    CancelAt observer(cancel, fraction);
+    ValueMap outputs;
+    ComputeContext ctx(t->decl, "test", inputs, resolved, outputs, &cancel, &observer, {}, {});
+    try {
+        t->compute(ctx);
+    } catch (const Cancelled&) {
+        return true;
+    }
+    return false;
+}
+
+namespace {
+ValueMap resolve_params(const NodeType& t, std::map<std::string, Value> params) {
+    NodeInstance inst{"test", t.decl.type, std::move(params)};
     ValueMap resolved;
     for (const auto& [key, v] : inst.params)
-        if (!t->decl.find_param(key)) throw std::runtime_error("test sets unknown parameter " + key);
-    for (const auto& pd : t->decl.params) {
+        if (!t.decl.find_param(key)) throw std::runtime_error("test sets unknown parameter " + key);
+    for (const auto& pd : t.decl.params) {
         auto it = inst.params.find(pd.key);
         if (it != inst.params.end()) {
             std::string why = check_param_value(pd, it->second);
             if (!why.empty())
-                throw UserError(ErrorCode::BadParameter, why, ErrorContext{"test", type, "parameter '" + pd.key + "'", {}, {}});
+                throw UserError(ErrorCode::BadParameter, why,
+                                ErrorContext{"test", t.decl.type, "parameter '" + pd.key + "'", {}, {}});
         }
         resolved[pd.key] = literal_param_value(inst, pd);
     }
+    return resolved;
+}
+}  // namespace
+
+NodeRun run_node(const std::string& type, ValueMap inputs, std::map<std::string, Value> params,
+                 const std::filesystem::path& graph_dir, const std::filesystem::path& output_dir) {
+    const NodeType* t = registry().find(type);
+    if (!t) throw std::runtime_error("no node type " + type);
+    ValueMap resolved = resolve_params(*t, std::move(params));
     CollectWarnings observer;
     std::atomic<bool> cancel{false};
     NodeRun run;

@@ -29,6 +29,11 @@ struct NodeRun {
 NodeRun run_node(const std::string& type, ValueMap inputs, std::map<std::string, Value> params = {},
                  const std::filesystem::path& graph_dir = {}, const std::filesystem::path& output_dir = {});
 
+// Runs the node and raises its cancel flag at its first progress report past `fraction`;
+// returns true when the node then stopped by throwing pf::Cancelled.
+bool stops_when_cancelled(const std::string& type, ValueMap inputs, std::map<std::string, Value> params = {},
+                          double fraction = 0.0);
+
 // A fresh empty folder under the system temp folder, removed at scope exit.
 class TempDir {
 public:
