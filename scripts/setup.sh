@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages plasmaflow needs. Idempotent: prints nothing when all are there.
+# `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy).
 set -euo pipefail
 
 packages=(
@@ -7,6 +8,7 @@ packages=(
   libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
   libgtest-dev libbenchmark-dev
 )
+if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy); fi
 
 missing=()
 for p in "${packages[@]}"; do
