@@ -6,7 +6,9 @@
 // spacing, origin (double[3], m), unit, name; vector -> dataset (3, nx, ny, nz) with the same
 // attributes plus components = "x,y,z"; particles -> group with x, y, z (float64, unit "m"), one
 // float64 dataset per attribute (attribute unit) and group attributes species, charge, mass;
-// histogram -> group with edges (float64), counts (uint64), attributes unit, below, above.
+// histogram -> group with edges (float64), counts (uint64), attributes unit, below, above;
+// lines -> group with vertices (N x 3 float32, unit "m"), offsets (uint32, lines + 1: line l is
+// vertices [offsets[l], offsets[l+1])) and one float32 dataset per vertex scalar.
 // Knobs: file, a dataset/group name per input (empty = "/" + the data's name, or "/<input>" when
 // that is taken), compression (gzip level with shuffle, ~1 MiB chunks).
 // Limits: replaces the whole file (no appending); not cached, runs every time.
@@ -26,6 +28,7 @@ constexpr const char* kField2 = "field2";
 constexpr const char* kVector = "vector";
 constexpr const char* kParticles = "particles";
 constexpr const char* kHistogram = "histogram";
+constexpr const char* kLines = "lines";
 constexpr const char* kFile = "file";
 constexpr const char* kCompression = "compression";
 
@@ -42,10 +45,11 @@ NodeDecl declare() {
                 optional_port(kField2, ValueType::ScalarField3D, "a second scalar field"),
                 optional_port(kVector, ValueType::VectorField3D, "a vector field, written as a (3, nx, ny, nz) dataset"),
                 optional_port(kParticles, ValueType::Particles, "particles, written as a group of 1D datasets"),
-                optional_port(kHistogram, ValueType::Histogram, "a histogram, written as a group (edges, counts)")};
+                optional_port(kHistogram, ValueType::Histogram, "a histogram, written as a group (edges, counts)"),
+                optional_port(kLines, ValueType::Polylines, "polylines (e.g. field lines), written as a group")};
     d.outputs = {port(kFile, ValueType::String, "absolute path of the file written")};
     d.params = {path_param(kFile, "fields.h5", FileRole::Output, "file to write (relative paths: in the output folder)")};
-    for (const char* input : {kField, kField2, kVector, kParticles, kHistogram})
+    for (const char* input : {kField, kField2, kVector, kParticles, kHistogram, kLines})
         d.params.push_back(string_param(name_key(input), "",
                                         std::string("dataset or group path for ") + input +
                                             "; empty = \"/\" + the data's own name (\"/" + input + "\" if taken)"));
@@ -150,6 +154,33 @@ void write_histogram(hid_t file, const std::string& path, const Histogram& h, co
     h5::write_uint64_attribute(g, "above", h.above, fpath);
 }
 
+// Checks the lines' consistency first (they are written while the file is being filled).
+void write_lines(hid_t file, const std::string& path, const Polylines& l, int compression, const fs::path& fpath) {
+    const std::size_t n = l.vertices.size();
+    if (l.offsets.empty() || l.offsets.front() != 0 || l.offsets.back() != n ||
+        !std::is_sorted(l.offsets.begin(), l.offsets.end()))
+        throw h5::file_error(ErrorCode::BadInput, "line offsets must rise from 0 to the vertex count", fpath);
+    for (const auto& [name, values] : l.vertex_scalars) {
+        if (values.size() != n)
+            throw h5::file_error(ErrorCode::BadInput,
+                                 "vertex scalar '" + name + "' has " + std::to_string(values.size()) + " values for " +
+                                     std::to_string(n) + " vertices",
+                                 fpath);
+        if (name.empty() || name == "vertices" || name == "offsets" || name.find('/') != std::string::npos)
+            throw h5::file_error(ErrorCode::BadInput, "vertex scalar name '" + name + "' cannot be a dataset name", fpath);
+    }
+    h5::Group g = create_group(file, path, fpath);
+    h5::Dataset v = h5::create_dataset(g, "vertices", H5T_IEEE_F32LE, {n, 3}, compression, fpath);
+    if (n > 0) h5::write_all(v, H5T_NATIVE_FLOAT, l.vertices.data(), "vertices", fpath);
+    h5::write_string_attribute(v, "unit", "m", fpath);
+    h5::Dataset o = h5::create_dataset(g, "offsets", H5T_STD_U32LE, {l.offsets.size()}, 0, fpath);
+    h5::write_all(o, H5T_NATIVE_UINT32, l.offsets.data(), "offsets", fpath);
+    for (const auto& [name, values] : l.vertex_scalars) {
+        h5::Dataset d = h5::create_dataset(g, name, H5T_IEEE_F32LE, {n}, compression, fpath);
+        if (n > 0) h5::write_all(d, H5T_NATIVE_FLOAT, values.data(), name, fpath);
+    }
+}
+
 // "/" + name with any '/' in the name replaced, or the fallback when the name is empty.
 std::string default_path(const std::string& name, const std::string& fallback) {
     std::string n = name.empty() ? fallback : name;
@@ -184,7 +215,7 @@ std::vector<Item> plan(const ComputeContext& ctx) {
         }
         return nullptr;
     };
-    for (const char* input : {kField, kField2, kVector, kParticles, kHistogram}) {
+    for (const char* input : {kField, kField2, kVector, kParticles, kHistogram, kLines}) {
         if (!ctx.has_input(input)) continue;
         std::string own;
         if (auto f = ctx.optional_input<ScalarField3D>(input)) own = f->name();
@@ -203,7 +234,7 @@ std::vector<Item> plan(const ComputeContext& ctx) {
     }
     if (items.empty())
         throw ctx.error(ErrorCode::BadInput, kField, "nothing to write: connect at least one of field, field2, "
-                                                     "vector, particles, histogram");
+                                                     "vector, particles, histogram, lines");
     return items;
 }
 
@@ -228,6 +259,8 @@ void compute(ComputeContext& ctx) {
                         kernels::write_particles(f, it.path, *p, level, dest);
                     else if (auto h = ctx.optional_input<Histogram>(it.input))
                         kernels::write_histogram(f, it.path, *h, dest);
+                    else if (auto l = ctx.optional_input<Polylines>(it.input))
+                        kernels::write_lines(f, it.path, *l, level, dest);
                 });
                 ctx.progress(0.95 * static_cast<double>(i + 1) / static_cast<double>(items.size()));
             }

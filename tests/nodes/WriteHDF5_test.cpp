@@ -225,3 +225,41 @@ TEST(WriteHDF5, EmptyParticlesRoundTrip) {
 
 }  // namespace
 }  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+TEST(WriteHDF5, WritesPolylinesAsVerticesOffsetsAndScalars) {
+    TempDir dir;
+    const fs::path file = dir / "lines.h5";
+    auto lines = std::make_shared<Polylines>();
+    lines->vertices = {{0, 0, 0}, {1e-6f, 0, 0}, {2e-6f, 0, 0}, {0, 1e-6f, 0}, {0, 2e-6f, 0}};
+    lines->offsets = {0, 3, 5};
+    lines->vertex_scalars["magnitude"] = {5, 4, 3, 2, 1};
+    run_node("WriteHDF5", {{"lines", std::shared_ptr<const Polylines>(lines)}},
+             {{"file", file.string()}, {"lines_name", std::string("/field_lines")}});
+    h5::Silence silence;
+    h5::File f = h5::open_file(file);
+    h5::Dataset v = h5::open_dataset(f, "/field_lines/vertices", file);
+    EXPECT_EQ(h5::shape_of(v), (std::vector<hsize_t>{5, 3}));
+    std::vector<float> xyz(15);
+    H5Dread(v, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, xyz.data());
+    EXPECT_EQ(xyz[3], 1e-6f);
+    EXPECT_EQ(xyz[13], 2e-6f);
+    std::vector<std::uint32_t> off(3);
+    H5Dread(h5::open_dataset(f, "/field_lines/offsets", file), H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, off.data());
+    EXPECT_EQ(off, lines->offsets);
+    std::vector<float> m(5);
+    H5Dread(h5::open_dataset(f, "/field_lines/magnitude", file), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data());
+    EXPECT_EQ(m, lines->vertex_scalars["magnitude"]);
+    // Inconsistent lines are refused before anything replaces the file.
+    lines->offsets = {0, 3, 9};
+    const std::string text =
+        error_of([&] { run_node("WriteHDF5", {{"lines", std::shared_ptr<const Polylines>(lines)}}, {{"file", file.string()}}); },
+                 ErrorCode::BadInput);
+    EXPECT_NE(text.find("offsets"), std::string::npos) << text;
+    EXPECT_TRUE(fs::exists(file));
+}
+
+}  // namespace
+}  // namespace pf::test

@@ -44,6 +44,13 @@ Value tiny_input(ValueType t) {
             h->counts = {3, 4};
             return std::shared_ptr<const Histogram>(h);
         }
+        case ValueType::Polylines: {
+            auto l = std::make_shared<Polylines>();
+            l->vertices = {{0, 0, 0}, {1e-7f, 0, 0}};
+            l->offsets = {0, 2};
+            l->vertex_scalars["magnitude"] = {1, 2};
+            return std::shared_ptr<const Polylines>(l);
+        }
         case ValueType::Number: return 1.0;
         case ValueType::Integer: return std::int64_t{1};
         default: return {};
