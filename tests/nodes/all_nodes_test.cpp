@@ -51,6 +51,13 @@ Value tiny_input(ValueType t) {
             l->vertex_scalars["magnitude"] = {1, 2};
             return std::shared_ptr<const Polylines>(l);
         }
+        case ValueType::TriangleMesh: {  // a tetrahedron with normals
+            auto m = std::make_shared<TriangleMesh>();
+            m->vertices = {{0, 0, 0}, {1e-7f, 0, 0}, {0, 1e-7f, 0}, {0, 0, 1e-7f}};
+            m->triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+            m->normals = {{-0.577f, -0.577f, -0.577f}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+            return std::shared_ptr<const TriangleMesh>(m);
+        }
         case ValueType::Number: return 1.0;
         case ValueType::Integer: return std::int64_t{1};
         default: return {};
