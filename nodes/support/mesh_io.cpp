@@ -656,10 +656,11 @@ TriangleMesh read_off(const Reader& r, std::string_view text) {
     for (std::uint64_t f = 0; f < nf; ++f) {
         w = content("face data");
         std::uint64_t n = 0;
-        if (!parse(w[0], n) || n < 3 || w.size() - 1 < n)
-            r.bad("line " + std::to_string(lines.number()) + ": malformed face '" + std::string(line) + "'");
+        const std::uint64_t given = w.size() - 1;  // indices on the line after the count
+        const bool ok = parse(w[0], n) && n >= 3 && n <= given;
+        if (!ok) r.bad("line " + std::to_string(lines.number()) + ": malformed face '" + std::string(line) + "'");
         poly.clear();
-        for (std::size_t c = 1; c <= n; ++c) {
+        for (std::size_t c = 1; c <= static_cast<std::size_t>(n) && c < w.size(); ++c) {
             std::int64_t i = 0;
             if (!parse(w[c], i)) r.bad("line " + std::to_string(lines.number()) + ": malformed index '" + std::string(w[c]) + "'");
             poly.push_back(r.index(i, nv, f));

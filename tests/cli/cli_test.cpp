@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -151,6 +153,29 @@ TEST(Cli, MainGraphRunsOnACoarseGrid) {
     const double e_n0 = 1.602176634e-19 * 5e24;  // the default background charge density, C/m^3
     EXPECT_NEAR(max, e_n0, 0.1 * e_n0);
     EXPECT_LT(min, -3 * e_n0);
+}
+
+// graphs/isosurface.json driven by its node ids on a file of one's own: a closed sphere-like mesh.
+TEST(Cli, IsosurfaceGraphWritesTheMeshOfAnyFile) {
+    TempDir dir;
+    auto rho = make_field({16, 16, 16}, [](auto i, auto j, auto k) {
+        return -1e7 * std::exp(-((i - 7.5) * (i - 7.5) + (j - 7.5) * (j - 7.5) + (k - 7.5) * (k - 7.5)) / 16.0);
+    }, {1e-7, 1e-7, 1e-7});
+    run_node("WriteHDF5", {{"field", rho}}, {{"file", (dir / "rho.h5").string()}, {"field_name", std::string("/rho")}});
+    const std::string graph = (std::filesystem::path(PLASMAFLOW_SOURCE_DIR) / "graphs" / "isosurface.json").string();
+    CliResult r = cli({"run", graph, "--set", "read.file=" + (dir / "rho.h5").string(), "--set", "read.dataset=/rho",
+                       "--set", "iso.value=-3.2e6", "--out", (dir / "out").string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("iso.iso_value = -3200000"), std::string::npos) << r.out;
+    auto mesh = run_node("ReadMesh", {}, {{"file", (dir / "out" / "isosurface.ply").string()}}).get<TriangleMesh>("mesh");
+    ASSERT_TRUE(mesh);
+    EXPECT_GT(mesh->triangles.size(), 100u);
+    // Closed: V - E + F = 2 for the one sphere-like surface.
+    std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
+    for (const auto& t : mesh->triangles)
+        for (int e = 0; e < 3; ++e) edges.insert(std::minmax(t[e], t[(e + 1) % 3]));
+    EXPECT_EQ(static_cast<long>(mesh->vertices.size()) - static_cast<long>(edges.size()) +
+                  static_cast<long>(mesh->triangles.size()), 2);
 }
 
 TEST(Cli, ShippedGraphsValidate) {

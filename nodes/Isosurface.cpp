@@ -1,0 +1,106 @@
+// Isosurface: the surface field = iso of a ScalarField3D as an indexed TriangleMesh (metres), e.g.
+// the electron sheath of a wake's charge density. Method: marching tetrahedra (each cube split
+// into the 6 Kuhn tetrahedra around its (0,0,0)-(1,1,1) diagonal; Doi & Koide 1991, Bloomenthal's
+// "polygonizer"), chosen over Lorensen & Cline's table-driven marching cubes because a tetrahedron
+// has no ambiguous case and neighbours split shared faces along the same diagonal: the mesh is
+// watertight and 2-manifold by construction (every interior edge in exactly two triangles) with no
+// face or interior decider to get wrong. Cost: about 2x the triangles of marching cubes. One vertex
+// per crossed lattice edge (axes, face and cube diagonals), shared; samples >= iso count as above,
+// so an iso equal to grid values cannot crack, and vertices stay >= 1e-3 of an edge from samples
+// (no coincident vertices). Orientation: normals (and counter-clockwise winding) point towards
+// lower values, -grad f by central differences interpolated along the edge. Auto iso-value: half
+// the 99th percentile of |value|, signed by the majority of that top 1% tail. Knobs: stride
+// (every k-th sample), compute_normals. Cells touching NaN/Inf are skipped (one warning). Parallel
+// over x-slabs, deterministic. 241 x 401 x 401 float32 wake, 2 cores, iso -1e6 C/m^3: 0.21 s for
+// 953k triangles (stride 2: 0.021 s, 237k; 4: 0.003 s, 59k), plus 0.04 s for mode auto's histogram.
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "core/node_type.hpp"
+#include "nodes/support/marching_cubes.hpp"
+
+namespace pf {
+namespace {
+
+constexpr const char* kField = "field";
+constexpr const char* kColorField = "color_field";
+constexpr const char* kMesh = "mesh";
+constexpr const char* kTriangleCount = "triangle_count";
+constexpr const char* kIsoValue = "iso_value";
+constexpr const char* kMode = "mode";
+constexpr const char* kValue = "value";
+constexpr const char* kAuto = "auto";
+constexpr const char* kStride = "stride";
+constexpr const char* kComputeNormals = "compute_normals";
+constexpr const char* kScalarName = "value";
+
+NodeDecl declare() {
+    NodeDecl d;
+    d.type = "Isosurface";
+    d.label = "Isosurface";
+    d.category = "Analysis";
+    d.doc = "Watertight isosurface of a scalar field (marching tetrahedra) as an indexed triangle mesh.";
+    d.inputs = {
+        port(kField, ValueType::ScalarField3D, "the field, e.g. the charge density rho", "C/m^3"),
+        optional_port(kColorField, ValueType::ScalarField3D,
+                      "a field on the same grid sampled (trilinearly) at each vertex, as a vertex scalar named after it"),
+    };
+    d.outputs = {
+        port(kMesh, ValueType::TriangleMesh,
+             "vertices in m, shared; normals towards lower values; vertex scalar 'value' (the iso) or the color field"),
+        port(kTriangleCount, ValueType::Integer, "number of triangles"),
+        port(kIsoValue, ValueType::Number, "the iso-value used, in the field's unit"),
+    };
+    d.params = {
+        enum_param(kMode, kAuto, {kValue, kAuto},
+                   "value: use the value parameter; auto: half the 99th percentile of |field|, with the sign of "
+                   "the majority of that top 1% tail"),
+        number_param(kValue, 0.0, std::nullopt, std::nullopt, "",
+                     "the iso-value in the field's unit (mode value); samples >= value are inside"),
+        integer_param(kStride, 1, 1, std::nullopt, "use every stride-th sample per axis, for a fast preview"),
+        bool_param(kComputeNormals, true, "per-vertex normals from the field's gradient"),
+    };
+    return d;
+}
+
+void compute(ComputeContext& ctx) {
+    auto field = ctx.input<ScalarField3D>(kField);
+    auto color = ctx.optional_input<ScalarField3D>(kColorField);
+    if (color && color->grid().dims != field->grid().dims)
+        throw ctx.error(ErrorCode::BadInput, kColorField, "the color field's dims differ from the field's");
+    const kernels::FieldRange range = kernels::field_range(*field);
+    const double iso = ctx.string(kMode) == kAuto ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
+    kernels::IsosurfaceOptions opt;
+    opt.iso = iso;
+    opt.stride = static_cast<std::size_t>(ctx.integer(kStride));
+    opt.normals = ctx.boolean(kComputeNormals);
+    opt.color = color.get();
+    if (color) opt.scalar_name = color->name().empty() ? std::string(kColorField) : color->name();
+    else opt.scalar_name = kScalarName;
+    kernels::IsosurfaceStats stats;
+    const kernels::IsosurfacePhases phases{[&](double done) {
+                                               ctx.progress(done);
+                                               ctx.check_cancelled();
+                                           },
+                                           [&] { return ctx.cancelled(); }};
+    auto mesh = std::make_shared<TriangleMesh>(kernels::isosurface(*field, opt, phases, stats));
+    ctx.check_cancelled();
+    if (stats.too_many)
+        throw ctx.error(ErrorCode::TooLarge, kStride, "the surface has over 2^32 - 1 vertices", {},
+                        "raise stride or crop the field");
+    if (stats.nan_cells > 0)
+        ctx.warn("skipped " + std::to_string(stats.nan_cells) + " cells touching NaN/Inf samples (" +
+                 std::to_string(range.nonfinite) + " such samples)");
+    if (range.finite > 0 && (iso < range.min || iso > range.max))
+        ctx.warn("iso value " + plain_to_string(iso) + " outside the data range [" + plain_to_string(range.min) +
+                 ", " + plain_to_string(range.max) + "]: empty mesh");
+    ctx.set_output(kTriangleCount, static_cast<std::int64_t>(mesh->triangles.size()));
+    ctx.set_output(kIsoValue, iso);
+    ctx.set_output(kMesh, std::shared_ptr<const TriangleMesh>(std::move(mesh)));
+}
+
+}  // namespace
+}  // namespace pf
+
+PLASMAFLOW_REGISTER_NODE(Isosurface, pf::declare, pf::compute)
