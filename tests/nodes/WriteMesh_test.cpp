@@ -183,6 +183,14 @@ std::string read_error(const fs::path& file, ErrorCode code, std::map<std::strin
     return error_of([&] { run_node("ReadMesh", {}, extra); }, code);
 }
 
+// Writes `content` to dir/name and expects ReadMesh's one-line BadFile error containing `words`.
+void expect_bad_file(const TempDir& dir, const std::string& name, const std::string& content, const std::string& words) {
+    write_text(dir / name, content);
+    const auto text = read_error(dir / name, ErrorCode::BadFile);
+    expect_names(text, "file", dir / name);
+    EXPECT_NE(text.find(words), std::string::npos) << text;
+}
+
 TEST(ReadMesh, AMissingFileIsOneLineNamingTheParameterAndFile) {
     TempDir dir;
     const auto text = read_error(dir / "none.ply", ErrorCode::FileNotFound);
@@ -193,10 +201,7 @@ TEST(ReadMesh, AMissingFileIsOneLineNamingTheParameterAndFile) {
 TEST(ReadMesh, GarbageHeadersAreMalformed) {
     TempDir dir;
     const auto check = [&](const std::string& name, const std::string& content, const std::string& words) {
-        write_text(dir / name, content);
-        const auto text = read_error(dir / name, ErrorCode::BadFile);
-        expect_names(text, "file", dir / name);
-        EXPECT_NE(text.find(words), std::string::npos) << text;
+        expect_bad_file(dir, name, content, words);
     };
     check("g.ply", "hello world\n\x01\x02", "does not start with 'ply'");
     check("h.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n", "no end_header");
@@ -212,10 +217,7 @@ TEST(ReadMesh, GarbageHeadersAreMalformed) {
 TEST(ReadMesh, IndicesOutOfRangeAreErrors) {
     TempDir dir;
     const auto check = [&](const std::string& name, const std::string& content, const std::string& words) {
-        write_text(dir / name, content);
-        const auto text = read_error(dir / name, ErrorCode::BadFile);
-        expect_names(text, "file", dir / name);
-        EXPECT_NE(text.find(words), std::string::npos) << text;
+        expect_bad_file(dir, name, content, words);
     };
     check("a.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "face 0: vertex index 3 out of range (3 vertices)");
     check("a.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", "face 0: vertex index 3 out of range (3 vertices)");
