@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <algorithm>
 #include <optional>
 
 #include "cli/node_docs.hpp"
@@ -15,6 +16,7 @@
 #include "core/graph_json.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
+#include "nodes/support/openpmd.hpp"
 
 namespace pf {
 
@@ -29,9 +31,14 @@ constexpr int kBadInput = 2;
 const char* kUsage =
     "usage:\n"
     "  plasmaflow run GRAPH.json [--set NODE.PARAM=VALUE ...] [--out DIR] [--report FILE]\n"
-    "                 [--threads N] [--output NODE ...] [--cache-mb MB]\n"
+    "                 [--threads N] [--output NODE ...] [--cache-mb MB] [--iterations A:B:S]\n"
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
     "  plasmaflow nodes [--markdown]\n"
+    "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
+    "--iterations A:B:S runs the graph once per iteration A, A+S, ... <= B, setting select_by=iteration and\n"
+    "  iteration=N on every openPMD reader (nodes with those parameters); outputs of iteration N go to\n"
+    "  DIR/iteration_N/ (DIR from --out), a report to FILE with _iteration_N before its extension; the\n"
+    "  cache is shared, so nodes that do not depend on the iteration run once\n"
     "exit codes: 0 ok, 1 a node failed, 2 bad graph or bad command line\n";
 
 struct RunArgs {
@@ -42,7 +49,33 @@ struct RunArgs {
     std::vector<std::string> targets;
     int threads = 0;
     std::size_t cache_mb = 2048;
+    std::vector<std::int64_t> iterations;  // empty = one plain run
 };
+
+// "A:B:S" (or "A:B", step 1, or "A") -> A, A+S, ... <= B.
+std::optional<std::vector<std::int64_t>> parse_iterations(const std::string& text) {
+    std::vector<long long> parts;
+    std::size_t start = 0;
+    while (true) {
+        const auto colon = text.find(':', start);
+        const std::string piece = text.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+        try {
+            std::size_t used = 0;
+            parts.push_back(std::stoll(piece, &used));
+            if (used != piece.size()) return std::nullopt;
+        } catch (const std::exception&) {
+            return std::nullopt;
+        }
+        if (colon == std::string::npos) break;
+        start = colon + 1;
+    }
+    if (parts.size() > 3) return std::nullopt;
+    const long long a = parts[0], b = parts.size() > 1 ? parts[1] : a, step = parts.size() > 2 ? parts[2] : 1;
+    if (a < 0 || b < a || step <= 0 || (b - a) / step > 100000) return std::nullopt;
+    std::vector<std::int64_t> out;
+    for (long long n = a; n <= b; n += step) out.push_back(n);
+    return out;
+}
 
 // Parses the arguments after the subcommand; returns an error text on failure.
 std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std::size_t start, RunArgs& r,
@@ -71,6 +104,12 @@ std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std
             auto v = value("--output");
             if (!v) return need("--output");
             r.targets.push_back(*v);
+        } else if (allow_run_options && s == "--iterations") {
+            auto v = value("--iterations");
+            if (!v) return need("--iterations");
+            auto its = parse_iterations(*v);
+            if (!its) return "--iterations needs A:B:S with 0 <= A <= B and S > 0 (e.g. 100:500:100), got '" + *v + "'";
+            r.iterations = *its;
         } else if (allow_run_options && (s == "--threads" || s == "--cache-mb")) {
             auto v = value(s.c_str());
             if (!v) return need(s.c_str());
@@ -177,16 +216,9 @@ void print_summary(const RunResult& result, std::ostream& out) {
     }
 }
 
-int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err,
-            const std::atomic<bool>* cancel) {
-    auto g = load_for_cli(r, registry, err);
-    if (!g) return kBadInput;
-    for (const auto& t : r.targets)
-        if (!g->find(t)) {
-            err << "error: --output '" << t << "': no node '" << t << "' in " << r.graph << "\n";
-            return kBadInput;
-        }
-    OutputCache cache(r.cache_mb << 20);
+int run_once(const RunArgs& r, const Graph* graph, const NodeRegistry& registry, std::ostream& out,
+             std::ostream& err, const std::atomic<bool>* cancel, OutputCache& cache) {
+    const auto g = graph;
     const bool live = ::isatty(STDERR_FILENO) && &err == &std::cerr;
     RunResult result;
     {
@@ -233,6 +265,69 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
     return kNodeFailed;
 }
 
+// Whether a node is an iteration-selecting reader: it has an integer `iteration` parameter and
+// a `select_by` enum offering "iteration" (the openPMD readers' convention; core knows no node).
+bool selects_iterations(const NodeDecl& d) {
+    const ParamDecl* it = d.find_param("iteration");
+    const ParamDecl* by = d.find_param("select_by");
+    return it && by && it->type == ValueType::Integer && by->type == ValueType::Enum &&
+           std::find(by->options.begin(), by->options.end(), "iteration") != by->options.end();
+}
+
+int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err,
+            const std::atomic<bool>* cancel) {
+    auto g = load_for_cli(r, registry, err);
+    if (!g) return kBadInput;
+    for (const auto& t : r.targets)
+        if (!g->find(t)) {
+            err << "error: --output '" << t << "': no node '" << t << "' in " << r.graph << "\n";
+            return kBadInput;
+        }
+    OutputCache cache(r.cache_mb << 20);
+    if (r.iterations.empty()) return run_once(r, &*g, registry, out, err, cancel, cache);
+    std::vector<NodeInstance*> readers;
+    for (auto& n : g->nodes)
+        if (const NodeType* t = registry.find(n.type); t && selects_iterations(t->decl)) readers.push_back(&n);
+    if (readers.empty()) {
+        err << "error: --iterations: " << r.graph
+            << " has no openPMD reader (a node with parameters select_by and iteration)\n";
+        return kBadInput;
+    }
+    int worst = kOk;
+    for (std::int64_t n : r.iterations) {
+        if (cancel && cancel->load()) break;
+        for (NodeInstance* node : readers) {
+            node->params["select_by"] = std::string("iteration");
+            node->params["iteration"] = n;
+        }
+        RunArgs one = r;
+        one.out_dir = (fs::path(r.out_dir) / ("iteration_" + std::to_string(n))).string();
+        if (!r.report.empty()) {
+            const fs::path rp(r.report);
+            one.report = (rp.parent_path() / (rp.stem().string() + "_iteration_" + std::to_string(n) +
+                                              rp.extension().string()))
+                             .string();
+        }
+        out << "iteration " << n << ":\n";
+        worst = std::max(worst, run_once(one, &*g, registry, out, err, cancel, cache));
+    }
+    return worst;
+}
+
+int cmd_inspect(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    if (args.size() != 2) {
+        err << "error: inspect needs one FILE, FOLDER or PATTERN\n" << kUsage;
+        return kBadInput;
+    }
+    try {
+        out << opmd::inspect_text(args[1]);
+        return kOk;
+    } catch (const UserError& e) {
+        err << "error: inspect: " << e.format() << "\n";
+        return kNodeFailed;
+    }
+}
+
 }  // namespace
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
@@ -257,6 +352,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         out << (markdown ? node_docs_markdown(registry) : node_docs_text(registry));
         return kOk;
     }
+    if (cmd == "inspect") return cmd_inspect(args, out, err);
     if (cmd == "run" || cmd == "validate") {
         RunArgs r;
         if (auto e = parse_run_args(args, 1, r, cmd == "run")) {

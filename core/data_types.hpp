@@ -10,9 +10,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
+
+#include "core/unit_dimension.hpp"
 
 namespace pf {
 
@@ -36,6 +39,14 @@ struct Grid3 {
     bool operator==(const Grid3&) const = default;
 };
 
+// What a field may carry besides its samples: its physical dimension (set by readers that know
+// it, e.g. openPMD's unitDimension, and by nodes that derive it) and free-form text metadata
+// (e.g. the file's original axis labels). Both are optional and set before the field is shared.
+struct FieldMetadata {
+    std::optional<UnitDimension> dimension;
+    std::map<std::string, std::string> attributes;
+};
+
 // Sample storage in float32 or float64; visit() gives the typed vector.
 using SampleBuffer = std::variant<std::vector<float>, std::vector<double>>;
 
@@ -57,11 +68,17 @@ public:
     template <class F>
     decltype(auto) visit(F&& f) const { return std::visit(std::forward<F>(f), samples_); }
 
+    const std::optional<UnitDimension>& dimension() const { return meta_.dimension; }
+    const FieldMetadata& metadata() const { return meta_; }
+    void set_dimension(std::optional<UnitDimension> d) { meta_.dimension = d; }
+    void set_metadata(FieldMetadata m) { meta_ = std::move(m); }
+
 private:
     Grid3 grid_;
     SampleBuffer samples_;
     std::string name_;
     std::string unit_;
+    FieldMetadata meta_;
 };
 
 // Three components on one grid, stored as three arrays (structure of arrays), all of one precision.
@@ -79,11 +96,17 @@ public:
     const SampleBuffer& component(int c) const { return components_[static_cast<std::size_t>(c)]; }
     Vec3 value(std::size_t linear_index) const;
 
+    const std::optional<UnitDimension>& dimension() const { return meta_.dimension; }
+    const FieldMetadata& metadata() const { return meta_; }
+    void set_dimension(std::optional<UnitDimension> d) { meta_.dimension = d; }
+    void set_metadata(FieldMetadata m) { meta_ = std::move(m); }
+
 private:
     Grid3 grid_;
     std::array<SampleBuffer, 3> components_;
     std::string name_;
     std::string unit_;
+    FieldMetadata meta_;
 };
 
 // A per-particle quantity with its SI unit.

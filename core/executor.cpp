@@ -193,7 +193,17 @@ private:
                 failure = "upstream node '" + u.id + "' produced no output '" + link->from.key + "'";
                 continue;
             }
-            if (decl.find_input(link->to.key)) {
+            if (const PortDecl* in = decl.find_input(link->to.key)) {
+                // A field whose dimension became known only now (read from a file) must still
+                // match what the port expects.
+                std::optional<UnitDimension> have;
+                if (auto f = value_as<ScalarField3D>(out->second)) have = f->dimension();
+                if (auto f = value_as<VectorField3D>(out->second)) have = f->dimension();
+                if (in->dimension && have && *have != *in->dimension) {
+                    failure = "input '" + in->key + "' expects " + dimension_text(*in->dimension) + " but " + u.id +
+                              "." + link->from.key + " gives " + dimension_text(*have);
+                    continue;
+                }
                 inputs[link->to.key] = out->second;
             } else {
                 const ParamDecl* pd = decl.find_param(link->to.key);
@@ -217,6 +227,13 @@ private:
                 key += "|file:" + file_identity(p);
             } else if (pd.file_role == FileRole::Output) {
                 key += "|out:" + options_.output_dir.string();
+            }
+        }
+        if (decl.cache_identity) {
+            std::map<std::string, Value, std::less<>> literal(params.begin(), params.end());
+            try {
+                key += "|id:" + decl.cache_identity(literal, graph_.base_dir);
+            } catch (...) {  // a hook must not throw; without it the key is still the parameters
             }
         }
         rec.cache_key = digest(key);

@@ -28,6 +28,11 @@ const PortDecl* NodeDecl::find_input(std::string_view key) const { return find_b
 const PortDecl* NodeDecl::find_output(std::string_view key) const { return find_by_key(outputs, key); }
 const ParamDecl* NodeDecl::find_param(std::string_view key) const { return find_by_key(params, key); }
 
+PortDecl with_dimension(PortDecl p, UnitDimension d) {
+    p.dimension = d;
+    return p;
+}
+
 std::string label_from_key(const std::string& key) {
     std::string out = key;
     for (char& c : out)

@@ -2,6 +2,9 @@
 // The JSON loader, validation, `plasmaflow nodes`, the cache key and the editor all read it.
 #pragma once
 
+#include <filesystem>
+#include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +20,9 @@ struct PortDecl {
     bool optional = false;
     std::string unit;   // SI unit of the data, if it has one ("C/m^3"); informative
     std::string doc;
+    // Physical dimension: on an input, the one it expects (links from outputs of another
+    // dimension are refused); on an output, the one it always produces. nullopt = any / unknown.
+    std::optional<UnitDimension> dimension;
 };
 
 // How a FilePath parameter is used: the executor resolves the path and, for inputs,
@@ -48,6 +54,19 @@ struct NodeDecl {
     std::vector<ParamDecl> params;
     // Writers have effects outside the graph; they run every time instead of coming from the cache.
     bool cacheable = true;
+    // Optional hooks, for nodes whose outputs depend on files (readers). Both get the parameter
+    // values as written in the graph (defaults applied, links not) and the graph's folder, must
+    // not throw, and should only read metadata.
+    // output_dimensions: the dimension of outputs known from the parameters (e.g. a reader
+    // reading the file's unit attributes); validation checks links with them.
+    std::function<std::map<std::string, UnitDimension>(const std::map<std::string, Value, std::less<>>& params,
+                                                       const std::filesystem::path& graph_dir)>
+        output_dimensions;
+    // cache_identity: extra text for the cache key, e.g. the identity (path, size, time) of the
+    // file a pattern or a folder resolves to for the selected iteration.
+    std::function<std::string(const std::map<std::string, Value, std::less<>>& params,
+                              const std::filesystem::path& graph_dir)>
+        cache_identity;
 
     const PortDecl* find_input(std::string_view key) const;
     const PortDecl* find_output(std::string_view key) const;
@@ -57,6 +76,8 @@ struct NodeDecl {
 // Small helpers so declarations read as tables.
 PortDecl port(std::string key, ValueType type, std::string doc, std::string unit = {});
 PortDecl optional_port(std::string key, ValueType type, std::string doc, std::string unit = {});
+// The same port with a declared physical dimension.
+PortDecl with_dimension(PortDecl p, UnitDimension d);
 
 ParamDecl number_param(std::string key, double def, std::optional<double> min,
                        std::optional<double> max, std::string unit, std::string doc);

@@ -28,6 +28,13 @@ std::string describe_type(const Value& v) {
     return t ? std::string(value_type_name(*t)) : std::string("data");
 }
 
+// The parameters of a node as written (defaults applied, links not), for declaration hooks.
+std::map<std::string, Value, std::less<>> literal_params(const NodeInstance& node, const NodeDecl& decl) {
+    std::map<std::string, Value, std::less<>> params;
+    for (const auto& pd : decl.params) params[pd.key] = literal_param_value(node, pd);
+    return params;
+}
+
 }  // namespace
 
 std::string check_param_value(const ParamDecl& decl, const Value& raw) {
@@ -124,6 +131,25 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
     }
 
     // Links: endpoints exist, types are compatible, one link per input or parameter.
+    // Output dimensions inferred by a node's hook (readers), computed once per node on demand.
+    std::map<std::string, std::map<std::string, UnitDimension>, std::less<>> inferred;
+    auto produced_dimension = [&](const std::string& node, const NodeDecl& d,
+                                  const PortDecl& out) -> std::optional<UnitDimension> {
+        if (out.dimension) return out.dimension;
+        if (!d.output_dimensions) return std::nullopt;
+        auto it = inferred.find(node);
+        if (it == inferred.end()) {
+            std::map<std::string, UnitDimension> dims;
+            try {
+                dims = d.output_dimensions(literal_params(*graph.find(node), d), graph.base_dir);
+            } catch (...) {  // a hook must not throw; if it does, the dimension stays unknown
+            }
+            it = inferred.emplace(node, std::move(dims)).first;
+        }
+        auto found = it->second.find(out.key);
+        if (found == it->second.end()) return std::nullopt;
+        return found->second;
+    };
     std::map<Endpoint, int> arrivals;
     std::set<std::string, std::less<>> linked_params;
     std::map<std::string, std::vector<std::string>, std::less<>> successors;
@@ -158,6 +184,12 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
                 add(l.to.node, l.to.key, ptr,
                     "link " + text + ": incompatible types, " + std::string(value_type_name(out->type)) + " into " +
                         std::string(value_type_name(want)));
+            else if (in && in->dimension)
+                if (auto have = produced_dimension(l.from.node, *from->second, *out); have && *have != *in->dimension)
+                    add(l.to.node, l.to.key, ptr,
+                        "link " + text + ": physical dimensions differ, " + from->second->type + " output '" +
+                            out->key + "' gives " + dimension_text(*have) + " but input '" + in->key +
+                            "' expects " + dimension_text(*in->dimension));
         }
         if (++arrivals[l.to] == 2)
             add(l.to.node, l.to.key, ptr, "'" + l.to.key + "' has more than one incoming link");

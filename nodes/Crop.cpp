@@ -74,7 +74,9 @@ void compute(ComputeContext& ctx) {
         begin[a] = static_cast<std::size_t>(b[a]);
         end[a] = static_cast<std::size_t>(stop);
     }
-    ctx.set_output(kField, std::make_shared<const ScalarField3D>(kernels::crop(*field, begin, end)));
+    auto cropped = std::make_shared<ScalarField3D>(kernels::crop(*field, begin, end));
+    cropped->set_metadata(field->metadata());  // same quantity: keeps its dimension
+    ctx.set_output(kField, std::shared_ptr<const ScalarField3D>(std::move(cropped)));
 }
 
 }  // namespace

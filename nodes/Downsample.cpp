@@ -118,8 +118,9 @@ void compute(ComputeContext& ctx) {
                                    [&] { return ctx.cancelled(); });
     });
     ctx.check_cancelled();
-    auto result = std::make_shared<const ScalarField3D>(out, std::move(samples), field->name(), field->unit());
-    ctx.set_output(kField, std::move(result));
+    auto result = std::make_shared<ScalarField3D>(out, std::move(samples), field->name(), field->unit());
+    result->set_metadata(field->metadata());  // same quantity: keeps its dimension
+    ctx.set_output(kField, std::shared_ptr<const ScalarField3D>(std::move(result)));
 }
 
 }  // namespace

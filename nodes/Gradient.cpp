@@ -197,8 +197,10 @@ void compute(ComputeContext& ctx) {
         return std::array<SampleBuffer, 3>{std::move(g[0]), std::move(g[1]), std::move(g[2])};
     });
     const std::string name = negate ? "E" : "grad_" + field->name();
-    ctx.set_output(kGradient, std::make_shared<const VectorField3D>(field->grid(), std::move(comps), name,
-                                                                     kernels::gradient_unit(field->unit())));
+    auto gradient = std::make_shared<VectorField3D>(field->grid(), std::move(comps), name,
+                                                    kernels::gradient_unit(field->unit()));
+    if (field->dimension()) gradient->set_dimension(field->dimension()->over(dimension::length()));
+    ctx.set_output(kGradient, std::shared_ptr<const VectorField3D>(std::move(gradient)));
 }
 
 }  // namespace

@@ -91,8 +91,10 @@ void compute(ComputeContext& ctx) {
                                       between);
         },
         field->component(0));
-    ctx.set_output(kMagnitude, std::make_shared<const ScalarField3D>(field->grid(), std::move(samples),
-                                                                      "|" + field->name() + "|", field->unit()));
+    auto magnitude = std::make_shared<ScalarField3D>(field->grid(), std::move(samples), "|" + field->name() + "|",
+                                                     field->unit());
+    magnitude->set_dimension(field->dimension());
+    ctx.set_output(kMagnitude, std::shared_ptr<const ScalarField3D>(std::move(magnitude)));
 }
 
 }  // namespace

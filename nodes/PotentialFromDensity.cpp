@@ -36,8 +36,13 @@ NodeDecl declare() {
     d.label = "Potential from density";
     d.category = "Analysis";
     d.doc = "Electric potential (V) of a charge density (C/m^3) by FFT convolution with the Coulomb kernel or a Poisson solve.";
-    d.inputs = {port(kDensity, ValueType::ScalarField3D, "charge density on a grid with SI spacing", "C/m^3")};
-    d.outputs = {port(kPotential, ValueType::ScalarField3D, "potential V on the same grid", "V")};
+    d.inputs = {with_dimension(port(kDensity, ValueType::ScalarField3D,
+                                    "charge density on a grid with SI spacing; a field of another physical "
+                                    "dimension (e.g. an electric field read from openPMD) is refused",
+                                    "C/m^3"),
+                               dimension::charge_density())};
+    d.outputs = {with_dimension(port(kPotential, ValueType::ScalarField3D, "potential V on the same grid", "V"),
+                                dimension::potential())};
     d.params = {
         enum_param(kBoundary, "free", {"free", "periodic", "dirichlet"},
                    "free: isolated charges, V -> 0 at infinity (Hockney, 8x padded volume); periodic: the grid "
@@ -99,7 +104,9 @@ void compute(ComputeContext& ctx) {
     }
     poisson::Hooks hooks{[&] { return ctx.cancelled(); }, [&](double f) { ctx.progress(f); }};
     try {
-        ctx.set_output(kPotential, std::make_shared<const ScalarField3D>(poisson::potential(*rho, opt, hooks)));
+        auto potential = std::make_shared<ScalarField3D>(poisson::potential(*rho, opt, hooks));
+        potential->set_dimension(dimension::potential());
+        ctx.set_output(kPotential, std::shared_ptr<const ScalarField3D>(std::move(potential)));
     } catch (const poisson::NotRepresentable& e) {
         throw ctx.error(ErrorCode::BadParameter, kPrecision, e.what());
     }

@@ -367,6 +367,132 @@ void write_hyperslab(hid_t dataset, hid_t mem_type, const std::vector<hsize_t>& 
         throw write_error("cannot write " + what, file);
 }
 
+std::optional<std::vector<double>> read_number_array_attribute(hid_t obj, const std::string& name, const fs::path& file) {
+    auto a = open_attribute(obj, name);
+    if (!a) return std::nullopt;
+    const hssize_t n = attribute_points(*a);
+    if (n < 0) throw file_error(ErrorCode::BadFile, "attribute '" + name + "' has no readable shape", file);
+    return read_numbers(obj, name, n, file);
+}
+
+namespace {
+// Fixed-length strings: each of the n elements is `size` raw bytes (read with the file's own type,
+// so nothing is converted or cut).
+std::vector<std::string> split_fixed(const std::string& raw, std::size_t size, std::size_t n, H5T_str_t pad,
+                                     bool* unterminated) {
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < n; ++i) {
+        std::string s = raw.substr(i * size, size);
+        const auto nul = s.find('\0');
+        if (nul == std::string::npos && pad == H5T_STR_NULLTERM && unterminated) *unterminated = true;
+        s.resize(std::min(s.size(), nul));
+        if (pad == H5T_STR_SPACEPAD) s.erase(s.find_last_not_of(' ') + 1);
+        out.push_back(std::move(s));
+    }
+    return out;
+}
+}  // namespace
+
+std::optional<std::vector<std::string>> read_string_array_attribute(hid_t obj, const std::string& name,
+                                                                    const fs::path& file, bool* unterminated) {
+    auto a = open_attribute(obj, name);
+    if (!a) return std::nullopt;
+    Datatype t(H5Aget_type(*a));
+    if (H5Tget_class(t) != H5T_STRING)
+        throw file_error(ErrorCode::BadFile, "attribute '" + name + "' is not a string", file);
+    const hssize_t n = attribute_points(*a);
+    if (n < 0) throw file_error(ErrorCode::BadFile, "attribute '" + name + "' has no readable shape", file);
+    const auto count = static_cast<std::size_t>(n);
+    const auto bad_read = [&] {
+        return file_error(ErrorCode::BadFile, failure("cannot read attribute '" + name + "'"), file);
+    };
+    if (H5Tis_variable_str(t) > 0) {
+        Datatype mem(H5Tcopy(H5T_C_S1));
+        H5Tset_size(mem, H5T_VARIABLE);
+        H5Tset_cset(mem, H5Tget_cset(t));
+        std::vector<char*> p(count, nullptr);
+        if (count && H5Aread(*a, mem, p.data()) < 0) throw bad_read();
+        std::vector<std::string> out;
+        for (char* c : p) out.emplace_back(c ? c : "");
+        Dataspace space(H5Aget_space(*a));
+        H5Dvlen_reclaim(mem, space, H5P_DEFAULT, p.data());
+        return out;
+    }
+    const std::size_t size = H5Tget_size(t);
+    std::string raw(size * count, '\0');
+    if (!raw.empty() && H5Aread(*a, t, raw.data()) < 0) throw bad_read();
+    return split_fixed(raw, size, count, H5Tget_strpad(t), unterminated);
+}
+
+std::optional<std::string> read_text_attribute(hid_t obj, const std::string& name, const fs::path& file,
+                                               bool* unterminated) {
+    auto v = read_string_array_attribute(obj, name, file, unterminated);
+    if (!v) return std::nullopt;
+    if (v->size() != 1)
+        throw file_error(ErrorCode::BadFile, "attribute '" + name + "' does not hold exactly one string", file);
+    return (*v)[0];
+}
+
+void write_string_array_attribute(hid_t obj, const std::string& name, const std::vector<std::string>& values,
+                                  const fs::path& file) {
+    std::size_t size = 1;
+    for (const auto& v : values) size = std::max(size, v.size() + 1);
+    Datatype type(H5Tcopy(H5T_C_S1));
+    H5Tset_size(type, size);
+    H5Tset_strpad(type, H5T_STR_NULLTERM);
+    H5Tset_cset(type, H5T_CSET_ASCII);
+    std::string raw(size * values.size(), '\0');
+    for (std::size_t i = 0; i < values.size(); ++i) raw.replace(i * size, values[i].size(), values[i]);
+    const hsize_t n = values.size();
+    Dataspace space(H5Screate_simple(1, &n, nullptr));
+    Attribute a = create_attribute(obj, name, type, space, file);
+    if (H5Awrite(a, type, raw.data()) < 0) throw write_error("cannot write attribute '" + name + "'", file);
+}
+
+void write_fixed_string_attribute(hid_t obj, const std::string& name, const std::string& value, const fs::path& file) {
+    Datatype type(H5Tcopy(H5T_C_S1));
+    H5Tset_size(type, value.size() + 1);
+    H5Tset_strpad(type, H5T_STR_NULLTERM);
+    H5Tset_cset(type, H5T_CSET_ASCII);
+    Dataspace space(H5Screate(H5S_SCALAR));
+    Attribute a = create_attribute(obj, name, type, space, file);
+    if (H5Awrite(a, type, value.c_str()) < 0) throw write_error("cannot write attribute '" + name + "'", file);
+}
+
+void write_double_array_attribute(hid_t obj, const std::string& name, const std::vector<double>& values,
+                                  const fs::path& file) {
+    write_numbers(obj, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(), values.size(), false, file);
+}
+
+void write_uint32_attribute(hid_t obj, const std::string& name, std::uint32_t value, const fs::path& file) {
+    write_numbers(obj, name, H5T_STD_U32LE, H5T_NATIVE_UINT32, &value, 1, true, file);
+}
+
+void write_uint64_array_attribute(hid_t obj, const std::string& name, const std::vector<std::uint64_t>& values,
+                                  const fs::path& file) {
+    write_numbers(obj, name, H5T_STD_U64LE, H5T_NATIVE_UINT64, values.data(), values.size(), false, file);
+}
+
+namespace {
+herr_t collect_any_child(hid_t group, const char* name, const H5L_info_t*, void* data) noexcept {
+    H5O_info_t info{};
+    if (H5Oget_info_by_name2(group, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) return 0;
+    try {
+        static_cast<std::vector<Child>*>(data)->push_back(Child{name, info.type == H5O_TYPE_GROUP});
+    } catch (...) {
+        return -1;
+    }
+    return 0;
+}
+}  // namespace
+
+std::vector<Child> children(hid_t group) {
+    std::vector<Child> out;
+    hsize_t idx = 0;
+    H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_any_child, &out);
+    return out;
+}
+
 std::string base_name(const std::string& path) {
     std::string p = path;
     while (p.size() > 1 && p.back() == '/') p.pop_back();

@@ -135,6 +135,35 @@ void write_vec3_attribute(hid_t obj, const std::string& name, const Vec3& value,
 void write_uint64_attribute(hid_t obj, const std::string& name, std::uint64_t value,
                             const std::filesystem::path& file);
 
+// For openPMD and other attribute-heavy formats: any-length numeric arrays (read as double with
+// HDF5's conversion, so 80-bit long doubles work too), string arrays, and the fixed-length string
+// forms the openPMD HDF5 convention asks for. `unterminated` (when given) is set when a
+// fixed-length NUL-terminated string fills its whole size without a NUL (Smilei writes these);
+// the full size is then taken as the text.
+std::optional<std::vector<double>> read_number_array_attribute(hid_t obj, const std::string& name,
+                                                               const std::filesystem::path& file);
+std::optional<std::vector<std::string>> read_string_array_attribute(hid_t obj, const std::string& name,
+                                                                    const std::filesystem::path& file,
+                                                                    bool* unterminated = nullptr);
+std::optional<std::string> read_text_attribute(hid_t obj, const std::string& name, const std::filesystem::path& file,
+                                               bool* unterminated = nullptr);
+void write_fixed_string_attribute(hid_t obj, const std::string& name, const std::string& value,
+                                  const std::filesystem::path& file);
+void write_string_array_attribute(hid_t obj, const std::string& name, const std::vector<std::string>& values,
+                                  const std::filesystem::path& file);
+void write_double_array_attribute(hid_t obj, const std::string& name, const std::vector<double>& values,
+                                  const std::filesystem::path& file);
+void write_uint32_attribute(hid_t obj, const std::string& name, std::uint32_t value, const std::filesystem::path& file);
+void write_uint64_array_attribute(hid_t obj, const std::string& name, const std::vector<std::uint64_t>& values,
+                                  const std::filesystem::path& file);
+
+// The names of the links directly inside a group, in name order, with whether each is a group.
+struct Child {
+    std::string name;
+    bool is_group = false;
+};
+std::vector<Child> children(hid_t group);
+
 // The datasets directly inside a group, by link name in name order.
 std::vector<std::string> child_datasets(hid_t group);
 

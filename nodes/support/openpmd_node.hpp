@@ -1,0 +1,55 @@
+// What the openPMD reader nodes share: the series and iteration-selection parameters, opening
+// and selecting with errors that name the node's parameter, and the declaration hooks (output
+// dimensions for validation, the selected iteration's files for the cache key).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/node_type.hpp"
+#include "nodes/support/openpmd.hpp"
+
+namespace pf::opmd::node {
+
+inline constexpr const char* kFile = "file";
+inline constexpr const char* kSelectBy = "select_by";
+inline constexpr const char* kIteration = "iteration";
+inline constexpr const char* kIterationIndex = "iteration_index";
+inline constexpr const char* kTime = "time";
+inline constexpr const char* kOutIteration = "iteration";
+inline constexpr const char* kOutTime = "time";
+
+// file, select_by, iteration, iteration_index, time.
+std::vector<ParamDecl> series_params();
+// The iteration and time outputs.
+std::vector<PortDecl> iteration_outputs();
+
+// Runs f(); a UserError without a node gets ctx's node, the parameter its context names (the
+// raw key in where().key) or `key`, and keeps file and hint.
+template <class F>
+decltype(auto) for_key(const ComputeContext& ctx, std::string_view key, F&& f) {
+    try {
+        return f();
+    } catch (const UserError& e) {
+        if (!e.where().node_id.empty()) throw;
+        const std::string k = e.where().key.empty() ? std::string(key) : e.where().key;
+        throw ctx.error(e.code(), k, e.message(), e.where().file, e.where().hint);
+    }
+}
+
+struct Selected {
+    Series series;
+    const Iteration* iteration = nullptr;
+};
+// Opens the series of the `file` parameter and selects the iteration; warnings go to ctx.
+Selected open_selected(ComputeContext& ctx);
+void set_iteration_outputs(ComputeContext& ctx, const Iteration& it);
+
+// The same from a parameter map (declaration hooks); throws UserError.
+Selected open_selected(const std::map<std::string, Value, std::less<>>& params, const std::filesystem::path& graph_dir);
+// Path, size and modification time of each file holding the selected iteration.
+std::string selected_identity(const std::map<std::string, Value, std::less<>>& params,
+                              const std::filesystem::path& graph_dir);
+
+}  // namespace pf::opmd::node
