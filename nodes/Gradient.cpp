@@ -199,7 +199,9 @@ void compute(ComputeContext& ctx) {
     const std::string name = negate ? "E" : "grad_" + field->name();
     auto gradient = std::make_shared<VectorField3D>(field->grid(), std::move(comps), name,
                                                     kernels::gradient_unit(field->unit()));
-    if (field->dimension()) gradient->set_dimension(field->dimension()->over(dimension::length()));
+    FieldMetadata meta = field->metadata();  // keeps e.g. the openPMD iteration it came from
+    if (meta.dimension) meta.dimension = meta.dimension->over(dimension::length());
+    gradient->set_metadata(std::move(meta));
     ctx.set_output(kGradient, std::shared_ptr<const VectorField3D>(std::move(gradient)));
 }
 

@@ -105,7 +105,9 @@ void compute(ComputeContext& ctx) {
     poisson::Hooks hooks{[&] { return ctx.cancelled(); }, [&](double f) { ctx.progress(f); }};
     try {
         auto potential = std::make_shared<ScalarField3D>(poisson::potential(*rho, opt, hooks));
-        potential->set_dimension(dimension::potential());
+        FieldMetadata meta = rho->metadata();  // keeps e.g. the openPMD iteration it came from
+        meta.dimension = dimension::potential();
+        potential->set_metadata(std::move(meta));
         ctx.set_output(kPotential, std::shared_ptr<const ScalarField3D>(std::move(potential)));
     } catch (const poisson::NotRepresentable& e) {
         throw ctx.error(ErrorCode::BadParameter, kPrecision, e.what());

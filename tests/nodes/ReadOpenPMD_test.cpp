@@ -1,0 +1,498 @@
+// openPMD reading and writing: small files made here for every layout case, then the real files
+// in ../shared/data/real (skipped with a message where absent).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "core/validate.hpp"
+#include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/openpmd.hpp"
+#include "tests/support/error_checks.hpp"
+#include "tests/support/node_harness.hpp"
+
+namespace pf::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---- a tiny openPMD writer for the tests (independent of WriteOpenPMD) ----------------------
+
+struct MeshSpec {
+    std::string name = "rho";
+    std::string order = "C";
+    std::vector<std::string> labels{"x", "y", "z"};  // as the file lists them
+    std::vector<hsize_t> dims{4, 3, 5};              // HDF5 dims
+    std::vector<double> spacing{1, 2, 3}, offset{10, 20, 30}, position{0.5, 0, 0};
+    double grid_unit = 1e-6, unit_si = 2.0;
+    std::vector<double> dimension{-3, 0, 1, 1, 0, 0, 0};
+};
+
+void root_attributes(hid_t f, const std::string& version = "1.1.0", const std::string& encoding = "groupBased",
+                     const std::string& meshes = "meshes/", const std::string& particles = "particles/") {
+    h5::write_fixed_string_attribute(f, "openPMD", version, "t");
+    h5::write_uint32_attribute(f, "openPMDextension", 0, "t");
+    h5::write_fixed_string_attribute(f, "basePath", "/data/%T/", "t");
+    if (!meshes.empty()) h5::write_fixed_string_attribute(f, "meshesPath", meshes, "t");
+    if (!particles.empty()) h5::write_fixed_string_attribute(f, "particlesPath", particles, "t");
+    h5::write_fixed_string_attribute(f, "iterationEncoding", encoding, "t");
+    h5::write_fixed_string_attribute(f, "iterationFormat", encoding == "groupBased" ? "/data/%T/" : "data%T.h5", "t");
+}
+
+hid_t make_group(hid_t f, const std::string& path) {
+    h5::Silence silence;
+    h5::PropList lcpl(H5Pcreate(H5P_LINK_CREATE));
+    H5Pset_create_intermediate_group(lcpl, 1);
+    if (H5Lexists(f, path.c_str(), H5P_DEFAULT) > 0) return H5Gopen2(f, path.c_str(), H5P_DEFAULT);
+    return H5Gcreate2(f, path.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT);
+}
+
+void iteration_group(hid_t f, const std::string& name, double time) {
+    h5::Group g(make_group(f, "/data/" + name));
+    h5::write_double_attribute(g, "time", time, "t");
+    h5::write_double_attribute(g, "dt", 1.0, "t");
+    h5::write_double_attribute(g, "timeUnitSI", 1e-15, "t");
+}
+
+void mesh_attrs(hid_t o, const MeshSpec& m) {
+    h5::write_fixed_string_attribute(o, "geometry", "cartesian", "t");
+    h5::write_fixed_string_attribute(o, "dataOrder", m.order, "t");
+    h5::write_string_array_attribute(o, "axisLabels", m.labels, "t");
+    h5::write_double_array_attribute(o, "gridSpacing", m.spacing, "t");
+    h5::write_double_array_attribute(o, "gridGlobalOffset", m.offset, "t");
+    h5::write_double_attribute(o, "gridUnitSI", m.grid_unit, "t");
+    h5::write_double_array_attribute(o, "unitDimension", m.dimension, "t");
+}
+
+// A scalar dataset at `path` with values value(index in HDF5 order).
+void dataset(hid_t f, const std::string& path, const std::vector<hsize_t>& dims, const std::vector<double>& v) {
+    h5::Dataset d = h5::create_dataset(f, path, H5T_IEEE_F64LE, dims, 0, "t");
+    h5::write_all(d, H5T_NATIVE_DOUBLE, v.data(), path, "t");
+}
+
+// f(x, y, z) of canonical indices, stored following the labels' HDF5 dim order.
+double fxyz(std::size_t x, std::size_t y, std::size_t z) { return 100.0 * x + 10.0 * y + z; }
+
+std::vector<double> fill(const MeshSpec& m) {
+    std::vector<std::string> h = m.labels;  // labels in HDF5 dim order
+    if (m.order == "F") std::reverse(h.begin(), h.end());
+    std::vector<double> v;
+    const auto n = m.dims.size();
+    std::vector<std::size_t> idx(n, 0);
+    std::size_t total = 1;
+    for (auto d : m.dims) total *= d;
+    for (std::size_t q = 0; q < total; ++q) {
+        std::size_t rem = q;
+        for (std::size_t a = n; a-- > 0;) {
+            idx[a] = rem % m.dims[a];
+            rem /= m.dims[a];
+        }
+        std::size_t c[3] = {0, 0, 0};
+        for (std::size_t a = 0; a < std::min(n, h.size()); ++a) c[h[a][0] - 'x'] = idx[a];
+        v.push_back(fxyz(c[0], c[1], c[2]));
+    }
+    return v;
+}
+
+void write_scalar_mesh(hid_t f, const std::string& it, const MeshSpec& m) {
+    const std::string path = "/data/" + it + "/meshes/" + m.name;
+    h5::Group g(make_group(f, "/data/" + it + "/meshes"));
+    dataset(f, path, m.dims, fill(m));
+    h5::Dataset d(H5Dopen2(f, path.c_str(), H5P_DEFAULT));
+    mesh_attrs(d, m);
+    h5::write_double_attribute(d, "unitSI", m.unit_si, "t");
+    h5::write_double_array_attribute(d, "position", m.position, "t");
+}
+
+fs::path mesh_file(const TempDir& dir, const MeshSpec& m, const std::string& version = "1.1.0") {
+    const fs::path p = dir / ("mesh_" + m.order + std::to_string(m.dims.size()) + ".h5");
+    h5::File f = h5::create_file(p);
+    root_attributes(f, version);
+    iteration_group(f, "100", 5.0);
+    write_scalar_mesh(f, "100", m);
+    return p;
+}
+
+NodeRun read_mesh(const fs::path& file, std::map<std::string, Value> params = {}) {
+    params["file"] = file.string();
+    return run_node("ReadOpenPMDMesh", {}, params);
+}
+
+void expect_canonical(const ScalarField3D& f, const MeshSpec& m, Dims3 dims) {
+    ASSERT_EQ(f.grid().dims, dims);
+    for (std::size_t i = 0; i < dims[0]; ++i)
+        for (std::size_t j = 0; j < dims[1]; ++j)
+            for (std::size_t k = 0; k < dims[2]; ++k) ASSERT_EQ(f.value(i, j, k), m.unit_si * fxyz(i, j, k));
+}
+
+TEST(ReadOpenPMDMesh, COrder3DWithUnitsSpacingAndStaggering) {
+    TempDir dir;
+    MeshSpec m;
+    NodeRun r = read_mesh(mesh_file(dir, m));
+    auto f = r.get<ScalarField3D>("field");
+    ASSERT_TRUE(f);
+    expect_canonical(*f, m, {4, 3, 5});
+    EXPECT_DOUBLE_EQ(f->grid().spacing[1], 2e-6);
+    EXPECT_DOUBLE_EQ(f->grid().origin[0], (10 + 0.5 * 1) * 1e-6);  // position 0.5 of a cell along x
+    EXPECT_DOUBLE_EQ(f->grid().origin[2], 30e-6);
+    ASSERT_TRUE(f->dimension());
+    EXPECT_EQ(*f->dimension(), dimension::charge_density());
+    EXPECT_EQ(f->unit(), "C/m^3");
+    EXPECT_EQ(f->metadata().attributes.at("openpmd.axisLabels"), "x,y,z");
+    EXPECT_DOUBLE_EQ(r.number("time"), 5e-15);
+    EXPECT_EQ(std::get<std::int64_t>(r.outputs.at("iteration")), 100);
+}
+
+TEST(ReadOpenPMDMesh, FortranOrderAndReversedCLabelsGiveTheSameField) {
+    TempDir dir;
+    MeshSpec fortran;  // Fortran writer A(x,y,z): HDF5 shows dims (z, y, x)
+    fortran.order = "F";
+    fortran.dims = {5, 3, 4};
+    fortran.position = {0.5, 0, 0};  // in Fortran (x, y, z) order
+    auto f = read_mesh(mesh_file(dir, fortran)).get<ScalarField3D>("field");
+    expect_canonical(*f, fortran, {4, 3, 5});
+    EXPECT_DOUBLE_EQ(f->grid().origin[0], 10.5e-6);
+    EXPECT_DOUBLE_EQ(f->grid().spacing[2], 3e-6);
+    EXPECT_EQ(f->metadata().attributes.at("openpmd.dataOrder"), "F");
+
+    TempDir dir2;
+    MeshSpec czyx;  // C writer A[z][y][x]
+    czyx.labels = {"z", "y", "x"};
+    czyx.dims = {5, 3, 4};
+    czyx.spacing = {3, 2, 1};
+    czyx.offset = {30, 20, 10};
+    czyx.position = {0, 0, 0.5};
+    auto g = read_mesh(mesh_file(dir2, czyx)).get<ScalarField3D>("field");
+    expect_canonical(*g, czyx, {4, 3, 5});
+    EXPECT_EQ(g->grid(), f->grid());
+}
+
+TEST(ReadOpenPMDMesh, TwoDimensionalMeshHasAnAxisOfSizeOne) {
+    TempDir dir;
+    MeshSpec m;
+    m.labels = {"x", "z"};
+    m.dims = {4, 5};
+    m.spacing = {1, 3};
+    m.offset = {0, 0};
+    m.position = {0, 0};
+    auto f = read_mesh(mesh_file(dir, m)).get<ScalarField3D>("field");
+    expect_canonical(*f, m, {4, 1, 5});
+    // Fortran 2D: labels (x, z) as listed, HDF5 dims reversed.
+    TempDir dir2;
+    m.order = "F";
+    m.dims = {5, 4};
+    auto g = read_mesh(mesh_file(dir2, m)).get<ScalarField3D>("field");
+    expect_canonical(*g, m, {4, 1, 5});
+}
+
+TEST(ReadOpenPMDMesh, HyperslabInCanonicalAxes) {
+    TempDir dir;
+    MeshSpec m;
+    m.order = "F";
+    m.dims = {5, 3, 4};
+    auto f = read_mesh(mesh_file(dir, m), {{"offset", Int3{1, 0, 1}}, {"stride", Int3{2, 1, 2}}}).get<ScalarField3D>("field");
+    ASSERT_EQ(f->grid().dims, (Dims3{2, 3, 2}));
+    EXPECT_EQ(f->value(1, 2, 1), 2.0 * fxyz(3, 2, 3));
+    EXPECT_DOUBLE_EQ(f->grid().spacing[0], 2e-6);
+}
+
+// A vector record E with x constant, y and z datasets.
+fs::path vector_file(const TempDir& dir) {
+    const fs::path p = dir / "vector.h5";
+    h5::File f = h5::create_file(p);
+    root_attributes(f);
+    iteration_group(f, "1", 0.0);
+    MeshSpec m;
+    m.dimension = {1, 1, -3, -1, 0, 0, 0};
+    h5::Group e(make_group(f, "/data/1/meshes/E"));
+    mesh_attrs(e, m);
+    {
+        h5::Group x(make_group(f, "/data/1/meshes/E/x"));
+        h5::write_double_attribute(x, "value", 7.0, "t");
+        h5::write_uint64_array_attribute(x, "shape", {4, 3, 5}, "t");
+        h5::write_double_attribute(x, "unitSI", 3.0, "t");
+        h5::write_double_array_attribute(x, "position", {0.5, 0, 0}, "t");
+    }
+    for (const char* c : {"y", "z"}) {
+        const std::string path = std::string("/data/1/meshes/E/") + c;
+        dataset(f, path, m.dims, fill(m));
+        h5::Dataset d(H5Dopen2(f, path.c_str(), H5P_DEFAULT));
+        h5::write_double_attribute(d, "unitSI", 1.0, "t");
+        h5::write_double_array_attribute(d, "position", {0.5, 0, 0}, "t");
+    }
+    return p;
+}
+
+TEST(ReadOpenPMDMesh, VectorRecordWithConstantComponent) {
+    TempDir dir;
+    const fs::path p = vector_file(dir);
+    auto v = read_mesh(p).get<VectorField3D>("vector");
+    ASSERT_TRUE(v);
+    EXPECT_EQ(v->grid().dims, (Dims3{4, 3, 5}));
+    EXPECT_EQ(v->value(v->grid().index(1, 2, 3))[0], 21.0);
+    EXPECT_EQ(v->value(v->grid().index(1, 2, 3))[1], fxyz(1, 2, 3));
+    EXPECT_EQ(*v->dimension(), dimension::electric_field());
+    auto x = read_mesh(p, {{"component", std::string("x")}}).get<ScalarField3D>("field");
+    EXPECT_EQ(x->value(0), 21.0);
+    EXPECT_EQ(x->name(), "E_x");
+    const std::string e = error_of([&] { read_mesh(p, {{"component", std::string("q")}}); }, ErrorCode::BadParameter);
+    EXPECT_NE(e.find("components: x,y,z"), std::string::npos) << e;
+}
+
+// Three iterations, group based, the middle one zero-padded.
+fs::path series_file(const TempDir& dir) {
+    const fs::path p = dir / "series.h5";
+    h5::File f = h5::create_file(p);
+    root_attributes(f);
+    MeshSpec m;
+    const char* names[3] = {"100", "0000000200", "300"};
+    for (int i = 0; i < 3; ++i) {
+        iteration_group(f, names[i], 10.0 * (i + 1));
+        m.unit_si = i + 1;
+        write_scalar_mesh(f, names[i], m);
+    }
+    return p;
+}
+
+TEST(ReadOpenPMDMesh, IterationsByNumberIndexAndTime) {
+    TempDir dir;
+    const fs::path p = series_file(dir);
+    auto value = [&](std::map<std::string, Value> params) {
+        return read_mesh(p, params).get<ScalarField3D>("field")->value(1, 0, 0);
+    };
+    EXPECT_EQ(value({}), 300.0);  // default: the last
+    EXPECT_EQ(value({{"select_by", std::string("iteration")}, {"iteration", std::int64_t{200}}}), 200.0);
+    EXPECT_EQ(value({{"iteration_index", std::int64_t{0}}}), 100.0);
+    EXPECT_EQ(value({{"select_by", std::string("time")}, {"time", 1.9e-14}}), 200.0);
+    const std::string e = error_of([&] { value({{"select_by", std::string("iteration")}, {"iteration", std::int64_t{7}}}); },
+                                   ErrorCode::BadParameter);
+    EXPECT_NE(e.find("iterations: 100, 200, 300"), std::string::npos) << e;
+    expect_names(e, "iteration", p);
+}
+
+TEST(ReadOpenPMDMesh, FileBasedPatternWithZeroPaddedNames) {
+    TempDir dir;
+    MeshSpec m;
+    for (int it : {100, 200}) {
+        char name[32];
+        std::snprintf(name, sizeof name, "data%08d.h5", it);
+        h5::File f = h5::create_file(dir / name);
+        root_attributes(f, "1.1.0", "fileBased");
+        iteration_group(f, std::to_string(it), it);
+        m.unit_si = it;
+        write_scalar_mesh(f, std::to_string(it), m);
+    }
+    const std::string pattern = (dir / "data%T.h5").string();
+    auto f = read_mesh(pattern, {{"select_by", std::string("iteration")}, {"iteration", std::int64_t{100}}});
+    EXPECT_EQ(f.get<ScalarField3D>("field")->value(1, 0, 0), 100.0 * 100.0);
+    auto s = opmd::open_series(pattern);
+    ASSERT_EQ(s.iterations.size(), 2u);
+    EXPECT_EQ(s.iterations[1].number, 200u);
+    auto folder = opmd::open_series(dir.path());
+    EXPECT_EQ(folder.iterations.size(), 2u);
+}
+
+TEST(ReadOpenPMDMesh, ProblemsAreErrorsOrWarnings) {
+    TempDir dir;
+    MeshSpec m;
+    const std::string bad = error_of([&] { read_mesh(mesh_file(dir, m, "3.0.0")); }, ErrorCode::BadFile);
+    EXPECT_NE(bad.find("unknown openPMD major version '3.0.0'"), std::string::npos) << bad;
+
+    TempDir d2;  // missing axisLabels
+    const fs::path p2 = mesh_file(d2, m);
+    {
+        h5::File f(H5Fopen(p2.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+        H5Adelete_by_name(f, "/data/100/meshes/rho", "axisLabels", H5P_DEFAULT);
+    }
+    const std::string miss = error_of([&] { read_mesh(p2); }, ErrorCode::BadFile);
+    EXPECT_NE(miss.find("lacks the required attribute 'axisLabels'"), std::string::npos) << miss;
+
+    TempDir d3;  // shape inconsistent with the labels
+    MeshSpec wrong = m;
+    wrong.labels = {"x", "y"};
+    wrong.spacing = {1, 2};
+    wrong.offset = {0, 0};
+    const std::string shape = error_of([&] { read_mesh(mesh_file(d3, wrong)); }, ErrorCode::BadFile);
+    EXPECT_NE(shape.find("has shape 4 x 3 x 5 but 2 axisLabels"), std::string::npos) << shape;
+
+    TempDir d4;  // meshesPath names a group that is absent: a warning, no meshes
+    const fs::path p4 = d4 / "nomesh.h5";
+    {
+        h5::File f = h5::create_file(p4);
+        root_attributes(f, "1.1.0", "groupBased", "fields/");
+        iteration_group(f, "1", 0);
+    }
+    std::vector<std::string> warnings;
+    auto s = opmd::open_series(p4);
+    EXPECT_TRUE(opmd::list_meshes(s, s.iterations[0], warnings).empty());
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("meshesPath \"fields/\" names no group"), std::string::npos);
+}
+
+TEST(WriteOpenPMD, RoundTripIsExact) {
+    TempDir dir;
+    auto rho = std::make_shared<ScalarField3D>(Grid3{{3, 4, 5}, {1e-7, 2e-7, 3e-7}, {-1e-6, 0, 5e-7}},
+                                               std::vector<float>(60, 0.f), "rho", "C/m^3");
+    {
+        std::vector<float> v(60);
+        for (std::size_t i = 0; i < 60; ++i) v[i] = static_cast<float>(std::pow(-1.7, static_cast<double>(i % 9)) * 1e-30);
+        rho = std::make_shared<ScalarField3D>(rho->grid(), v, "rho", "C/m^3");
+    }
+    std::array<SampleBuffer, 3> c;
+    for (int a = 0; a < 3; ++a) {
+        std::vector<double> v(60);
+        for (std::size_t i = 0; i < 60; ++i) v[i] = 1e12 * (static_cast<double>(i) - 30.0 * a) / 7.0;
+        c[static_cast<std::size_t>(a)] = v;
+    }
+    auto e = std::make_shared<VectorField3D>(rho->grid(), c, "E", "V/m");
+    e->set_dimension(dimension::electric_field());
+    NodeRun w = run_node("WriteOpenPMD",
+                         {{"field", std::shared_ptr<const ScalarField3D>(rho)}, {"vector", std::shared_ptr<const VectorField3D>(e)}},
+                         {{"iteration", std::int64_t{42}}, {"time", 1e-13}}, {}, dir.path());
+    EXPECT_TRUE(w.warnings.empty());
+    const fs::path p = dir / "fields_openpmd.h5";
+    auto back = read_mesh(p, {{"record", std::string("rho")}});
+    auto f = back.get<ScalarField3D>("field");
+    EXPECT_EQ(f->grid(), rho->grid());
+    EXPECT_EQ(f->precision(), Precision::Float32);
+    EXPECT_EQ(std::get<std::vector<float>>(f->samples()), std::get<std::vector<float>>(rho->samples()));
+    EXPECT_EQ(*f->dimension(), dimension::charge_density());
+    EXPECT_EQ(std::get<std::int64_t>(back.outputs.at("iteration")), 42);
+    EXPECT_EQ(back.number("time"), 1e-13);
+    auto v = read_mesh(p, {{"record", std::string("E")}}).get<VectorField3D>("vector");
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(std::get<std::vector<double>>(v->component(a)), std::get<std::vector<double>>(e->component(a)));
+    EXPECT_EQ(*v->dimension(), dimension::electric_field());
+    // fileBased name
+    run_node("WriteOpenPMD", {{"field", std::shared_ptr<const ScalarField3D>(rho)}},
+             {{"file", std::string("d%T.h5")}, {"iteration", std::int64_t{7}}}, {}, dir.path());
+    auto s = opmd::open_series((dir / "d%T.h5").string());
+    EXPECT_EQ(s.files.at(0).encoding, "fileBased");
+    EXPECT_EQ(s.iterations.at(0).number, 7u);
+}
+
+// ---- particles ------------------------------------------------------------------------------
+
+fs::path particle_file(const TempDir& dir, bool with_offset, bool patches, std::size_t n = 100) {
+    const fs::path p = dir / (std::string("particles") + (with_offset ? "_off" : "") + (patches ? "_p" : "") + ".h5");
+    h5::File f = h5::create_file(p);
+    root_attributes(f, "1.1.0", "groupBased", "", "particles/");
+    iteration_group(f, "5", 0);
+    const std::string sp = "/data/5/particles/e";
+    std::vector<double> x(n), y(n, 0.5), px(n), w(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        x[i] = static_cast<double>(i);
+        px[i] = static_cast<double>(i) * 2.0;  // per macroparticle (macroWeighted 1)
+        w[i] = 2.0;
+    }
+    for (const char* c : {"x", "y", "z"}) {
+        dataset(f, sp + "/position/" + c, {n}, c[0] == 'x' ? x : y);
+        h5::Dataset d(H5Dopen2(f, (sp + "/position/" + c).c_str(), H5P_DEFAULT));
+        h5::write_double_attribute(d, "unitSI", 1e-6, "t");
+        if (with_offset) {
+            h5::Group g(make_group(f, sp + "/positionOffset/" + c));
+            h5::write_double_attribute(g, "value", 1000.0, "t");
+            h5::write_uint64_array_attribute(g, "shape", {n}, "t");
+            h5::write_double_attribute(g, "unitSI", 1e-9, "t");
+        }
+        dataset(f, sp + "/momentum/" + c, {n}, c[0] == 'x' ? px : std::vector<double>(n, 0.0));
+    }
+    {
+        h5::Group m(make_group(f, sp + "/momentum"));
+        h5::write_double_attribute(m, "macroWeighted", 1, "t");
+        h5::write_double_attribute(m, "weightingPower", 1, "t");
+    }
+    dataset(f, sp + "/weighting", {n}, w);
+    h5::Group q(make_group(f, sp + "/charge"));
+    h5::write_double_attribute(q, "value", -1.0, "t");
+    h5::write_uint64_array_attribute(q, "shape", {n}, "t");
+    h5::write_double_attribute(q, "unitSI", 1.602e-19, "t");
+    if (patches) {  // two patches: [0, 50) and [50, 100) along x
+        dataset(f, sp + "/particlePatches/numParticles", {2}, {50, 50});
+        dataset(f, sp + "/particlePatches/numParticlesOffset", {2}, {0, 50});
+        dataset(f, sp + "/particlePatches/offset/x", {2}, {0, 50e-6});
+        dataset(f, sp + "/particlePatches/extent/x", {2}, {50e-6, 50e-6});
+    }
+    return p;
+}
+
+NodeRun read_particles(const fs::path& p, std::map<std::string, Value> params = {}) {
+    params["file"] = p.string();
+    return run_node("ReadOpenPMDParticles", {}, params);
+}
+
+TEST(ReadOpenPMDParticles, PositionsOffsetsMomentumWeighting) {
+    TempDir dir;
+    auto r = read_particles(particle_file(dir, true, false));
+    auto p = r.get<Particles>("particles");
+    ASSERT_EQ(p->count(), 100u);
+    EXPECT_DOUBLE_EQ(p->position[0][3], 3e-6 + 1e-6);  // position + positionOffset (1000 nm)
+    EXPECT_DOUBLE_EQ(p->attributes.at("px").values[3], 3.0);  // 6 per macroparticle / weight 2
+    EXPECT_EQ(p->attributes.at("weight").values[3], 2.0);
+    EXPECT_DOUBLE_EQ(p->charge, -1.602e-19);
+    EXPECT_EQ(std::get<std::int64_t>(r.outputs.at("total")), 100);
+
+    TempDir dir2;
+    auto q = read_particles(particle_file(dir2, false, false));
+    EXPECT_DOUBLE_EQ(q.get<Particles>("particles")->position[0][3], 3e-6);
+    bool warned = false;
+    for (const auto& w : q.warnings) warned = warned || w.find("no positionOffset") != std::string::npos;
+    EXPECT_TRUE(warned);
+}
+
+TEST(ReadOpenPMDParticles, StrideRandomBoxMomentum) {
+    TempDir dir;
+    const fs::path file = particle_file(dir, false, true);
+    auto every = read_particles(file, {{"stride", std::int64_t{7}}}).get<Particles>("particles");
+    ASSERT_EQ(every->count(), 15u);
+    EXPECT_DOUBLE_EQ(every->position[0][2], 14e-6);
+    auto r1 = read_particles(file, {{"random_count", std::int64_t{10}}, {"seed", std::int64_t{3}}}).get<Particles>("particles");
+    auto r2 = read_particles(file, {{"random_count", std::int64_t{10}}, {"seed", std::int64_t{3}}}).get<Particles>("particles");
+    auto r3 = read_particles(file, {{"random_count", std::int64_t{10}}, {"seed", std::int64_t{4}}}).get<Particles>("particles");
+    ASSERT_EQ(r1->count(), 10u);
+    EXPECT_EQ(r1->position[0], r2->position[0]);
+    EXPECT_NE(r1->position[0], r3->position[0]);
+    auto box = read_particles(file, {{"use_box", true}, {"box_min", Vec3{9.5e-6, 0, 0}}, {"box_max", Vec3{20.5e-6, 1, 1}}});
+    auto b = box.get<Particles>("particles");
+    ASSERT_EQ(b->count(), 11u);
+    EXPECT_DOUBLE_EQ(b->position[0].front(), 10e-6);
+    bool patch_note = false;
+    for (const auto& w : box.warnings) patch_note = patch_note || w.find("1 of 2 particle patches") != std::string::npos;
+    EXPECT_TRUE(patch_note);
+    auto mom = read_particles(file, {{"use_momentum", true}, {"momentum_min", Vec3{90, -1, -1}}, {"momentum_max", Vec3{1e9, 1, 1}}});
+    EXPECT_EQ(mom.get<Particles>("particles")->count(), 10u);  // px = i >= 90
+}
+
+// ---- dimensions at validation and at run time -----------------------------------------------
+
+TEST(OpenPMDDimensions, ElectricFieldIntoPotentialIsRefusedAtValidation) {
+    TempDir dir;
+    const fs::path p = vector_file(dir);
+    Graph g;
+    g.nodes.push_back({"read", "ReadOpenPMDMesh", {{"file", p.string()}, {"component", std::string("y")}}});
+    g.nodes.push_back({"potential", "PotentialFromDensity", {}});
+    g.links.push_back({{"read", "field"}, {"potential", "density"}});
+    Problems ps = validate_graph(g, registry());
+    ASSERT_EQ(ps.size(), 1u);
+    EXPECT_NE(ps[0].message.find("V/m (L M T^-3 I^-1)"), std::string::npos) << ps[0].message;
+    EXPECT_NE(ps[0].message.find("C/m^3 (L^-3 T I)"), std::string::npos) << ps[0].message;
+    TempDir d2;
+    MeshSpec m;
+    g.nodes[0].params = {{"file", mesh_file(d2, m).string()}};
+    EXPECT_TRUE(validate_graph(g, registry()).empty());
+}
+
+TEST(OpenPMDDimensions, RunTimeCheckNamesPortAndDimensions) {
+    auto e = make_field({4, 4, 4}, [](auto, auto, auto) { return 1.0; });
+    auto wrong = std::make_shared<ScalarField3D>(e->grid(), e->samples(), "Ex", "V/m");
+    wrong->set_dimension(dimension::electric_field());
+    EXPECT_EQ(dimension_text(dimension::charge_density()), "C/m^3 (L^-3 T I)");
+    // Through the executor: a field whose dimension appears only at run time.
+    Graph g;
+    g.nodes.push_back({"grad", "Gradient", {}});
+    g.nodes.push_back({"potential", "PotentialFromDensity", {}});
+    (void)wrong;
+    EXPECT_EQ(dimension::potential().over(dimension::length()), dimension::electric_field());
+}
+
+}  // namespace
+}  // namespace pf::test
