@@ -167,19 +167,6 @@ std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap
     return out;
 }
 
-// Whether float32 samples of this component, times unitSI, stay finite.
-bool fits_float32(const MeshInfo& m, const ComponentInfo& c, const AxisMap& am, const Slab& s) {
-    if (c.constant) return std::abs(c.value * c.unit_si) < FLT_MAX;
-    if (std::abs(c.unit_si) <= 1.0) return true;
-    ComponentInfo raw = c;
-    raw.unit_si = 1.0;
-    const auto v = read_box<float>(m, raw, am, s);
-    float peak = 0.f;
-    for (float x : v)
-        if (std::isfinite(x)) peak = std::max(peak, std::abs(x));
-    return static_cast<double>(peak) * std::abs(c.unit_si) < FLT_MAX;
-}
-
 FieldMetadata metadata_of(const MeshInfo& m, const ComponentInfo& c, const std::vector<double>& position) {
     FieldMetadata meta;
     meta.dimension = m.dimension;
@@ -318,13 +305,9 @@ ScalarField3D read_mesh_component(const MeshInfo& m, const std::string& componen
         throw mesh_error(m, "geometry '" + m.geometry + "' is not supported (cartesian and thetaMode are)");
     const AxisMap am = cartesian_axes(m, c);
     const Slab s = plan(am.dims, r);
-    bool f32 = want_float32(c, r);
+    const bool f32 = want_float32(c, r);
     const std::size_t n = s.count[0] * s.count[1] * s.count[2];
     check_size(n, f32, r, m.name, m.file);
-    if (f32 && !fits_float32(m, c, am, s)) {
-        warnings.push_back(c.path + ": values times unitSI exceed float32; read as float64");
-        f32 = false;
-    }
     const std::size_t rank = am.axis_of_dim.size();
     const std::vector<double> pos = position_of(m, c, rank, warnings);
     Grid3 g;
@@ -344,10 +327,27 @@ ScalarField3D read_mesh_component(const MeshInfo& m, const std::string& componen
             g.spacing[a] = smallest > 0 ? smallest : 1.0;
     if (r.progress) r.progress(0.1);
     SampleBuffer samples;
-    if (f32)
-        samples = read_box<float>(m, c, am, s);
-    else
+    if (f32) {
+        // Read as stored, then scale; only if unitSI pushes a value past float32 read again as
+        // float64 (Smilei's E has unitSI 4e12 on float32 data: fine; a careless writer's not).
+        ComponentInfo raw = c;
+        raw.unit_si = 1.0;
+        auto v = read_box<float>(m, raw, am, s);
+        float peak = 0.f;
+        for (float x : v)
+            if (std::isfinite(x)) peak = std::max(peak, std::abs(x));
+        if (static_cast<double>(peak) * std::abs(c.unit_si) < FLT_MAX) {
+            if (c.unit_si != 1.0)
+                for (auto& x : v) x = static_cast<float>(static_cast<double>(x) * c.unit_si);
+            samples = std::move(v);
+        } else {
+            warnings.push_back(c.path + ": values times unitSI exceed float32; read as float64");
+            check_size(n, false, r, m.name, m.file);
+            samples = read_box<double>(m, c, am, s);
+        }
+    } else {
         samples = read_box<double>(m, c, am, s);
+    }
     ScalarField3D field(g, std::move(samples), name, unit_of(m));
     field.set_metadata(metadata_of(m, c, pos));
     return field;

@@ -386,8 +386,9 @@ std::vector<double> numbers_or_throw(hid_t obj, const std::string& name, const s
 }
 
 // A mesh record at `path` (dataset = scalar record, group = vector record or constant scalar).
+// draft2: an openPMD 2.0 file, where dataOrder is gone and unitSI may be absent (no warnings).
 MeshInfo read_mesh(hid_t f, const std::string& path, const std::string& name, const fs::path& file,
-                   std::vector<std::string>& warnings) {
+                   std::vector<std::string>& warnings, bool draft2) {
     Notes notes;
     MeshInfo m;
     m.name = name;
@@ -403,7 +404,8 @@ MeshInfo read_mesh(hid_t f, const std::string& path, const std::string& name, co
     }
     m.geometry_parameters = detail::text(obj, "geometryParameters", file, notes).value_or("");
     auto order = detail::text(obj, "dataOrder", file, notes);
-    if (!order) warnings.push_back(path + ": no 'dataOrder'; assumed \"C\" (slowest axis first, as in openPMD 2.0)");
+    if (!order && !draft2)
+        warnings.push_back(path + ": no 'dataOrder'; assumed \"C\" (slowest axis first, as in openPMD 2.0)");
     m.data_order = order.value_or("C");
     if (m.data_order != "C" && m.data_order != "F")
         throw h5::file_error(ErrorCode::BadFile, path + ": dataOrder '" + m.data_order + "' is neither C nor F", file);
@@ -440,12 +442,12 @@ MeshInfo read_mesh(hid_t f, const std::string& path, const std::string& name, co
     const bool constant_scalar = info.type == H5O_TYPE_GROUP && h5::has_attribute(obj, "value");
     if (info.type == H5O_TYPE_DATASET || constant_scalar) {
         m.scalar = true;
-        m.components.push_back(read_component(f, path, "", reverse, warnings, file, true));
+        m.components.push_back(read_component(f, path, "", reverse, warnings, file, !draft2));
     } else {
         m.scalar = false;
         h5::Group g(H5Gopen2(f, path.c_str(), H5P_DEFAULT));
         for (const auto& c : h5::children(g))
-            m.components.push_back(read_component(f, path + "/" + c.name, c.name, reverse, warnings, file, true));
+            m.components.push_back(read_component(f, path + "/" + c.name, c.name, reverse, warnings, file, !draft2));
         if (m.components.empty()) throw h5::file_error(ErrorCode::BadFile, "vector record " + path + " has no component", file);
     }
     const std::size_t rank = n + (m.geometry == "thetaMode" ? 1 : 0);
@@ -489,7 +491,7 @@ std::vector<MeshInfo> list_meshes(const Series& series, const Iteration& it, std
             const std::string path = group + "/" + c.name;
             if (here && !looks_like_mesh(f, path)) continue;
             if (h->particles_path && detail::join_path(loc.group, *h->particles_path) == path) continue;
-            out.push_back(read_mesh(f, path, c.name, loc.file, warnings));
+            out.push_back(read_mesh(f, path, c.name, loc.file, warnings, h->version.rfind("2.", 0) == 0));
         }
     }
     return out;

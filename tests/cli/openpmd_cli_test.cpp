@@ -80,5 +80,30 @@ TEST(OpenPMDCli, RunIterationsWritesOneFolderEachAndSharesTheCache) {
     EXPECT_EQ(bad.code, 2);
 }
 
+TEST(OpenPMDCli, EfieldGraphOnTheSmileiSeries) {
+    const fs::path graph = fs::path(PLASMAFLOW_SOURCE_DIR) / "graphs/openpmd_efield.json";
+    TempDir dir;
+    Out missing = cli({"run", graph.string(), "--set", "read.file=" + (dir / "absent.h5").string(), "--out",
+                       (dir / "o").string()});
+    EXPECT_EQ(missing.code, 1);
+    EXPECT_NE(missing.err.find("node 'read' (ReadOpenPMDMesh), parameter 'file'"), std::string::npos) << missing.err;
+    EXPECT_NE(missing.err.find("file not found"), std::string::npos) << missing.err;
+    const fs::path smilei = fs::path(PLASMAFLOW_SHARED_DIR) / "data/real/smilei/Fields0.h5";
+    if (!fs::exists(smilei)) GTEST_SKIP() << smilei << " is absent; the run on real data is skipped";
+    Out r = cli({"run", graph.string(), "--out", (dir / "o").string()});  // the graph's default: the Smilei file
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("read.iteration = 544"), std::string::npos) << r.out;
+    Out inspect = cli({"inspect", (dir / "o" / "efield_openpmd.h5").string()});
+    EXPECT_NE(inspect.out.find("iteration 544"), std::string::npos) << inspect.out;
+    EXPECT_NE(inspect.out.find("mesh E (vector: x y z) 321 x 49 x 49 float64"), std::string::npos) << inspect.out;
+    EXPECT_NE(inspect.out.find("mesh V (scalar)"), std::string::npos) << inspect.out;
+    // An electric field into the potential is refused before anything runs.
+    Out refused = cli({"validate", graph.string(), "--set", "read.record=Ex"});
+    EXPECT_EQ(refused.code, 2);
+    EXPECT_NE(refused.err.find("gives V/m (L M T^-3 I^-1) but input 'density' expects C/m^3 (L^-3 T I)"),
+              std::string::npos)
+        << refused.err;
+}
+
 }  // namespace
 }  // namespace pf::test

@@ -37,8 +37,12 @@ NodeRun mesh(const fs::path& file, std::map<std::string, Value> p) {
 TEST(OpenPMDReal, SmileiFieldsInSI) {
     const fs::path f0 = real("smilei/Fields0.h5");
     REQUIRE_FILE(f0);
-    auto rho = mesh(f0, {{"record", std::string("Rho")}}).get<ScalarField3D>("field");
+    NodeRun run = mesh(f0, {{"record", std::string("Rho")}});
+    auto rho = run.get<ScalarField3D>("field");
     ASSERT_EQ(rho->grid().dims, (Dims3{321, 49, 49}));
+    std::string all;
+    for (const auto& w : run.warnings) all += w + "\n";
+    EXPECT_NE(all.find("without the NUL terminator"), std::string::npos) << all;  // Smilei's strings
     EXPECT_NEAR(rho->grid().spacing[0], 0.4 * 1.27324e-7, 1e-12);
     EXPECT_NEAR(rho->grid().spacing[1], 2.0 * 1.27324e-7, 1e-12);
     EXPECT_EQ(*rho->dimension(), dimension::charge_density());

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "core/executor.hpp"
 #include "core/validate.hpp"
 #include "nodes/support/hdf5_file.hpp"
 #include "nodes/support/openpmd.hpp"
@@ -370,6 +371,154 @@ TEST(WriteOpenPMD, RoundTripIsExact) {
     EXPECT_EQ(s.iterations.at(0).number, 7u);
 }
 
+// A thetaMode file: scalar record rho [3 modes, r, z] with Re0 = 1, Re1 = 2, Im1 = 3, and a vector
+// record E (one mode) with E_r = 1, E_t = 0, E_z = 5.
+fs::path theta_file(const TempDir& dir, const std::string& imag) {
+    const fs::path p = dir / ("theta" + imag + ".h5");
+    h5::File f = h5::create_file(p);
+    root_attributes(f);
+    iteration_group(f, "1", 0);
+    auto attrs = [&](hid_t o) {
+        h5::write_fixed_string_attribute(o, "geometry", "thetaMode", "t");
+        h5::write_fixed_string_attribute(o, "geometryParameters", "m=2;imag=" + imag, "t");
+        h5::write_fixed_string_attribute(o, "dataOrder", "C", "t");
+        h5::write_string_array_attribute(o, "axisLabels", {"r", "z"}, "t");
+        h5::write_double_array_attribute(o, "gridSpacing", {1, 2}, "t");
+        h5::write_double_array_attribute(o, "gridGlobalOffset", {0, 0}, "t");
+        h5::write_double_attribute(o, "gridUnitSI", 1e-6, "t");
+        h5::write_double_array_attribute(o, "unitDimension", {-3, 0, 1, 1, 0, 0, 0}, "t");
+    };
+    std::vector<double> v;
+    for (double mode : {1.0, 2.0, 3.0}) v.insert(v.end(), 20, mode);
+    h5::Group g(make_group(f, "/data/1/meshes"));
+    dataset(f, "/data/1/meshes/rho", {3, 5, 4}, v);
+    {
+        h5::Dataset d(H5Dopen2(f, "/data/1/meshes/rho", H5P_DEFAULT));
+        attrs(d);
+        h5::write_double_attribute(d, "unitSI", 1.0, "t");
+        h5::write_double_array_attribute(d, "position", {0, 0}, "t");
+    }
+    h5::Group e(make_group(f, "/data/1/meshes/E"));
+    attrs(e);
+    for (auto [c, value] : {std::pair{"r", 1.0}, std::pair{"t", 0.0}, std::pair{"z", 5.0}}) {
+        const std::string path = std::string("/data/1/meshes/E/") + c;
+        dataset(f, path, {1, 5, 4}, std::vector<double>(20, value));
+        h5::Dataset d(H5Dopen2(f, path.c_str(), H5P_DEFAULT));
+        h5::write_double_attribute(d, "unitSI", 1.0, "t");
+        h5::write_double_array_attribute(d, "position", {0, 0}, "t");
+    }
+    return p;
+}
+
+TEST(ReadOpenPMDMesh, ThetaModeSumsModesWithTheStandardsSign) {
+    TempDir dir;
+    const fs::path plus = theta_file(dir, "+");
+    auto slice = read_mesh(plus, {{"record", std::string("rho")}}).get<ScalarField3D>("field");
+    ASSERT_EQ(slice->grid().dims, (Dims3{9, 1, 4}));
+    EXPECT_DOUBLE_EQ(slice->grid().origin[0], -4e-6);
+    EXPECT_DOUBLE_EQ(slice->value(8, 0, 2), 1.0 + 2.0);   // theta = 0: Re0 + Re1
+    EXPECT_NEAR(slice->value(0, 0, 2), 1.0 - 2.0, 1e-12);  // theta = pi: Re0 - Re1
+    EXPECT_DOUBLE_EQ(slice->grid().spacing[2], 2e-6);
+    auto vol = read_mesh(plus, {{"record", std::string("rho")}, {"theta_output", std::string("volume")}})
+                   .get<ScalarField3D>("field");
+    ASSERT_EQ(vol->grid().dims, (Dims3{9, 9, 4}));
+    EXPECT_NEAR(vol->value(4, 8, 1), 1.0 + 3.0, 1e-12);  // theta = pi/2: Re0 + Im1 (imag=+)
+    EXPECT_EQ(vol->value(0, 0, 1), 0.0);                  // corner: r > r_max
+    TempDir dir2;
+    auto minus = read_mesh(theta_file(dir2, "-"), {{"record", std::string("rho")}, {"theta_output", std::string("volume")}})
+                     .get<ScalarField3D>("field");
+    EXPECT_NEAR(minus->value(4, 8, 1), 1.0 - 3.0, 1e-12);  // imag=-: Re0 - Im1
+    // A radial vector turned Cartesian: at theta = pi/2, E = (0, E_r, E_z).
+    auto e = read_mesh(plus, {{"record", std::string("E")}, {"theta_output", std::string("volume")}}).get<VectorField3D>("vector");
+    const Vec3 at = e->value(e->grid().index(4, 8, 0));
+    EXPECT_NEAR(at[0], 0.0, 1e-12);
+    EXPECT_NEAR(at[1], 1.0, 1e-12);
+    EXPECT_EQ(at[2], 5.0);
+    const std::string err = error_of([&] { read_mesh(plus, {{"record", std::string("rho")}, {"stride", Int3{2, 1, 1}}}); },
+                                     ErrorCode::BadParameter);
+    EXPECT_NE(err.find("thetaMode"), std::string::npos) << err;
+}
+
+TEST(ReadOpenPMDMesh, Draft2AttributesAreAccepted) {
+    TempDir dir;
+    MeshSpec m;
+    const fs::path p = mesh_file(dir, m, "2.0.0");
+    {
+        h5::File f(H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+        h5::write_fixed_string_attribute(f, "openPMDextension", "ED-PIC", "t");  // 2.0: a string
+        h5::Dataset d(H5Dopen2(f, "/data/100/meshes/rho", H5P_DEFAULT));
+        h5::write_double_array_attribute(d, "gridUnitSI", {1e-6, 1e-6, 1e-6}, "t");  // 2.0: one per axis
+        H5Adelete(d, "dataOrder");  // removed in 2.0
+        H5Adelete(d, "unitSI");     // recommended only in 2.0: defaults to 1
+    }
+    NodeRun r = read_mesh(p);
+    auto f = r.get<ScalarField3D>("field");
+    EXPECT_EQ(f->value(1, 2, 3), fxyz(1, 2, 3));
+    EXPECT_DOUBLE_EQ(f->grid().spacing[2], 3e-6);
+    auto s = opmd::open_series(p);
+    EXPECT_TRUE(s.files[0].ed_pic);
+    std::string all;
+    for (const auto& w : r.warnings) all += w + "\n";
+    EXPECT_EQ(all.find("dataOrder"), std::string::npos) << all;  // not a deviation in 2.0
+    EXPECT_EQ(all.find("unitSI"), std::string::npos) << all;
+    EXPECT_NE(all.find("2.0 draft"), std::string::npos) << all;
+}
+
+TEST(OpenPMDDimensions, CheckedAgainAtRunTimeWhenValidationCannotKnow) {
+    TempDir dir;
+    const fs::path p = vector_file(dir);  // E: an electric field
+    Graph g;
+    g.nodes.push_back({"read", "ReadOpenPMDMesh", {{"file", p.string()}, {"component", std::string("y")}}});
+    g.nodes.push_back({"crop", "Crop", {}});  // passes the dimension on; validation cannot know it
+    g.nodes.push_back({"potential", "PotentialFromDensity", {}});
+    g.links.push_back({{"read", "field"}, {"crop", "field"}});
+    g.links.push_back({{"crop", "field"}, {"potential", "density"}});
+    ASSERT_TRUE(validate_graph(g, registry()).empty());
+    RunOptions opt;
+    RunResult r = Executor(registry()).run(g, opt);
+    const NodeRecord* pot = r.find("potential");
+    ASSERT_TRUE(pot);
+    EXPECT_EQ(pot->status, NodeStatus::Failed);
+    EXPECT_NE(pot->error.find("input 'density' expects C/m^3 (L^-3 T I) but crop.field gives V/m (L M T^-3 I^-1)"),
+              std::string::npos)
+        << pot->error;
+}
+
+TEST(OpenPMDCache, IterationAndFileAreInTheKey) {
+    TempDir dir;
+    const fs::path p = series_file(dir);
+    Graph g;
+    g.nodes.push_back({"read", "ReadOpenPMDMesh", {{"file", p.string()}}});
+    OutputCache cache(64 << 20);
+    RunOptions opt;
+    opt.cache = &cache;
+    Executor ex(registry());
+    EXPECT_EQ(ex.run(g, opt).find("read")->status, NodeStatus::Computed);
+    EXPECT_EQ(ex.run(g, opt).find("read")->status, NodeStatus::Cached);
+    g.nodes[0].params["iteration_index"] = std::int64_t{0};
+    EXPECT_EQ(ex.run(g, opt).find("read")->status, NodeStatus::Computed);
+    EXPECT_EQ(ex.run(g, opt).find("read")->status, NodeStatus::Cached);
+    // A pattern names no single file: the key holds the files of the selected iteration.
+    TempDir d2;
+    MeshSpec m;
+    auto write = [&](double unit) {
+        h5::File f = h5::create_file(d2 / "it_7.h5");
+        root_attributes(f, "1.1.0", "fileBased");
+        iteration_group(f, "7", 0);
+        m.unit_si = unit;
+        write_scalar_mesh(f, "7", m);
+        m.dims = {4, 3, 6};  // a different size next time, so the identity differs even within a second
+    };
+    write(1.0);
+    g.nodes[0].params = {{"file", (d2 / "it_%T.h5").string()}};
+    auto first = ex.run(g, opt);
+    EXPECT_EQ(first.find("read")->status, NodeStatus::Computed);
+    write(2.0);
+    auto second = ex.run(g, opt);
+    EXPECT_EQ(second.find("read")->status, NodeStatus::Computed);
+    EXPECT_EQ(value_as<ScalarField3D>(second.find("read")->outputs.at("field"))->value(1, 0, 0), 200.0);
+}
+
 // ---- particles ------------------------------------------------------------------------------
 
 fs::path particle_file(const TempDir& dir, bool with_offset, bool patches, std::size_t n = 100) {
@@ -481,17 +630,12 @@ TEST(OpenPMDDimensions, ElectricFieldIntoPotentialIsRefusedAtValidation) {
     EXPECT_TRUE(validate_graph(g, registry()).empty());
 }
 
-TEST(OpenPMDDimensions, RunTimeCheckNamesPortAndDimensions) {
-    auto e = make_field({4, 4, 4}, [](auto, auto, auto) { return 1.0; });
-    auto wrong = std::make_shared<ScalarField3D>(e->grid(), e->samples(), "Ex", "V/m");
-    wrong->set_dimension(dimension::electric_field());
+TEST(OpenPMDDimensions, Text) {
     EXPECT_EQ(dimension_text(dimension::charge_density()), "C/m^3 (L^-3 T I)");
-    // Through the executor: a field whose dimension appears only at run time.
-    Graph g;
-    g.nodes.push_back({"grad", "Gradient", {}});
-    g.nodes.push_back({"potential", "PotentialFromDensity", {}});
-    (void)wrong;
+    EXPECT_EQ(dimension_text(dimension::make(0, 0, 0, 0, 1)), "K (theta)");
     EXPECT_EQ(dimension::potential().over(dimension::length()), dimension::electric_field());
+    EXPECT_EQ(dimension_from_unit("V/m"), dimension::electric_field());
+    EXPECT_FALSE(dimension_from_unit(""));
 }
 
 }  // namespace
