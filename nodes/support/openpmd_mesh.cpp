@@ -196,6 +196,9 @@ struct ThetaData {
 
 ThetaData read_theta(const MeshInfo& m, const ComponentInfo& c, std::vector<std::string>& warnings) {
     if (m.axis_labels.size() != 2) throw mesh_error(m, "thetaMode needs 2 axisLabels (r and z)");
+    // The mode axis is HDF5's first (slowest) dim in the standard's layout; a Fortran-order
+    // thetaMode file would put it last, which no writer seen here does: refuse rather than guess.
+    if (m.data_order == "F") throw mesh_error(m, "thetaMode with dataOrder F is not supported");
     const auto hr = static_cast<std::size_t>(std::find(m.axis_labels.begin(), m.axis_labels.end(), "r") - m.axis_labels.begin());
     const auto hz = static_cast<std::size_t>(std::find(m.axis_labels.begin(), m.axis_labels.end(), "z") - m.axis_labels.begin());
     if (hr >= 2 || hz >= 2) throw mesh_error(m, "thetaMode axisLabels [" + join(m.file_labels) + "] are not r and z");
