@@ -131,28 +131,36 @@ TEST(OpenPMDReal, SmileiDensityToPotentialToFieldMatchesSmileiEx) {
     auto e = run_node("Gradient", {{"field", v}}).get<VectorField3D>("gradient");
     ASSERT_TRUE(e->dimension());
     EXPECT_EQ(*e->dimension(), dimension::electric_field());
-    // Compare Ex inside the plasma, away from the box edges; Smilei's Ex sits half a cell
-    // further along x (Yee), so average our Ex over samples i and i+1.
-    double sab = 0, saa = 0, sbb = 0, sa = 0, sb = 0;
-    std::size_t n = 0;
-    const Grid3& g = rho->grid();
-    for (std::size_t i = 40; i + 41 < g.dims[0]; ++i)
-        for (std::size_t j = 12; j + 12 < g.dims[1]; ++j)
-            for (std::size_t k = 12; k + 12 < g.dims[2]; ++k) {
-                const double a = 0.5 * (e->value(g.index(i, j, k))[0] + e->value(g.index(i + 1, j, k))[0]);
-                const double b = ex->value(i, j, k);
-                sab += a * b, saa += a * a, sbb += b * b, sa += a, sb += b;
-                ++n;
-            }
-    const double dn = static_cast<double>(n);
-    const double corr = (sab - sa * sb / dn) / std::sqrt((saa - sa * sa / dn) * (sbb - sb * sb / dn));
-    const double rms_ratio = std::sqrt(saa / sbb);
-    std::printf("Smilei Ex vs -dV/dx from Rho: correlation %.3f, RMS ratio (ours/Smilei) %.3f over %zu samples\n", corr,
-                rms_ratio, n);
-    EXPECT_GT(corr, 0.35);  // measured 0.455 (0.314 without the ion background)
-    EXPECT_GT(rms_ratio, 0.3);
-    EXPECT_LT(rms_ratio, 3.0);  // measured 2.44: same order of magnitude (see README: free-space ends of a
-                                // truncated plasma column vs Smilei's currents-only field)
+    // Compare Ex with Smilei's, which sits half a cell further along x (Yee): average our Ex over
+    // samples i and i+1. Two regions: the wake behind the laser (peak |Ey| at i = 211), where the
+    // fields are electrostatic and must agree; and ahead of the laser, where Smilei's Ex is zero
+    // (nothing reaches there faster than light) but an instantaneous Coulomb solution is not.
+    struct Stats {
+        double corr, rms_ratio;
+    };
+    auto compare = [&](std::size_t i0, std::size_t i1) {
+        double sab = 0, saa = 0, sbb = 0, sa = 0, sb = 0, n = 0;
+        const Grid3& g = rho->grid();
+        for (std::size_t i = i0; i < i1; ++i)
+            for (std::size_t j = 12; j + 12 < g.dims[1]; ++j)
+                for (std::size_t k = 12; k + 12 < g.dims[2]; ++k) {
+                    const double a = 0.5 * (e->value(g.index(i, j, k))[0] + e->value(g.index(i + 1, j, k))[0]);
+                    const double b = ex->value(i, j, k);
+                    sab += a * b, saa += a * a, sbb += b * b, sa += a, sb += b, n += 1;
+                }
+        return Stats{(sab - sa * sb / n) / std::sqrt((saa - sa * sa / n) * (sbb - sb * sb / n)), std::sqrt(saa / sbb)};
+    };
+    const Stats wake = compare(40, 160), ahead = compare(260, 320);
+    std::printf("Smilei Ex vs -dV/dx from Rho (+ ion background): wake (x samples 40-160): correlation %.3f, RMS "
+                "ratio ours/Smilei %.2f; ahead of the laser (260-320): correlation %.3f, RMS ratio %.2f\n",
+                wake.corr, wake.rms_ratio, ahead.corr, ahead.rms_ratio);
+    EXPECT_GT(wake.corr, 0.85);  // measured 0.927
+    EXPECT_GT(wake.rms_ratio, 1.0 / 3.0);
+    EXPECT_LT(wake.rms_ratio, 3.0);  // measured 2.24: same sign and order of magnitude
+    // Ahead of the laser Smilei has no field (measured ratio 215): the instantaneous Coulomb field
+    // of the net charge left behind (electrons expelled through the open side boundaries) is there
+    // in ours only. That long-range part also adds to our field in the wake, hence a ratio of 2.
+    EXPECT_GT(ahead.rms_ratio, 10.0);
 }
 
 }  // namespace
