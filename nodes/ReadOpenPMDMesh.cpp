@@ -145,7 +145,7 @@ void compute(ComputeContext& ctx) {
             ctx.set_output(kVector, std::shared_ptr<const VectorField3D>(std::move(v)));
         }
     });
-    for (const auto& w : warnings) ctx.warn(w);
+    on::warn_unique(ctx, warnings);
     on::set_iteration_outputs(ctx, *sel.iteration);
     ctx.progress(1.0);
 }

@@ -102,7 +102,7 @@ void compute(ComputeContext& ctx) {
                             "momentum_min is above momentum_max on axis " + std::string(1, "xyz"[a]));
     }
     auto read = on::for_key(ctx, kSpecies, [&] { return opmd::read_particles(sel.series, *chosen, q, warnings); });
-    for (const auto& w : warnings) ctx.warn(w);
+    on::warn_unique(ctx, warnings);
     ctx.set_output(kParticles, std::make_shared<const Particles>(std::move(read.particles)));
     ctx.set_output(kTotal, static_cast<std::int64_t>(read.total));
     on::set_iteration_outputs(ctx, *sel.iteration);

@@ -1,5 +1,7 @@
 #include "nodes/support/openpmd_node.hpp"
 
+#include <set>
+
 #include "nodes/support/hdf5_file.hpp"
 
 namespace pf::opmd::node {
@@ -46,13 +48,19 @@ Selected open_selected(ComputeContext& ctx) {
     if (file.empty()) throw ctx.error(ErrorCode::BadParameter, kFile, "no openPMD series set (a file, a folder or a pattern)");
     Selected s;
     s.series = for_key(ctx, kFile, [&] { return open_series(file); });
-    for (const auto& w : s.series.warnings) ctx.warn(w);
+    warn_unique(ctx, s.series.warnings);
     const SelectBy by = select_by_of(ctx.string(kSelectBy));
     const char* key = by == SelectBy::Iteration ? kIteration : by == SelectBy::Time ? kTime : kIterationIndex;
     s.iteration = &for_key(ctx, key, [&]() -> const Iteration& {
         return select_iteration(s.series, by, ctx.integer(kIteration), ctx.integer(kIterationIndex), ctx.number(kTime));
     });
     return s;
+}
+
+void warn_unique(ComputeContext& ctx, const std::vector<std::string>& warnings) {
+    std::set<std::string> seen;
+    for (const auto& w : warnings)
+        if (seen.insert(w).second) ctx.warn(w);
 }
 
 void set_iteration_outputs(ComputeContext& ctx, const Iteration& it) {

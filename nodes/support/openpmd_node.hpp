@@ -45,6 +45,8 @@ struct Selected {
 // Opens the series of the `file` parameter and selects the iteration; warnings go to ctx.
 Selected open_selected(ComputeContext& ctx);
 void set_iteration_outputs(ComputeContext& ctx, const Iteration& it);
+// Passes warnings to ctx once each (the same quirk is often seen on every record of a file).
+void warn_unique(ComputeContext& ctx, const std::vector<std::string>& warnings);
 
 // The same from a parameter map (declaration hooks); throws UserError.
 Selected open_selected(const std::map<std::string, Value, std::less<>>& params, const std::filesystem::path& graph_dir);
