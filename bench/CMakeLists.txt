@@ -11,3 +11,7 @@ target_compile_definitions(bench_gradient PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_
 add_executable(bench_potential potential.cpp)
 target_link_libraries(bench_potential PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
 target_compile_definitions(bench_potential PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# ReadOpenPMDMesh (C order, F order, unitSI scaling) vs ReadHDF5 on the same samples, same run.
+add_executable(bench_openpmd_read openpmd_read.cpp)
+target_link_libraries(bench_openpmd_read PRIVATE plasmaflow_nodes plasmaflow_core HDF5::HDF5 plasmaflow_warnings)
