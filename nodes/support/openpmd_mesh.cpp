@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <oneapi/tbb/parallel_for.h>
+
 #include "nodes/support/hdf5_file.hpp"
 #include "nodes/support/openpmd.hpp"
 #include "nodes/support/openpmd_internal.hpp"
@@ -125,8 +127,11 @@ void check_size(std::size_t n, bool f32, const MeshRequest& r, const std::string
 }
 
 // Reads a box of the component in HDF5 dim order and returns it in canonical order, in SI.
+// In canonical order the read goes in slabs of x-planes (~32 MiB), with progress and
+// cancellation between them; otherwise one read, then a parallel reorder.
 template <class T>
-std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap& am, const Slab& s) {
+std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap& am, const Slab& s,
+                        const MeshRequest& r) {
     const std::size_t n = s.count[0] * s.count[1] * s.count[2];
     std::vector<T> out(n);
     if (c.constant) {
@@ -147,7 +152,16 @@ std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap
     bool identity = true;
     for (std::size_t h = 0; h < rank; ++h) identity = identity && am.axis_of_dim[h] == static_cast<int>(h);
     if (identity) {  // already in canonical order (missing trailing axes have size 1)
-        h5::read_hyperslab(d, mem, start, stride, count, out.data(), m.file);
+        const std::size_t plane = std::max<std::size_t>(1, n / std::max<std::size_t>(1, s.count[0]));
+        const std::size_t per = std::max<std::size_t>(1, (std::size_t{32} << 20) / (plane * sizeof(T)));
+        for (std::size_t i = 0; i < s.count[0]; i += per) {
+            if (r.check_cancelled) r.check_cancelled();
+            std::vector<hsize_t> st = start, cn = count;
+            st[0] = start[0] + i * stride[0];
+            cn[0] = std::min(per, s.count[0] - i);
+            h5::read_hyperslab(d, mem, st, stride, cn, out.data() + i * plane, m.file);
+            if (r.progress) r.progress(0.1 + 0.8 * static_cast<double>(i + cn[0]) / static_cast<double>(s.count[0]));
+        }
     } else {
         std::vector<T> buf(n);
         h5::read_hyperslab(d, mem, start, stride, count, buf.data(), m.file);
@@ -157,10 +171,12 @@ std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap
             step[static_cast<std::size_t>(am.axis_of_dim[h])] = acc;
             acc *= count[h];
         }
-        std::size_t o = 0;
-        for (std::size_t i = 0; i < s.count[0]; ++i)
+        if (r.check_cancelled) r.check_cancelled();
+        tbb::parallel_for(std::size_t{0}, s.count[0], [&](std::size_t i) {
+            std::size_t o = i * s.count[1] * s.count[2];
             for (std::size_t j = 0; j < s.count[1]; ++j)
                 for (std::size_t k = 0; k < s.count[2]; ++k) out[o++] = buf[i * step[0] + j * step[1] + k * step[2]];
+        });
     }
     if (c.unit_si != 1.0)
         for (auto& v : out) v = static_cast<T>(static_cast<double>(v) * c.unit_si);
@@ -335,7 +351,7 @@ ScalarField3D read_mesh_component(const MeshInfo& m, const std::string& componen
         // float64 (Smilei's E has unitSI 4e12 on float32 data: fine; a careless writer's not).
         ComponentInfo raw = c;
         raw.unit_si = 1.0;
-        auto v = read_box<float>(m, raw, am, s);
+        auto v = read_box<float>(m, raw, am, s, r);
         float peak = 0.f;
         for (float x : v)
             if (std::isfinite(x)) peak = std::max(peak, std::abs(x));
@@ -346,10 +362,10 @@ ScalarField3D read_mesh_component(const MeshInfo& m, const std::string& componen
         } else {
             warnings.push_back(c.path + ": values times unitSI exceed float32; read as float64");
             check_size(n, false, r, m.name, m.file);
-            samples = read_box<double>(m, c, am, s);
+            samples = read_box<double>(m, c, am, s, r);
         }
     } else {
-        samples = read_box<double>(m, c, am, s);
+        samples = read_box<double>(m, c, am, s, r);
     }
     ScalarField3D field(g, std::move(samples), name, unit_of(m));
     field.set_metadata(metadata_of(m, c, pos));
