@@ -18,6 +18,9 @@ find_package(PkgConfig REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# CGAL (header-only, with GMP/MPFR for exact fallbacks) for alpha shapes; TBB for Parallel_tag.
+find_package(CGAL REQUIRED)
+include(CGAL_TBB_support)
 # FFTW ships no CMake config; pkg-config leaves out the threads libraries, found by hand.
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)

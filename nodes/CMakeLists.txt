@@ -29,7 +29,14 @@ std::size_t built_in_node_count() { return ${node_count}; }
 }  // namespace pf
 ")
 
+# CGAL code lives in support/cgal/ (not globbed above): its own library, so that its compile
+# options (-frounding-math) and its compile cost stay in those few files.
+file(GLOB cgal_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/cgal/*.cpp)
+add_library(plasmaflow_cgal STATIC ${cgal_sources})
+target_include_directories(plasmaflow_cgal PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(plasmaflow_cgal PUBLIC plasmaflow_core PRIVATE CGAL::CGAL CGAL::TBB_support plasmaflow_warnings)
+
 add_library(plasmaflow_nodes STATIC ${node_sources} ${support_sources} ${generated})
 target_include_directories(plasmaflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core
-  PRIVATE HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json plasmaflow_warnings)
+  PRIVATE plasmaflow_cgal HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json plasmaflow_warnings)

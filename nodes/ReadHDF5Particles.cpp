@@ -6,6 +6,9 @@
 // each 1D of length N; relative paths are inside `group` when set); stride (every k-th particle,
 // read through a strided hyperslab); position_scale; species/charge/mass (empty/0 = from the
 // group's attributes); max_memory_mb (checked before anything is allocated).
+// No file: the built-in wakefield's particles (SyntheticWakefield's defaults, 200000 per species:
+// species electrons, the default, or protons), so a saved graph runs with nothing to download;
+// stride and max_memory_mb apply as to a file, the dataset parameters do not.
 // Limits: values are read as float64 (integers converted); compound (structured) datasets are refused.
 #include <algorithm>
 #include <cmath>
@@ -14,6 +17,7 @@
 
 #include "core/node_type.hpp"
 #include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/synthetic_wakefield.hpp"
 
 namespace pf {
 namespace {
@@ -34,6 +38,7 @@ constexpr const char* kCharge = "charge";
 constexpr const char* kMass = "mass";
 constexpr const char* kMaxMemory = "max_memory_mb";
 constexpr const char* kParticles = "particles";
+constexpr std::size_t kBuiltinCount = 200000;  // SyntheticWakefield's default particles_per_species
 
 NodeDecl declare() {
     NodeDecl d;
@@ -43,7 +48,9 @@ NodeDecl declare() {
     d.doc = "Reads particle positions and per-particle attributes from an HDF5 file (N x 3, x/y/z or a WriteHDF5 group).";
     d.outputs = {port(kParticles, ValueType::Particles, "positions in metres plus the attributes read")};
     d.params = {
-        path_param(kFile, "", FileRole::Input, "HDF5 file to read (relative paths: from the graph's folder)"),
+        path_param(kFile, "", FileRole::Input,
+                   "HDF5 file to read (relative paths: from the graph's folder); empty = the built-in synthetic "
+                   "wakefield's particles (SyntheticWakefield's defaults, 200000 per species; species picks them)"),
         string_param(kGroup, "", "group in the WriteHDF5 layout (x, y, z and attribute datasets), e.g. /electrons"),
         string_param(kPositions, "", "N x 3 dataset of positions (one x, y, z row per particle)"),
         string_param(kX, "", "1D dataset of x positions (with y and z, instead of positions)"),
@@ -54,7 +61,8 @@ NodeDecl declare() {
                      "comma-separated 1D datasets of length N, as name=/path or /path (name = base name); "
                      "with group set, empty = every other 1D dataset of the group"),
         integer_param(kStride, 1, 1, std::nullopt, "keep every k-th particle (read with a strided hyperslab)"),
-        string_param(kSpecies, "", "species name; empty = the group's species attribute"),
+        string_param(kSpecies, "",
+                     "species name; empty = the group's species attribute; with no file: electrons (default) or protons"),
         number_param(kCharge, 0, std::nullopt, std::nullopt, "C",
                      "charge per real particle; 0 = the group's charge attribute (else 0)"),
         number_param(kMass, 0, 0, std::nullopt, "kg", "mass per real particle; 0 = the group's mass attribute (else 0)"),
@@ -272,10 +280,41 @@ void set_species(const ComputeContext& ctx, const h5::Group& group, const fs::pa
                         .value_or(h5::base_name(ctx.string(kGroup)));
 }
 
+// No file: the built-in wakefield's electrons or protons; stride and the memory limit apply.
+void read_builtin(ComputeContext& ctx) {
+    const std::string& species = ctx.string(kSpecies);
+    const bool electrons = species.empty() || species == "electrons" || species == "electron";
+    if (!electrons && species != "protons" && species != "proton")
+        throw ctx.error(ErrorCode::BadParameter, kSpecies,
+                        "the built-in wakefield has species 'electrons' and 'protons', not '" + species + "'", {},
+                        "set file to read another data set");
+    const auto stride = static_cast<std::size_t>(ctx.integer(kStride));
+    check_memory(ctx, kBuiltinCount, stride, 4, false, {});
+    ctx.progress(0.0);
+    const kernels::WakefieldParams params;  // SyntheticWakefield's defaults
+    const auto progress = [&](double f) { ctx.progress(0.9 * f); };
+    Particles all = electrons ? kernels::wakefield_electrons(params, kBuiltinCount, progress)
+                                           : kernels::wakefield_protons(params, kBuiltinCount, progress);
+    if (stride > 1) {
+        const auto keep = [stride](const std::vector<double>& v) {
+            std::vector<double> out;
+            out.reserve((v.size() + stride - 1) / stride);
+            for (std::size_t i = 0; i < v.size(); i += stride) out.push_back(v[i]);
+            return out;
+        };
+        for (auto& axis : all.position) axis = keep(axis);
+        for (auto& [name, a] : all.attributes) a.values = keep(a.values);
+    }
+    if (ctx.number(kCharge) != 0.0) all.charge = ctx.number(kCharge);
+    if (ctx.number(kMass) != 0.0) all.mass = ctx.number(kMass);
+    ctx.set_output(kParticles, std::make_shared<const Particles>(std::move(all)));
+    ctx.progress(1.0);
+}
+
 void compute(ComputeContext& ctx) {
     h5::Silence silence;
     const fs::path fpath = ctx.path(kFile);
-    if (fpath.empty()) throw ctx.error(ErrorCode::BadParameter, kFile, "no file set");
+    if (fpath.empty()) return read_builtin(ctx);
     const double scale = ctx.number(kPositionScale);
     if (scale <= 0) throw ctx.error(ErrorCode::BadParameter, kPositionScale, "must be greater than 0");
     ctx.progress(0.0);

@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages plasmaflow needs. Idempotent: prints nothing when all are there.
-# `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy).
+# `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy, VTK, scikit-image).
 set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
   libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
+  libcgal-dev libgmp-dev libmpfr-dev
   libgtest-dev libbenchmark-dev
 )
-if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy); fi
+if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy python3-vtk9 python3-skimage); fi
 
 missing=()
 for p in "${packages[@]}"; do

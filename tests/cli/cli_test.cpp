@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -176,6 +177,53 @@ TEST(Cli, IsosurfaceGraphWritesTheMeshOfAnyFile) {
         for (int e = 0; e < 3; ++e) edges.insert(std::minmax(t[e], t[(e + 1) % 3]));
     EXPECT_EQ(static_cast<long>(mesh->vertices.size()) - static_cast<long>(edges.size()) +
                   static_cast<long>(mesh->triangles.size()), 2);
+}
+
+// graphs/alphashape.json on a particle file of one's own (WriteHDF5's /electrons group): two
+// separated point balls give a closed two-component surface.
+TEST(Cli, AlphaShapeGraphWritesTheSurfaceOfAnyParticleFile) {
+    TempDir dir;
+    auto p = std::make_shared<Particles>();
+    p->species = "electrons";
+    std::uint64_t state = 12345;
+    const auto uniform = [&] {  // splitmix64, [0, 1)
+        std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+    };
+    while (p->count() < 3000) {  // two balls of radius 2 um, 6 um apart
+        const double x = 2 * uniform() - 1, y = 2 * uniform() - 1, z = 2 * uniform() - 1;
+        if (x * x + y * y + z * z >= 1) continue;
+        const double cx = p->count() % 2 ? 3e-6 : -3e-6;
+        p->position[0].push_back(cx + 2e-6 * x);
+        p->position[1].push_back(2e-6 * y);
+        p->position[2].push_back(2e-6 * z);
+    }
+    run_node("WriteHDF5", {{"particles", std::shared_ptr<const Particles>(p)}},
+             {{"file", (dir / "p.h5").string()}, {"particles_name", std::string("/electrons")}});
+    const std::string graph = (std::filesystem::path(PLASMAFLOW_SOURCE_DIR) / "graphs" / "alphashape.json").string();
+    CliResult r = cli({"run", graph, "--set", "read.file=" + (dir / "p.h5").string(), "--out", (dir / "out").string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("alpha.components = 2"), std::string::npos) << r.out;
+    auto mesh = run_node("ReadMesh", {}, {{"file", (dir / "out" / "alphashape.ply").string()}}).get<TriangleMesh>("mesh");
+    ASSERT_TRUE(mesh);
+    EXPECT_GT(mesh->triangles.size(), 500u);
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;  // closed: every edge in two triangles
+    for (const auto& t : mesh->triangles)
+        for (int e = 0; e < 3; ++e) ++uses[std::minmax(t[e], t[(e + 1) % 3])];
+    for (const auto& [edge, n] : uses) ASSERT_EQ(n, 2);
+    EXPECT_EQ(mesh->vertex_scalars.count("component"), 1u);
+}
+
+// With no file the graph runs on the built-in wakefield's electrons.
+TEST(Cli, AlphaShapeGraphRunsOnTheBuiltInParticles) {
+    TempDir dir;
+    const std::string graph = (std::filesystem::path(PLASMAFLOW_SOURCE_DIR) / "graphs" / "alphashape.json").string();
+    CliResult r = cli({"run", graph, "--set", "read.stride=20", "--out", dir.path().string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(dir / "alphashape.ply"));
+    EXPECT_NE(r.out.find("alpha.points_used = 10000"), std::string::npos) << r.out;
 }
 
 TEST(Cli, ShippedGraphsValidate) {

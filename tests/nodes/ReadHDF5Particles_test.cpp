@@ -4,6 +4,7 @@
 #include <functional>
 
 #include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 
@@ -173,6 +174,27 @@ TEST(ReadHDF5Particles, MemoryLimitIsCheckedBeforeReading) {
     expect_names(text, "max_memory_mb", file);
     auto p = read(file, {{"positions", std::string("/pos")}, {"stride", std::int64_t{1} << 30}}).get<Particles>("particles");
     EXPECT_EQ(p->count(), 4u);
+}
+
+// No file: the built-in wakefield's particles, the same as SyntheticWakefield's defaults.
+TEST(ReadHDF5Particles, NoFileReadsTheBuiltInWakefieldParticles) {
+    const kernels::WakefieldParams defaults;
+    for (const char* species : {"", "protons"}) {
+        auto p = run_node("ReadHDF5Particles", {}, {{"species", std::string(species)}, {"stride", std::int64_t{3}}})
+                     .get<Particles>("particles");
+        const auto ref = std::make_shared<const Particles>(*species ? kernels::wakefield_protons(defaults, 200000)
+                                                                    : kernels::wakefield_electrons(defaults, 200000));
+        ASSERT_TRUE(p);
+        ASSERT_EQ(p->count(), (ref->count() + 2) / 3);
+        for (std::size_t i = 0; i < p->count(); i += 997)
+            for (std::size_t a = 0; a < 3; ++a) EXPECT_EQ(p->position[a][i], ref->position[a][3 * i]);
+        EXPECT_EQ(p->attributes.at("weight").values[5], ref->attributes.at("weight").values[15]);
+        EXPECT_EQ(p->charge, ref->charge);
+    }
+    const std::string e = error_of([] { run_node("ReadHDF5Particles", {}, {{"species", std::string("ions")}}); },
+                                   ErrorCode::BadParameter);
+    EXPECT_NE(e.find("species"), std::string::npos) << e;
+    error_of([] { run_node("ReadHDF5Particles", {}, {{"max_memory_mb", 1.0}}); }, ErrorCode::TooLarge);
 }
 
 }  // namespace

@@ -33,8 +33,8 @@ Value tiny_input(ValueType t) {
         case ValueType::Particles: {
             auto p = std::make_shared<Particles>();
             p->species = "electron";
-            for (int i = 0; i < 10; ++i)
-                for (int a = 0; a < 3; ++a) p->position[static_cast<std::size_t>(a)].push_back(1e-7 * (i + a));
+            for (int i = 0; i < 10; ++i)  // not coplanar, so that AlphaShape has a solid
+                for (int a = 0; a < 3; ++a) p->position[static_cast<std::size_t>(a)].push_back(1e-7 * ((i * (2 * a + 1)) % 7 + i));
             p->attributes["weight"] = {std::vector<double>(10, 1e5), ""};
             return std::shared_ptr<const Particles>(p);
         }
