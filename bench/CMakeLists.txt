@@ -11,3 +11,12 @@ target_compile_definitions(bench_gradient PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_
 add_executable(bench_potential potential.cpp)
 target_link_libraries(bench_potential PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
 target_compile_definitions(bench_potential PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# Surface distance (CGAL AABB tree) shared by the surface benchmarks; CGAL stays in these files.
+add_library(bench_surface_support STATIC surface_distance.cpp alpha_reference.cpp)
+target_link_libraries(bench_surface_support PUBLIC plasmaflow_core PRIVATE CGAL::CGAL plasmaflow_warnings)
+target_include_directories(bench_surface_support PUBLIC ${PROJECT_SOURCE_DIR})
+
+# AlphaShape on 100k / 1M wakefield electrons vs CGAL's textbook Alpha_shape_3 (same run).
+add_executable(bench_alpha_shape alpha_shape.cpp)
+target_link_libraries(bench_alpha_shape PRIVATE bench_surface_support plasmaflow_nodes plasmaflow_core plasmaflow_warnings)

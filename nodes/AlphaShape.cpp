@@ -5,10 +5,13 @@
 // plus the number of solid components (tetrahedra connected through facets). Why: unlike an
 // isosurface of a deposited density it needs no grid or kernel width, and alpha is a length^2
 // with a direct meaning (a probe sphere of radius sqrt(alpha) carves the outside).
-// Method (nodes/support/alpha_shape.hpp, CGAL 5.5): Delaunay triangulation built from the whole
-// range (spatial sort; CGAL's Parallel_tag with TBB from 100k points when the arena has > 1 thread),
-// then for one alpha Fixed_alpha_shape_3 (classifies for that alpha only: the fast path), for
-// mode optimal or a list Alpha_shape_3 (REGULARIZED; the alpha spectrum once, then each level).
+// Method (nodes/support/cgal/alpha_shape_impl.hpp, CGAL 5.5): Delaunay triangulation built from
+// the whole range (spatial sort; CGAL's Parallel_tag with TBB from 100k points when the arena has
+// >= 4 threads); each tetrahedron is solid when CGAL's exact compare_squared_radius_3 says r^2 <=
+// alpha (the test Fixed_alpha_shape_3 applies to cells, without its edge and vertex
+// classification, which took longer than the triangulation), so a list of alphas costs one
+// triangulation plus one cheap pass per level; mode optimal takes the value from CGAL's
+// Alpha_shape_3 (REGULARIZED, find_optimal_alpha). 1M wake electrons: see bench/README.md.
 // Exact predicates (Epick kernel), so duplicates, coplanar/cospherical points and any scale work.
 // Knobs: mode value | optimal (CGAL's smallest alpha giving one solid component with every point
 // on or inside the solid, times optimal_scale: CGAL's minimum can pinch the solid, or for points
@@ -87,7 +90,7 @@ NodeDecl declare() {
         integer_param(kSeed, 1, 0, 9007199254740992.0, "seed of the max_points subsample"),
         enum_param(kTriangulation, "auto", {"auto", "sequential", "parallel"},
                    "Delaunay triangulation: auto = CGAL's Parallel_tag (TBB) from 100000 points when the run has "
-                   "more than one thread"),
+                   "4 or more threads (on 2 it was slower than sequential)"),
         bool_param(kComputeNormals, true, "per-vertex normals (area-weighted facet normals, outward)"),
     };
     return d;

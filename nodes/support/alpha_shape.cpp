@@ -58,7 +58,7 @@ AlphaShapeResult alpha_shape(const std::array<std::vector<double>, 3>& points, c
     const bool parallel =
         opt.triangulation == TriangulationMode::Parallel ||
         (opt.triangulation == TriangulationMode::Auto && used.size() >= opt.parallel_min_points &&
-         oneapi::tbb::this_task_arena::max_concurrency() > 1);
+         oneapi::tbb::this_task_arena::max_concurrency() >= opt.parallel_min_threads);
     AlphaShapeResult r = parallel ? alpha_shape_parallel(used, opt, phases) : alpha_shape_sequential(used, opt, phases);
     r.points_in = finite.size();
     r.nonfinite = n - finite.size();

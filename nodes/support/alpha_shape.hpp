@@ -18,8 +18,8 @@
 namespace pf::kernels {
 
 enum class AlphaMethod {
-    Fixed,    // one alpha: CGAL's Fixed_alpha_shape_3 (classifies for that alpha only)
-    General,  // CGAL's Alpha_shape_3 (all alpha intervals): optimal alpha, several levels
+    Direct,  // the exact cell test on a plain Delaunay triangulation, per alpha (the node's)
+    Fixed,   // one alpha through CGAL's Fixed_alpha_shape_3 (also classifies edges/vertices): benchmark
 };
 
 enum class TriangulationMode { Auto, Sequential, Parallel };
@@ -29,9 +29,12 @@ struct AlphaShapeOptions {
     bool optimal = false;         // CGAL's optimal alpha for `optimal_components` solid components
     std::size_t optimal_components = 1;
     double optimal_scale = 1;     // the alpha used = this x the optimal one
-    AlphaMethod method = AlphaMethod::Fixed;  // General is forced by optimal or by several alphas
+    AlphaMethod method = AlphaMethod::Direct;  // optimal always uses Alpha_shape_3 for the value
     TriangulationMode triangulation = TriangulationMode::Auto;
-    std::size_t parallel_min_points = 100000;  // Auto: parallel from this many points on (and > 1 thread)
+    // Auto: Parallel_tag from this many points and threads on (on 2 cores it was ~3x slower than
+    // the sequential build in bench_alpha_shape: lock contention, no gain).
+    std::size_t parallel_min_points = 100000;
+    int parallel_min_threads = 4;
     std::size_t max_points = 0;   // 0 = all; else a uniform subsample without replacement
     std::uint64_t seed = 1;       // of the subsample
     bool normals = true;          // area-weighted vertex normals
@@ -59,7 +62,7 @@ struct AlphaShapeResult {
     bool parallel = false;                // the triangulation was built with Parallel_tag
     bool too_many = false;                // a mesh would need over 2^32 - 1 vertices
     // Seconds per phase, for the benchmark.
-    double subsample_s = 0, triangulation_s = 0, classification_s = 0, extraction_s = 0;
+    double subsample_s = 0, triangulation_s = 0, optimal_s = 0, classification_s = 0, extraction_s = 0;
 };
 
 // Indices of a uniform random subset of `count` of the `n` items 0..n-1 (all when count >= n),

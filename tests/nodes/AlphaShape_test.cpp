@@ -266,6 +266,26 @@ TEST(AlphaShape, ParallelAndSequentialTriangulationsGiveTheSameSurface) {
     EXPECT_EQ(seq.number("components"), par.number("components"));
 }
 
+// The node's exact cell test gives the same surface as CGAL's Fixed_alpha_shape_3 classification.
+TEST(AlphaShape, ExactCellTestMatchesFixedAlphaShape3) {
+    const Cloud c = ball(3000, 800, 1.0, {0, 0, 0}, 21);
+    std::array<std::vector<double>, 3> xyz;
+    for (const P& p : c)
+        for (std::size_t a = 0; a < 3; ++a) xyz[a].push_back(p[a]);
+    for (const double alpha : {0.003, 0.02, 0.1, 1e9}) {
+        kernels::AlphaShapeOptions direct, fixed;
+        direct.alphas = fixed.alphas = {alpha};
+        fixed.method = kernels::AlphaMethod::Fixed;
+        const auto a = kernels::alpha_shape(xyz, direct, {});
+        const auto b = kernels::alpha_shape(xyz, fixed, {});
+        ASSERT_EQ(a.levels.size(), 1u);
+        ASSERT_EQ(b.levels.size(), 1u);
+        EXPECT_EQ(triangle_set(a.levels[0].mesh), triangle_set(b.levels[0].mesh)) << alpha;
+        EXPECT_EQ(a.levels[0].components, b.levels[0].components) << alpha;
+        EXPECT_FALSE(a.levels[0].mesh.triangles.empty());
+    }
+}
+
 TEST(AlphaShape, DuplicatesChangeNothing) {
     const Cloud c = ball(1000, 300, 1.0);
     Cloud dup = c;
@@ -314,7 +334,7 @@ TEST(AlphaShape, FlatOrTooFewPointsGiveAnEmptyMeshAndAWarning) {
         EXPECT_TRUE(topology(*m).closed()) << mode;
         EXPECT_NEAR(volume(*m), 1.953125, 1e-6) << mode;
         if (std::string(mode) == "optimal") {
-            EXPECT_EQ(run.number("alpha_used"), 0.046875);
+            EXPECT_NEAR(run.number("alpha_used"), 0.046875, 1e-9);  // CGAL's value, raised by 1e-9 relative
         }
         EXPECT_EQ(run.number("components"), 1);
     }

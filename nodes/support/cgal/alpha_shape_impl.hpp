@@ -3,14 +3,21 @@
 // each instantiates Delaunay_triangulation_3 + Fixed_alpha_shape_3 + Alpha_shape_3 once, which
 // costs ~20 s and ~1 GB of compiler memory per file.
 //
-// Pipeline: Delaunay triangulation of the points built from a range (CGAL spatially sorts them
-// first, and with Parallel_tag inserts them from TBB tasks under a lock grid); then either
-// Fixed_alpha_shape_3 for one alpha (classifies every simplex for that alpha only: the fast path)
-// or Alpha_shape_3 in REGULARIZED mode (the alpha spectrum of every simplex, so the optimal alpha
-// and several levels of detail come from one triangulation); then one extraction per alpha: the
-// solid tetrahedra are numbered, joined through shared facets by union-find (the solid components),
-// and each facet between a solid and a non-solid tetrahedron becomes a triangle wound
-// counter-clockwise seen from outside, its vertices shared.
+// Pipeline: Delaunay triangulation of the points built from the whole range (CGAL spatially sorts
+// them first; with Parallel_tag it inserts them from TBB tasks under a lock grid). Then, per
+// alpha, every finite tetrahedron is marked solid when its circumsphere's squared radius is <=
+// alpha, with the kernel's exact compare_squared_radius_3 (the very predicate and test that
+// Fixed_alpha_shape_3 applies to cells), in parallel. Then the extraction: the solid tetrahedra
+// are numbered, joined through shared facets by union-find (the solid components), and each facet
+// between a solid and a non-solid tetrahedron becomes a triangle wound counter-clockwise seen from
+// outside, its vertices shared. Those facets are exactly the alpha shape's REGULAR facets.
+// Why not Fixed_alpha_shape_3 itself: it also classifies every edge (through a std::map) and
+// vertex, which a surface does not need and which took longer than the Delaunay triangulation in
+// bench_alpha_shape; it stays here as AlphaMethod::Fixed, measured by the benchmark.
+// Mode optimal: CGAL's Alpha_shape_3 (REGULARIZED) computes the alpha spectrum and
+// find_optimal_alpha; its alphas are doubles (ExactAlphaComparisonTag false: the exact tag made it
+// 5x slower and 4x bigger), so the value found is raised by 1e-9 relative before the exact
+// classification above, so that the critical tetrahedra whose rounded alpha it is stay solid.
 #pragma once
 
 #include <CGAL/Alpha_shape_3.h>
@@ -23,6 +30,9 @@
 #include <CGAL/Fixed_alpha_shape_vertex_base_3.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
@@ -49,18 +59,18 @@ struct Types {
     using VertexInfo = CGAL::Triangulation_vertex_base_with_info_3<std::uint32_t, K>;
     using CellInfo = CGAL::Triangulation_cell_base_with_info_3<std::uint32_t, K, CGAL::Delaunay_triangulation_cell_base_3<K>>;
 
+    using DirectTds = CGAL::Triangulation_data_structure_3<VertexInfo, CellInfo, Tag>;
+    using DirectDt = CGAL::Delaunay_triangulation_3<K, DirectTds, CGAL::Default, Lock>;
+
     using FixedTds = CGAL::Triangulation_data_structure_3<CGAL::Fixed_alpha_shape_vertex_base_3<K, VertexInfo>,
                                                           CGAL::Fixed_alpha_shape_cell_base_3<K, CellInfo>, Tag>;
     using FixedDt = CGAL::Delaunay_triangulation_3<K, FixedTds, CGAL::Default, Lock>;
     using FixedShape = CGAL::Fixed_alpha_shape_3<FixedDt>;
 
-    // ExactAlphaComparisonTag = Tag_true: the alpha of each simplex is a lazy exact number, so that
-    // comparisons are exact. With plain doubles, cospherical cells (a lattice's cubes) get alphas
-    // differing in the last bit and the optimal alpha leaves some of them out of the solid.
-    using GeneralTds = CGAL::Triangulation_data_structure_3<CGAL::Alpha_shape_vertex_base_3<K, VertexInfo, CGAL::Tag_true>,
-                                                            CGAL::Alpha_shape_cell_base_3<K, CellInfo, CGAL::Tag_true>, Tag>;
+    using GeneralTds = CGAL::Triangulation_data_structure_3<CGAL::Alpha_shape_vertex_base_3<K, VertexInfo>,
+                                                            CGAL::Alpha_shape_cell_base_3<K, CellInfo>, Tag>;
     using GeneralDt = CGAL::Delaunay_triangulation_3<K, GeneralTds, CGAL::Default, Lock>;
-    using GeneralShape = CGAL::Alpha_shape_3<GeneralDt, CGAL::Tag_true>;
+    using GeneralShape = CGAL::Alpha_shape_3<GeneralDt>;
 };
 
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -75,14 +85,29 @@ inline std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t
     return x;
 }
 
-// The boundary of the solid of `shape` at its current alpha (see the file comment).
+// Marks each finite cell solid (info 0) or not (kNone): squared circumradius <= alpha, exactly.
+template <class Dt>
+void mark_solid(const std::vector<typename Dt::Cell_handle>& cells, double alpha) {
+    oneapi::tbb::parallel_for(oneapi::tbb::blocked_range<std::size_t>(0, cells.size(), 4096), [&](const auto& r) {
+        const auto compare = K().compare_squared_radius_3_object();
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const auto c = cells[i];
+            const bool solid = compare(c->vertex(0)->point(), c->vertex(1)->point(), c->vertex(2)->point(),
+                                       c->vertex(3)->point(), alpha) != CGAL::POSITIVE;
+            c->info() = solid ? 0 : kNone;
+        }
+    });
+}
+
+// The boundary of the solid cells (info != kNone; see the file comment).
 template <class Shape>
 AlphaShapeLevel extract(Shape& shape, double alpha, bool normals, bool& too_many) {
     AlphaShapeLevel level;
     level.alpha = alpha;
     for (auto v : shape.finite_vertex_handles()) v->info() = kNone;
     std::uint32_t solid = 0;
-    for (auto c : shape.finite_cell_handles()) c->info() = shape.classify(c) == Shape::INTERIOR ? solid++ : kNone;
+    for (auto c : shape.finite_cell_handles())
+        if (c->info() != kNone) c->info() = solid++;
     const auto solid_of = [&](typename Shape::Cell_handle c) { return shape.is_infinite(c) ? kNone : c->info(); };
 
     std::vector<std::uint32_t> parent(solid);
@@ -188,10 +213,25 @@ AlphaShapeResult run(const std::vector<std::array<double, 3>>& in, const AlphaSh
     std::vector<Point> points;
     points.reserve(in.size());
     for (const auto& p : in) points.emplace_back(p[0], p[1], p[2]);
-    const bool general = opt.optimal || opt.alphas.size() != 1 || opt.method == AlphaMethod::General;
     const std::size_t levels = opt.optimal ? 1 : opt.alphas.size();
     const auto per_level = [&](std::size_t l) { return 0.7 + 0.3 * double(l + 1) / double(std::max<std::size_t>(levels, 1)); };
 
+    // Marks and extracts each alpha in turn on one triangulation.
+    const auto finish = [&](auto& tr, const std::vector<double>& alphas, std::chrono::steady_clock::time_point t0) {
+        using Tr = std::remove_reference_t<decltype(tr)>;
+        std::vector<typename Tr::Cell_handle> cells;
+        cells.reserve(tr.number_of_finite_cells());
+        for (auto c : tr.finite_cell_handles()) cells.push_back(c);
+        for (std::size_t l = 0; l < alphas.size() && !result.too_many; ++l) {
+            mark_solid<Tr>(cells, alphas[l]);
+            result.classification_s += seconds_since(t0);
+            t0 = std::chrono::steady_clock::now();
+            result.levels.push_back(extract(tr, alphas[l], opt.normals, result.too_many));
+            result.extraction_s += seconds_since(t0);
+            between(per_level(l));
+            t0 = std::chrono::steady_clock::now();
+        }
+    };
     std::chrono::steady_clock::time_point triangulation_start;
     auto work = [&](auto& dt) {
         using Dt = std::remove_reference_t<decltype(dt)>;
@@ -203,6 +243,8 @@ AlphaShapeResult run(const std::vector<std::array<double, 3>>& in, const AlphaSh
         auto t0 = std::chrono::steady_clock::now();
         if constexpr (std::is_same_v<Dt, typename T::FixedDt>) {
             typename T::FixedShape shape(dt, opt.alphas.front());
+            for (auto c : shape.finite_cell_handles())
+                c->info() = shape.classify(c) == T::FixedShape::INTERIOR ? 0 : kNone;
             result.classification_s = seconds_since(t0);
             between(0.7);
             t0 = std::chrono::steady_clock::now();
@@ -210,34 +252,30 @@ AlphaShapeResult run(const std::vector<std::array<double, 3>>& in, const AlphaSh
             result.extraction_s = seconds_since(t0);
             between(1.0);
         } else {
-            using Shape = typename T::GeneralShape;
-            using NT = typename Shape::NT;
-            Shape shape(dt, NT(0), Shape::REGULARIZED);
-            std::vector<NT> alphas(opt.alphas.begin(), opt.alphas.end());
-            if (opt.optimal && shape.alpha_begin() != shape.alpha_end()) {
-                auto it = shape.find_optimal_alpha(opt.optimal_components);
-                alphas = {it != shape.alpha_end() ? *it : *(shape.alpha_end() - 1)};
-                if (opt.optimal_scale != 1) alphas = {NT(CGAL::to_double(alphas[0]) * opt.optimal_scale)};
-            }
-            result.classification_s = seconds_since(t0);
-            between(0.7);
-            for (std::size_t l = 0; l < alphas.size() && !result.too_many; ++l) {
+            std::vector<double> alphas = opt.alphas;
+            if constexpr (std::is_same_v<Dt, typename T::GeneralDt>) {
+                typename T::GeneralShape shape(dt, 0, T::GeneralShape::REGULARIZED);
+                double a = 0;
+                if (shape.alpha_begin() != shape.alpha_end()) {
+                    auto it = shape.find_optimal_alpha(opt.optimal_components);
+                    a = it != shape.alpha_end() ? *it : *(shape.alpha_end() - 1);
+                }
+                alphas = {a * (1 + 1e-9) * opt.optimal_scale};
+                result.optimal_s = seconds_since(t0);
                 t0 = std::chrono::steady_clock::now();
-                shape.set_alpha(alphas[l]);
-                // Reported as the smallest double >= the exact value, which classifies the same.
-                double a = CGAL::to_double(alphas[l]);
-                if (NT(a) < alphas[l]) a = std::nextafter(a, std::numeric_limits<double>::infinity());
-                result.levels.push_back(extract(shape, a, opt.normals, result.too_many));
-                result.extraction_s += seconds_since(t0);
-                between(per_level(l));
+                finish(shape, alphas, t0);
+            } else {
+                finish(dt, alphas, t0);
             }
         }
     };
     triangulation_start = std::chrono::steady_clock::now();
-    if (general)
+    if (opt.optimal)
         with_triangulation<typename T::GeneralDt>(points, T::parallel, work);
-    else
+    else if (opt.method == AlphaMethod::Fixed && opt.alphas.size() == 1)
         with_triangulation<typename T::FixedDt>(points, T::parallel, work);
+    else
+        with_triangulation<typename T::DirectDt>(points, T::parallel, work);
     return result;
 }
 
