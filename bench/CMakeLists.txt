@@ -20,3 +20,8 @@ target_include_directories(bench_surface_support PUBLIC ${PROJECT_SOURCE_DIR})
 # AlphaShape on 100k / 1M wakefield electrons vs CGAL's textbook Alpha_shape_3 (same run).
 add_executable(bench_alpha_shape alpha_shape.cpp)
 target_link_libraries(bench_alpha_shape PRIVATE bench_surface_support plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
+
+# Isosurface on the built-in wakefield vs VTK flying edges and scikit-image (bench/iso_reference.py, same run).
+add_executable(bench_isosurface isosurface.cpp)
+target_link_libraries(bench_isosurface PRIVATE bench_surface_support plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
+target_compile_definitions(bench_isosurface PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -1,0 +1,177 @@
+// Isosurface: time, triangles, peak memory and surface error of the sheath isosurface.
+//
+// The built-in wakefield (SyntheticWakefield's defaults: 241 x 401 x 401 float32 cells of 0.1 um)
+// at the electron sheath's iso-value -1e6 C/m^3. Each case runs in its own process so "peak MB"
+// is its own maximum resident memory (the 155 MB field included): our Isosurface kernel (marching
+// tetrahedra, normals on, the node's default; and normals off) at stride 1, 2 and 4, best of 3 in
+// the default TBB arena. The error of stride 2 and 4 is their distance to the stride-1 surface
+// (bench/surface_distance.cpp: every vertex and triangle centroid to the nearest point of the
+// other surface, both ways; mean and max = Hausdorff), in m and in cells (0.1 um).
+// In the same run: VTK's vtkFlyingEdges3D and scikit-image's marching_cubes on the same array
+// (bench/iso_reference.py with /usr/bin/python3, Debian's python3-vtk9 and python3-skimage; the
+// array goes through a temporary .npy file).
+// Run: build/bench/bench_isosurface
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <oneapi/tbb/task_arena.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "bench/surface_distance.hpp"
+#include "nodes/support/marching_cubes.hpp"
+#include "nodes/support/synthetic_wakefield.hpp"
+
+namespace {
+
+using namespace pf;
+
+constexpr double kIso = -1e6;     // C/m^3
+constexpr double kCell = 1e-7;    // m
+
+double peak_mb() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+ScalarField3D wake() { return kernels::wakefield_rho(kernels::WakefieldParams{}, Precision::Float32); }
+
+TriangleMesh surface(const ScalarField3D& f, std::size_t stride, bool normals, double* seconds = nullptr) {
+    kernels::IsosurfaceOptions opt;
+    opt.iso = kIso;
+    opt.stride = stride;
+    opt.normals = normals;
+    kernels::IsosurfaceStats stats;
+    double best = INFINITY;
+    TriangleMesh m;
+    for (int rep = 0; rep < (seconds ? 3 : 1); ++rep) {
+        m = TriangleMesh{};
+        const auto t0 = std::chrono::steady_clock::now();
+        m = kernels::isosurface(f, opt, {}, stats);
+        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    if (seconds) *seconds = best;
+    return m;
+}
+
+// One case in this process: prints "seconds triangles vertices peak_mb".
+int run_case(std::size_t stride, bool normals) {
+    const ScalarField3D f = wake();
+    double s = 0;
+    const TriangleMesh m = surface(f, stride, normals, &s);
+    std::printf("%.5f %zu %zu %.1f\n", s, m.triangles.size(), m.vertices.size(), peak_mb());
+    return 0;
+}
+
+std::string self_path() {
+    char buf[4096];
+    const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+    return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "bench_isosurface";
+}
+
+std::string run_capture(const std::string& cmd) {
+    std::string out;
+    if (FILE* p = popen(cmd.c_str(), "r")) {
+        char buf[512];
+        while (fgets(buf, sizeof buf, p)) out += buf;
+        pclose(p);
+    }
+    return out;
+}
+
+double json_number(const std::string& text, const std::string& key) {
+    const auto at = text.find("\"" + key + "\":");
+    return at == std::string::npos ? NAN : std::atof(text.c_str() + at + key.size() + 3);
+}
+
+std::string json_string(const std::string& text, const std::string& key) {
+    const auto at = text.find("\"" + key + "\": \"");
+    if (at == std::string::npos) return "?";
+    const auto from = at + key.size() + 5;
+    return text.substr(from, text.find('"', from) - from);
+}
+
+// A C-order float32 .npy of the field (numpy's format 1.0 header).
+void write_npy(const std::filesystem::path& path, const ScalarField3D& f) {
+    const Dims3 d = f.grid().dims;
+    std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(d[0]) + ", " +
+                         std::to_string(d[1]) + ", " + std::to_string(d[2]) + "), }";
+    while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+    header += '\n';
+    std::ofstream out(path, std::ios::binary);
+    out.write("\x93NUMPY\x01\x00", 8);
+    const auto len = static_cast<std::uint16_t>(header.size());
+    const char le[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
+    out.write(le, 2);
+    out.write(header.data(), static_cast<std::streamsize>(header.size()));
+    const auto& v = std::get<std::vector<float>>(f.samples());
+    out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(float)));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc == 4 && std::strcmp(argv[1], "--case") == 0)
+        return run_case(std::stoul(argv[2]), std::strcmp(argv[3], "normals") == 0);
+    std::printf("threads: %d; field: built-in wakefield 241 x 401 x 401 float32, iso %.0e C/m^3\n\n",
+                oneapi::tbb::this_task_arena::max_concurrency(), kIso);
+
+    const ScalarField3D f = wake();
+    const std::filesystem::path npy = std::filesystem::temp_directory_path() / ("pf_bench_iso_" + std::to_string(getpid()) + ".npy");
+    write_npy(npy, f);
+    const std::string script = std::string(PLASMAFLOW_BENCH_DIR) + "/iso_reference.py";
+    char args[256];
+    std::snprintf(args, sizeof args, " %.17g %.17g 2>&1", kIso, kCell);
+    const std::string fe = run_capture("/usr/bin/python3 " + script + " vtk " + npy.string() + args);
+    const std::string sk = run_capture("/usr/bin/python3 " + script + " skimage " + npy.string() + args);
+    std::filesystem::remove(npy);
+    const double fe_s = json_number(fe, "seconds");
+    if (!std::isfinite(fe_s)) std::fprintf(stderr, "VTK reference failed: %s\n", fe.c_str());
+    if (!std::isfinite(json_number(sk, "seconds"))) std::fprintf(stderr, "skimage reference failed: %s\n", sk.c_str());
+
+    const TriangleMesh full = surface(f, 1, false);
+    std::printf("| method | stride | normals | time (s) | triangles | vertices | peak MB | vs flying edges | mean dist (m) | max dist (m) | mean dist (cells) | max dist (cells) |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    double ours_full = NAN;
+    for (const std::size_t stride : {1, 2, 4})
+        for (const bool normals : {true, false}) {
+            const std::string out = run_capture(self_path() + " --case " + std::to_string(stride) + (normals ? " normals" : " plain") + " 2>&1");
+            double s = NAN, peak = NAN;
+            std::size_t tris = 0, verts = 0;
+            if (std::sscanf(out.c_str(), "%lf %zu %zu %lf", &s, &tris, &verts, &peak) != 4) {
+                std::printf("| Isosurface | %zu | %s | failed: %s |\n", stride, normals ? "yes" : "no", out.c_str());
+                continue;
+            }
+            if (stride == 1 && normals) ours_full = s;
+            std::string dist = "| 0 | 0 | 0 | 0 |";
+            if (stride > 1) {
+                const bench::SurfaceDistance d = bench::surface_distance(surface(f, stride, false), full);
+                char buf[160];
+                std::snprintf(buf, sizeof buf, "| %.3e | %.3e | %.3f | %.3f |", d.mean, d.max, d.mean / kCell, d.max / kCell);
+                dist = buf;
+            }
+            std::printf("| Isosurface (marching tetrahedra) | %zu | %s | %.4f | %zu | %zu | %.0f | %.2fx %s\n", stride,
+                        normals ? "yes" : "no", s, tris, verts, peak, fe_s / s, dist.c_str());
+            std::fflush(stdout);
+        }
+    const auto ref_row = [&](const char* name, const std::string& j) {
+        std::printf("| %s (%s) | 1 | yes | %.4f | %.0f | %.0f | %.0f | %.2fx | - | - | - | - |\n", name,
+                    json_string(j, "backend").c_str(), json_number(j, "seconds"), json_number(j, "triangles"),
+                    json_number(j, "vertices"), json_number(j, "peak_mb"), fe_s / json_number(j, "seconds"));
+    };
+    ref_row("VTK vtkFlyingEdges3D", fe);
+    ref_row("scikit-image marching_cubes", sk);
+
+    std::printf("\nTargets (same run, this machine)\n| figure | plasmaflow | reference | ratio | target |\n|---|---|---|---|---|\n");
+    std::printf("| sheath isosurface, 241x401x401, stride 1, normals | %.3f s | vtkFlyingEdges3D %.3f s | %.2fx | >= 1.5x |\n",
+                ours_full, fe_s, fe_s / ours_full);
+    return 0;
+}
