@@ -1,5 +1,7 @@
 #include "nodes/support/marching_cubes.hpp"
 
+#include "core/sample_memory.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -167,6 +169,7 @@ struct Scratch {
     std::vector<std::uint8_t> sign0, sign1;
     std::vector<std::uint8_t> row0, row1;  // per row: OR of (1 << sign) over its samples
     std::vector<std::uint32_t> idx0, idx1;
+    std::size_t plane1 = std::numeric_limits<std::size_t>::max();  // the lattice plane sign1 holds
 };
 
 template <class T, class C>
@@ -186,8 +189,17 @@ public:
         const std::size_t ny = n_[1], nz = n_[2], np = ny * nz;
         const bool cells = i + 1 < n_[0];
         sc.sign0.resize(np), sc.idx0.resize(7 * np), sc.row0.resize(ny);
-        signs(i, sc.sign0, sc.row0);
-        if (cells) sc.sign1.resize(np), sc.idx1.resize(3 * np), sc.row1.resize(ny), signs(i + 1, sc.sign1, sc.row1);
+        if (sc.plane1 == i && sc.sign1.size() == np) {  // this thread's previous slab was i - 1: reuse its plane i
+            std::swap(sc.sign0, sc.sign1);
+            std::swap(sc.row0, sc.row1);
+        } else {
+            signs(i, sc.sign0, sc.row0);
+        }
+        sc.plane1 = std::numeric_limits<std::size_t>::max();
+        if (cells) {
+            sc.sign1.resize(np), sc.idx1.resize(3 * np), sc.row1.resize(ny), signs(i + 1, sc.sign1, sc.row1);
+            sc.plane1 = i + 1;
+        }
         // Rows j, j + 1 of both planes all above or all below: no crossed edge, no cell to do.
         auto uniform = [&](std::size_t j, bool both) {
             unsigned m = sc.row0[j] | (j + 1 < ny ? sc.row0[j + 1] : 0);
@@ -200,9 +212,11 @@ public:
         };
         // Own vertices: in-plane slots of plane i, then the x slots.
         std::uint32_t count = 0;
+        // (The row tests are hoisted by hand: the byte stores in the loops may alias them.)
         for (int pass = 0; pass < (cells ? 2 : 1); ++pass)
-            for (std::size_t j = 0; j < ny; ++j)
-                for (std::size_t k = 0; k < nz && !uniform(j, pass == 1); ++k) {
+            for (std::size_t j = 0; j < ny; ++j) {
+                if (uniform(j, pass == 1)) continue;
+                for (std::size_t k = 0; k < nz; ++k) {
                     const std::uint8_t sp = sc.sign0[j * nz + k];
                     if (sp == kInvalid) continue;
                     for (std::size_t slot = pass ? 3 : 0; slot < (pass ? 7u : 3u); ++slot) {
@@ -215,12 +229,14 @@ public:
                         add_vertex({i, j, k}, {i + (d & 1), qj, qk}, out);
                     }
                 }
+            }
         out.own = count;
         if (!cells) return;
         // Plane i + 1's in-plane vertices, numbered as slab i + 1 numbers them (after our own).
         std::uint32_t next = count;
-        for (std::size_t j = 0; j < ny; ++j)
-            for (std::size_t k = 0; k < nz && !uniform1(j); ++k) {
+        for (std::size_t j = 0; j < ny; ++j) {
+            if (uniform1(j)) continue;
+            for (std::size_t k = 0; k < nz; ++k) {
                 const std::uint8_t sp = sc.sign1[j * nz + k];
                 if (sp == kInvalid) continue;
                 for (std::size_t slot = 0; slot < 3; ++slot) {
@@ -231,6 +247,7 @@ public:
                     if (sq != kInvalid && sq != sp) sc.idx1[(j * nz + k) * 3 + slot] = next++;
                 }
             }
+        }
         // Triangles, cell by cell, tetrahedron by tetrahedron.
         std::array<std::ptrdiff_t, 64> offset{};  // [lo * 8 + d]: index into idx0 / idx1
         for (int lo = 0; lo < 8; ++lo)
@@ -239,8 +256,9 @@ public:
                 offset[std::size_t(lo * 8 + d)] = lo & 1 ? at * 3 + kSlot[std::size_t(d)] : at * 7 + kSlot[std::size_t(d)];
             }
         const TetTables& tables = tet_tables();
-        for (std::size_t j = 0; j + 1 < ny; ++j)
-            for (std::size_t k = 0; k + 1 < nz && !uniform(j, true); ++k) {
+        for (std::size_t j = 0; j + 1 < ny; ++j) {
+            if (uniform(j, true)) continue;
+            for (std::size_t k = 0; k + 1 < nz; ++k) {
                 const std::size_t a = j * nz + k;
                 const std::array<std::uint8_t, 8> c{sc.sign0[a],      sc.sign1[a],      sc.sign0[a + nz],
                                                     sc.sign1[a + nz], sc.sign0[a + 1],  sc.sign1[a + 1],
@@ -269,6 +287,7 @@ public:
                     }
                 }
             }
+        }
     }
 
 private:
@@ -405,10 +424,12 @@ TriangleMesh extract(const std::vector<T>& f, const Grid3& g, const IsosurfaceOp
         stats.too_many = true;
         return mesh;
     }
-    mesh.vertices.resize(vfirst.back());
-    if (opt.normals) mesh.normals.resize(vfirst.back());
-    std::vector<float> scalar(vfirst.back());
-    mesh.triangles.resize(tfirst.back());
+    // Huge pages faulted in by all threads (core/sample_memory.hpp): 4 KiB faults of these arrays
+    // were a visible share of the time.
+    mesh.vertices = large_sample_vector<std::array<float, 3>>(vfirst.back());
+    if (opt.normals) mesh.normals = large_sample_vector<std::array<float, 3>>(vfirst.back());
+    std::vector<float> scalar = large_sample_vector<float>(vfirst.back());
+    mesh.triangles = large_sample_vector<std::array<std::uint32_t, 3>>(tfirst.back());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n[0], 1), [&](const auto& r) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             Slab& s = slabs[i];
