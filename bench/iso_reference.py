@@ -4,8 +4,9 @@ same float32 array (written by the benchmark as .npy, C order, axis 0 = x). Best
 extraction only (the array is loaded and wrapped first). Prints one JSON line:
   {"seconds": ..., "triangles": ..., "vertices": ..., "peak_mb": ..., "backend": ...}
 Usage: iso_reference.py vtk|skimage FILE.npy ISO SPACING
-VTK: normals on, gradients and scalars off; vtkSMPTools' backend (Debian's build: TBB) with its
-default thread count. The C-order array is handed to VTK as is, so VTK sees the axes as (z, y, x):
+VTK: normals on, gradients and scalars off; vtkSMPTools' STDThread backend on every core (Debian's
+build has no TBB backend; its default is Sequential). The C-order array is handed to VTK as is, so
+VTK sees the axes as (z, y, x):
 the same surface, mirrored in its axis order, with the same triangle count.
 scikit-image: marching_cubes (Lewiner), one thread, normals always computed.
 """
@@ -23,6 +24,9 @@ def run_vtk(a, iso, h):
     from vtkmodules.vtkCommonDataModel import vtkImageData
     from vtkmodules.vtkFiltersCore import vtkFlyingEdges3D
 
+    # Debian's VTK has the Sequential (default) and STDThread backends: threads on every core.
+    vtkSMPTools.SetBackend("STDThread")
+    vtkSMPTools.Initialize(0)
     img = vtkImageData()
     img.SetDimensions(a.shape[2], a.shape[1], a.shape[0])
     img.SetSpacing(h, h, h)
@@ -39,7 +43,8 @@ def run_vtk(a, iso, h):
         fe.Update()
         best = min(best, time.perf_counter() - t0)
         out = fe.GetOutput()
-    return best, out.GetNumberOfPolys(), out.GetNumberOfPoints(), "vtkSMPTools " + vtkSMPTools.GetBackend()
+    backend = "vtkSMPTools %s, %d threads" % (vtkSMPTools.GetBackend(), vtkSMPTools.GetEstimatedNumberOfThreads())
+    return best, out.GetNumberOfPolys(), out.GetNumberOfPoints(), backend
 
 
 def run_skimage(a, iso, h):

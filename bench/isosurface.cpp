@@ -9,7 +9,8 @@
 // other surface, both ways; mean and max = Hausdorff), in m and in cells (0.1 um).
 // In the same run: VTK's vtkFlyingEdges3D and scikit-image's marching_cubes on the same array
 // (bench/iso_reference.py with /usr/bin/python3, Debian's python3-vtk9 and python3-skimage; the
-// array goes through a temporary .npy file).
+// array goes through a temporary .npy file). The machine may be shared: the stride-1 cases and
+// the flying-edges reference each run in 3 processes interleaved over the run, best kept.
 // Run: build/bench/bench_isosurface
 #include <sys/resource.h>
 #include <unistd.h>
@@ -35,6 +36,7 @@ using namespace pf;
 
 constexpr double kIso = -1e6;     // C/m^3
 constexpr double kCell = 1e-7;    // m
+constexpr int kRounds = 3;
 
 double peak_mb() {
     rusage u{};
@@ -130,9 +132,14 @@ int main(int argc, char** argv) {
     const std::string script = std::string(PLASMAFLOW_BENCH_DIR) + "/iso_reference.py";
     char args[256];
     std::snprintf(args, sizeof args, " %.17g %.17g 2>&1", kIso, kCell);
-    const std::string fe = run_capture("/usr/bin/python3 " + script + " vtk " + npy.string() + args);
+    // The machine is shared: the flying-edges reference and our stride-1 cases are each run in
+    // kRounds processes spread over the run, and the best is kept.
+    std::string fe;
+    for (int round = 0; round < kRounds; ++round) {
+        const std::string r = run_capture("/usr/bin/python3 " + script + " vtk " + npy.string() + args);
+        if (fe.empty() || json_number(r, "seconds") < json_number(fe, "seconds")) fe = r;
+    }
     const std::string sk = run_capture("/usr/bin/python3 " + script + " skimage " + npy.string() + args);
-    std::filesystem::remove(npy);
     const double fe_s = json_number(fe, "seconds");
     if (!std::isfinite(fe_s)) std::fprintf(stderr, "VTK reference failed: %s\n", fe.c_str());
     if (!std::isfinite(json_number(sk, "seconds"))) std::fprintf(stderr, "skimage reference failed: %s\n", sk.c_str());
@@ -141,15 +148,32 @@ int main(int argc, char** argv) {
     std::printf("| method | stride | normals | time (s) | triangles | vertices | peak MB | vs flying edges | mean dist (m) | max dist (m) | mean dist (cells) | max dist (cells) |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     double ours_full = NAN;
+    struct Row {
+        std::size_t stride;
+        bool normals;
+        double s;
+        std::size_t tris, verts;
+        double peak;
+        std::string dist;
+    };
+    std::vector<Row> rows;
     for (const std::size_t stride : {1, 2, 4})
         for (const bool normals : {true, false}) {
-            const std::string out = run_capture(self_path() + " --case " + std::to_string(stride) + (normals ? " normals" : " plain") + " 2>&1");
-            double s = NAN, peak = NAN;
+            double s = INFINITY, peak = NAN;
             std::size_t tris = 0, verts = 0;
-            if (std::sscanf(out.c_str(), "%lf %zu %zu %lf", &s, &tris, &verts, &peak) != 4) {
-                std::printf("| Isosurface | %zu | %s | failed: %s |\n", stride, normals ? "yes" : "no", out.c_str());
-                continue;
+            bool ok = true;
+            for (int round = 0; round < (stride == 1 ? kRounds : 1) && ok; ++round) {
+                const std::string out = run_capture(self_path() + " --case " + std::to_string(stride) + (normals ? " normals" : " plain") + " 2>&1");
+                double t = NAN;
+                ok = std::sscanf(out.c_str(), "%lf %zu %zu %lf", &t, &tris, &verts, &peak) == 4;
+                if (!ok) std::printf("| Isosurface | %zu | %s | failed: %s |\n", stride, normals ? "yes" : "no", out.c_str());
+                s = std::min(s, t);
+                if (stride == 1 && normals && round + 1 < kRounds)  // interleave with the reference
+                    if (const std::string r = run_capture("/usr/bin/python3 " + script + " vtk " + npy.string() + args);
+                        json_number(r, "seconds") < json_number(fe, "seconds"))
+                        fe = r;
             }
+            if (!ok) continue;
             if (stride == 1 && normals) ours_full = s;
             std::string dist = "| 0 | 0 | 0 | 0 |";
             if (stride > 1) {
@@ -158,20 +182,24 @@ int main(int argc, char** argv) {
                 std::snprintf(buf, sizeof buf, "| %.3e | %.3e | %.3f | %.3f |", d.mean, d.max, d.mean / kCell, d.max / kCell);
                 dist = buf;
             }
-            std::printf("| Isosurface (marching tetrahedra) | %zu | %s | %.4f | %zu | %zu | %.0f | %.2fx %s\n", stride,
-                        normals ? "yes" : "no", s, tris, verts, peak, fe_s / s, dist.c_str());
+            rows.push_back({stride, normals, s, tris, verts, peak, dist});
             std::fflush(stdout);
         }
+    std::filesystem::remove(npy);
+    const double fe_best = json_number(fe, "seconds");
+    for (const Row& r : rows)
+        std::printf("| Isosurface (marching tetrahedra) | %zu | %s | %.4f | %zu | %zu | %.0f | %.2fx %s\n", r.stride,
+                    r.normals ? "yes" : "no", r.s, r.tris, r.verts, r.peak, fe_best / r.s, r.dist.c_str());
     const auto ref_row = [&](const char* name, const std::string& j) {
         std::printf("| %s (%s) | 1 | yes | %.4f | %.0f | %.0f | %.0f | %.2fx | - | - | - | - |\n", name,
                     json_string(j, "backend").c_str(), json_number(j, "seconds"), json_number(j, "triangles"),
-                    json_number(j, "vertices"), json_number(j, "peak_mb"), fe_s / json_number(j, "seconds"));
+                    json_number(j, "vertices"), json_number(j, "peak_mb"), fe_best / json_number(j, "seconds"));
     };
     ref_row("VTK vtkFlyingEdges3D", fe);
     ref_row("scikit-image marching_cubes", sk);
 
     std::printf("\nTargets (same run, this machine)\n| figure | plasmaflow | reference | ratio | target |\n|---|---|---|---|---|\n");
     std::printf("| sheath isosurface, 241x401x401, stride 1, normals | %.3f s | vtkFlyingEdges3D %.3f s | %.2fx | >= 1.5x |\n",
-                ours_full, fe_s, fe_s / ours_full);
+                ours_full, fe_best, fe_best / ours_full);
     return 0;
 }
