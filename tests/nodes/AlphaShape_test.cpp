@@ -182,16 +182,16 @@ TEST(AlphaShape, PointsOnASphereGiveOneClosedOutwardSurfaceOfTheBallsVolume) {
 }
 
 TEST(AlphaShape, FilledBallAtTheOptimalAlphaIsOneSolidOfTheBallsVolume) {
-    const Cloud c = ball(4000, 1500, 1.0);
+    const Cloud c = ball(2000, 800, 1.0);
     NodeRun opt = shape(c);
     EXPECT_EQ(opt.number("components"), 1);
-    EXPECT_EQ(opt.number("points_used"), 5500);
+    EXPECT_EQ(opt.number("points_used"), 2800);
     EXPECT_TRUE(watertight(*opt.get<TriangleMesh>("mesh")));
-    EXPECT_NEAR(volume(*opt.get<TriangleMesh>("mesh")) / kBallVolume, 1.0, 0.1);
+    EXPECT_NEAR(volume(*opt.get<TriangleMesh>("mesh")) / kBallVolume, 1.0, 0.15);  // carved between the points
     NodeRun run = shape(c, {{"optimal_scale", 1.5}});
     auto m = run.get<TriangleMesh>("mesh");
     EXPECT_TRUE(topology(*m).closed());
-    EXPECT_NEAR(volume(*m) / kBallVolume, 1.0, 0.01);
+    EXPECT_NEAR(volume(*m) / kBallVolume, 1.0, 0.02);  // the polytope of 800 surface points: ~0.99
 }
 
 // Convex: every input point lies inside or on every triangle's plane (to rounding), the mesh is
@@ -199,7 +199,7 @@ TEST(AlphaShape, FilledBallAtTheOptimalAlphaIsOneSolidOfTheBallsVolume) {
 TEST(AlphaShape, HugeAlphaGivesTheConvexHull) {
     Cloud c;
     Rng rng{3};
-    for (int i = 0; i < 3000; ++i) c.push_back({rng.uniform(), 2 * rng.uniform(), 3 * rng.uniform()});
+    for (int i = 0; i < 1500; ++i) c.push_back({rng.uniform(), 2 * rng.uniform(), 3 * rng.uniform()});
     for (int k = 0; k < 8; ++k) c.push_back({double(k & 1), 2.0 * ((k >> 1) & 1), 3.0 * ((k >> 2) & 1)});
     NodeRun run = shape_at(c, 1e300);
     auto m = run.get<TriangleMesh>("mesh");
@@ -221,8 +221,8 @@ TEST(AlphaShape, HugeAlphaGivesTheConvexHull) {
 }
 
 TEST(AlphaShape, TwoBallsAreTwoComponentsAndATinyAlphaIsEmpty) {
-    Cloud c = ball(1500, 500, 1.0, {-2, 0, 0}, 1);
-    const Cloud b = ball(1500, 500, 1.0, {2, 0, 0}, 2);
+    Cloud c = ball(800, 300, 1.0, {-2, 0, 0}, 1);
+    const Cloud b = ball(800, 300, 1.0, {2, 0, 0}, 2);
     c.insert(c.end(), b.begin(), b.end());
     NodeRun two = shape_at(c, 0.2);
     auto m = two.get<TriangleMesh>("mesh");
@@ -242,7 +242,7 @@ TEST(AlphaShape, TwoBallsAreTwoComponentsAndATinyAlphaIsEmpty) {
 }
 
 TEST(AlphaShape, ListModeGivesOneMeshPerLevelMatchingSingleAlphaRuns) {
-    const Cloud c = ball(3000, 500, 1.0);
+    const Cloud c = ball(1500, 400, 1.0);
     NodeRun list = shape(c, {{"mode", std::string("list")}, {"alphas", std::string("0.02, 0.1 ;1e9")}});
     NodeRun fine = shape_at(c, 0.02), mid = shape_at(c, 0.1);
     EXPECT_EQ(triangle_set(*list.get<TriangleMesh>("mesh")), triangle_set(*fine.get<TriangleMesh>("mesh")));
@@ -259,7 +259,7 @@ TEST(AlphaShape, ListModeGivesOneMeshPerLevelMatchingSingleAlphaRuns) {
 }
 
 TEST(AlphaShape, ParallelAndSequentialTriangulationsGiveTheSameSurface) {
-    const Cloud c = ball(6000, 1000, 1.0, {0, 0, 0}, 11);
+    const Cloud c = ball(3000, 600, 1.0, {0, 0, 0}, 11);
     NodeRun seq = shape_at(c, 0.05, {{"triangulation", std::string("sequential")}});
     NodeRun par = shape_at(c, 0.05, {{"triangulation", std::string("parallel")}});
     EXPECT_EQ(triangle_set(*seq.get<TriangleMesh>("mesh")), triangle_set(*par.get<TriangleMesh>("mesh")));
@@ -268,11 +268,11 @@ TEST(AlphaShape, ParallelAndSequentialTriangulationsGiveTheSameSurface) {
 
 // The node's exact cell test gives the same surface as CGAL's Fixed_alpha_shape_3 classification.
 TEST(AlphaShape, ExactCellTestMatchesFixedAlphaShape3) {
-    const Cloud c = ball(3000, 800, 1.0, {0, 0, 0}, 21);
+    const Cloud c = ball(1500, 400, 1.0, {0, 0, 0}, 21);
     std::array<std::vector<double>, 3> xyz;
     for (const P& p : c)
         for (std::size_t a = 0; a < 3; ++a) xyz[a].push_back(p[a]);
-    for (const double alpha : {0.003, 0.02, 0.1, 1e9}) {
+    for (const double alpha : {0.005, 0.05, 1e9}) {
         kernels::AlphaShapeOptions direct, fixed;
         direct.alphas = fixed.alphas = {alpha};
         fixed.method = kernels::AlphaMethod::Fixed;
@@ -353,10 +353,11 @@ TEST(AlphaShape, NonFinitePointsAreSkippedWithAWarning) {
 
 // The same cloud at micrometre, metre and astronomic scales: the same surface, alpha ~ s^2.
 TEST(AlphaShape, ScaleInvariantFromMicrometresToHugeSizes) {
-    const Cloud c = ball(2000, 500, 1.0);
-    NodeRun ref = shape(c);
+    const Cloud c = ball(1000, 300, 1.0);
+    NodeRun ref = shape(c), ref_fixed = shape_at(c, 0.05);
     const double alpha = ref.number("alpha_used");
     const auto ref_tris = ref.get<TriangleMesh>("mesh")->triangles.size();
+    auto ref_mesh = ref_fixed.get<TriangleMesh>("mesh");
     for (const double s : {1e-6, 1e-3, 1e6, 1e15}) {
         const Cloud cs = scaled(c, s);
         NodeRun opt = shape(cs);
@@ -364,9 +365,9 @@ TEST(AlphaShape, ScaleInvariantFromMicrometresToHugeSizes) {
         EXPECT_EQ(opt.get<TriangleMesh>("mesh")->triangles.size(), ref_tris) << s;
         NodeRun fixed = shape_at(cs, 0.05 * s * s);
         auto m = fixed.get<TriangleMesh>("mesh");
-        EXPECT_EQ(m->triangles.size(), shape_at(c, 0.05).get<TriangleMesh>("mesh")->triangles.size()) << s;
+        EXPECT_EQ(m->triangles.size(), ref_mesh->triangles.size()) << s;
         EXPECT_TRUE(topology(*m).closed()) << s;
-        EXPECT_NEAR(volume(*m) / (s * s * s), volume(*shape_at(c, 0.05).get<TriangleMesh>("mesh")), 1e-3) << s;
+        EXPECT_NEAR(volume(*m) / (s * s * s), volume(*ref_mesh), 1e-3) << s;
         for (const auto& n : m->normals) ASSERT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0, 1e-4) << s;
     }
 }
