@@ -41,6 +41,7 @@ if(PLASMAFLOW_SANITIZE)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(render)
 add_subdirectory(nodes)
 add_subdirectory(cli)
 

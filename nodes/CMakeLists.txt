@@ -33,3 +33,7 @@ add_library(plasmaflow_nodes STATIC ${node_sources} ${support_sources} ${generat
 target_include_directories(plasmaflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core
   PRIVATE HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json plasmaflow_warnings)
+target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render)
+if(TARGET plasmaflow_render_gl)
+  target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render_gl)
+endif()

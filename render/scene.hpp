@@ -1,0 +1,186 @@
+// The rendering contract shared by every renderer (CPU ray caster, OpenGL slicing) and by the
+// overlays: camera, projection, transfer function, the scene description, and the exact sampling
+// and compositing rules. Two renderers that follow this file draw the same picture up to
+// sampling/rounding error. Lengths are metres; angles are degrees; colours are linear RGBA in [0,1].
+//
+// Geometry of a field: sample (i,j,k) sits at origin + (i,j,k) * spacing (node-centred), so the
+// volume's box is [origin, origin + (dims - 1) * spacing]. Between samples the field is
+// trilinearly interpolated; outside the box it is empty (transparent).
+//
+// Classification ("pre-classification of the normalised value"): every voxel is first mapped to
+// t = TransferFunction::normalized(value) in [0,1] and stored at the scene's TexturePrecision
+// (U8: round(t*255)/255; F16: IEEE half; F32: float). A sample interpolates t trilinearly and looks
+// up colour and alpha with TransferFunction::lookup_normalized(t). NaN voxels: a sample whose
+// interpolation touches a NaN voxel is transparent (F16/F32 keep NaN; U8 cannot store it, so a
+// renderer uses F16 instead of U8 when the field has NaNs).
+//
+// Sampling ("slices"): the view-aligned slice planes are perpendicular to the camera's forward
+// direction, at view depths d_k = d_c - r + (k + 0.5) * step for k = 0..slices-1, where d_c is the
+// depth of the box centre, r half the box diagonal, step = 2r / slices = diagonal / slices
+// (see slice_stack()). GL draws these planes; the ray caster samples each ray where it crosses them,
+// so the same `slices` means the same sampling.
+//
+// Opacity correction: the table's alpha is the opacity of a slab of thickness
+// opacity_reference_length_m. A sample stands for the path length L a ray travels between two
+// planes (L = step / cos(angle between ray and forward)), so its opacity is
+// alpha_L = 1 - (1 - alpha)^(L / opacity_reference_length_m)  (corrected_alpha()).
+//
+// Compositing: back-to-front "over" of non-premultiplied colour, C = a*c + (1-a)*C_behind, starting
+// from the background colour (the innermost "behind"); equivalently front to back
+// C_acc += (1-A_acc)*a*c, A_acc += (1-A_acc)*a, and the pixel = C_acc + (1-A_acc)*background.rgb,
+// alpha = A_acc + (1-A_acc)*background.a. Meshes and lines are opaque-or-alpha surfaces composited in
+// the same depth order (GL: depth test against the slices). Final 8-bit value = round(clamp(x,0,1)*255),
+// no gamma. Pixel (px, py) has its centre at (px + 0.5, py + 0.5); row 0 is the top row.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/data_types.hpp"
+
+namespace pf::render {
+
+using Rgba = std::array<float, 4>;
+// Column-major 4x4 matrix, OpenGL convention: element (row r, column c) is m[c * 4 + r].
+using Mat4 = std::array<float, 16>;
+
+enum class UpAxis { X, Y, Z };
+
+// A camera looking from `eye` at `target`; `up` need not be orthogonal to the view direction.
+struct Camera {
+    Vec3 eye{0.0, 0.0, 1.0};     // m
+    Vec3 target{0.0, 0.0, 0.0};  // m
+    Vec3 up{0.0, 1.0, 0.0};
+    double fov_y_deg = 30.0;     // vertical field of view, deg
+    double near_m = 0.01;        // m, > 0
+    double far_m = 100.0;        // m, > near
+};
+
+// Orbit around the box centre. With up axis u and the two other axes (a, b) such that (a, b, u) is
+// right-handed (up Z: a=X, b=Y; up Y: a=Z, b=X; up X: a=Y, b=Z), the eye sits in direction
+// cos(el) * (cos(az) a + sin(az) b) + sin(el) u from the centre. Example: up Z, azimuth -90,
+// elevation 0 looks along +Y with +X to the right of the image.
+struct OrbitView {
+    double azimuth_deg = 0.0;    // deg
+    double elevation_deg = 0.0;  // deg, clamped to [-89.9, 89.9]
+    double distance_m = 0.0;     // m from the box centre; 0 = fit the whole box in the view
+    UpAxis up_axis = UpAxis::Z;
+};
+
+Camera orbit_camera(const Vec3& box_min, const Vec3& box_max, const OrbitView& view, double aspect);
+// Distance at which a sphere of `radius` fits the view (both the vertical and horizontal fov).
+double fit_distance(double radius, double fov_y_deg, double aspect);
+
+// The box of a field's samples: [origin, origin + (dims-1) * spacing].
+void field_box(const Grid3& grid, Vec3& box_min, Vec3& box_max);
+
+Mat4 view_matrix(const Camera& cam);                    // world -> eye (camera looks along -z)
+Mat4 projection_matrix(const Camera& cam, double aspect);  // eye -> clip (gluPerspective)
+Mat4 multiply(const Mat4& a, const Mat4& b);            // a * b
+
+// Camera frame: forward (unit, eye -> target), right (unit), up (unit, orthogonal).
+struct CameraFrame {
+    Vec3 forward{};
+    Vec3 right{};
+    Vec3 up{};
+};
+CameraFrame camera_frame(const Camera& cam);
+
+// A world point in pixel coordinates of a width x height image: x to the right, y down, pixel
+// centres at +0.5; depth = distance along forward from the eye (m). nullopt behind the eye.
+struct PixelPoint {
+    double x = 0.0;
+    double y = 0.0;
+    double depth = 0.0;
+};
+std::optional<PixelPoint> project_to_pixel(const Camera& cam, std::size_t width, std::size_t height,
+                                           const Vec3& world);
+
+// Unit direction of the ray from the eye through pixel coordinates (x, y) (pixel centre: +0.5).
+Vec3 pixel_ray_direction(const Camera& cam, std::size_t width, std::size_t height, double x, double y);
+
+// The slice planes of the contract (see the top of the file) for a box seen by a camera.
+struct SliceStack {
+    Vec3 forward{};        // unit normal of the planes, eye -> target direction
+    double first_depth = 0.0;  // d_0, m along forward from the eye
+    double step = 0.0;     // m between planes
+    int count = 0;
+};
+SliceStack slice_stack(const Camera& cam, const Vec3& box_min, const Vec3& box_max, int slices);
+
+enum class Scale { Linear, Log, Symlog };
+enum class TexturePrecision { U8, F16, F32 };
+
+// Value -> RGBA. lut has >= 256 entries (not premultiplied); entry i is the colour at
+// normalised position (i + 0.5) / n, linearly interpolated in between and clamped at the ends,
+// exactly like an OpenGL 1D texture with GL_LINEAR and GL_CLAMP_TO_EDGE.
+struct TransferFunction {
+    double lo = 0.0;  // value range, in the unit of the data (lo < hi)
+    double hi = 1.0;
+    Scale scale = Scale::Linear;
+    double linear_threshold = 1.0;  // symlog: |v| below this is linear; > 0
+    std::vector<Rgba> lut;
+    double opacity_reference_length_m = 1.0;  // alpha of the lut = opacity of a slab this thick
+
+    // Maps a value to [0,1]: linear: (v-lo)/(hi-lo); log: log10 of v, lo, hi (v <= 0 -> 0; lo must
+    // be > 0); symlog: f(v) = sign(v) log10(1 + |v|/threshold) applied to v, lo, hi. Clamped.
+    // NaN maps to NaN (a renderer draws it transparent).
+    float normalized(double value) const;
+    Rgba lookup_normalized(float t) const;  // NaN -> {0,0,0,0}
+    Rgba lookup(double value) const { return lookup_normalized(normalized(value)); }
+};
+
+// Opacity of a sample that stands for path length `length_m` (see the top of the file).
+float corrected_alpha(float alpha, double length_m, double reference_length_m);
+
+// Quantises a normalised value as the texture of that precision stores it (NaN stays NaN for F16/F32).
+float quantize(float t, TexturePrecision precision);
+
+// A triangle mesh in the scene: constant colour, or a per-vertex scalar through colour_map (rgb
+// of the lookup; alpha from colour[3]).
+struct MeshLayer {
+    std::shared_ptr<const TriangleMesh> mesh;
+    Rgba colour{0.85f, 0.85f, 0.85f, 1.0f};
+    std::string scalar;  // key in mesh->vertex_scalars; empty = constant colour
+    TransferFunction colour_map;
+};
+
+struct LineLayer {
+    std::shared_ptr<const Polylines> lines;
+    Rgba colour{1.0f, 1.0f, 1.0f, 1.0f};
+    std::string scalar;  // key in lines->vertex_scalars; empty = constant colour
+    TransferFunction colour_map;
+    float width_px = 1.5f;
+};
+
+// Drawn onto the finished image by render/overlay.hpp (same code for every renderer).
+struct OverlayOptions {
+    bool bounding_box = true;
+    bool axes = true;        // axis lines along three box edges with SI-scaled tick labels
+    bool colour_bar = true;  // the transfer function's colours with the labelled value range
+    std::string value_label;  // e.g. "rho [C/m^3]" under the colour bar
+};
+
+struct VolumeScene {
+    std::shared_ptr<const ScalarField3D> field;  // may be null: meshes/lines only
+    TransferFunction transfer;
+    Camera camera;
+    std::size_t width = 512;   // px
+    std::size_t height = 512;  // px
+    int slices = 128;
+    TexturePrecision precision = TexturePrecision::F32;
+    Rgba background{0.0f, 0.0f, 0.0f, 1.0f};
+    std::vector<MeshLayer> meshes;
+    std::vector<LineLayer> lines;
+    OverlayOptions overlays;
+};
+
+// The CPU ray caster (render/raycast.cpp). Draws the volume only (meshes and lines are not drawn;
+// overlays are the caller's job). Throws std::invalid_argument for an invalid scene.
+Image render_raycast(const VolumeScene& scene);
+
+}  // namespace pf::render
