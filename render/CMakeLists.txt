@@ -6,6 +6,7 @@ add_library(plasmaflow_render STATIC ${render_sources})
 target_include_directories(plasmaflow_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_render PUBLIC plasmaflow_core TBB::tbb PRIVATE plasmaflow_warnings)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gl/CMakeLists.txt)
+option(PLASMAFLOW_RENDER_GL "Build the OpenGL slicing renderer in render/gl when present" ON)
+if(PLASMAFLOW_RENDER_GL AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gl/CMakeLists.txt)
   add_subdirectory(gl)
 endif()

@@ -1,0 +1,276 @@
+// CPU ray caster following render/scene.hpp exactly: the field is classified voxel-wise to the
+// normalised value t at the scene's texture precision (U8 stored as bytes: a quarter of the memory
+// traffic of float), each ray samples t trilinearly where it crosses the contract's slice planes,
+// looks colour and alpha up in the transfer function's table, corrects alpha for the path length
+// between planes and composites front to back.
+// Speed: TBB over 16 x 16 pixel tiles; early ray termination once the remaining transmittance is
+// below half an 8-bit level (1/512), so the result differs from a full composite by < 0.5/255;
+// empty-space skipping with a min/max grid of 8^3-cell blocks: a block whose range of t maps only
+// to zero alpha in the table is jumped over in one step (the ray moves to its first plane past the
+// block's exit), which is exact because trilinear values inside a block lie within its voxels' range.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <type_traits>
+#include <vector>
+
+#include <oneapi/tbb/blocked_range2d.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include "render/scene.hpp"
+
+namespace pf::render {
+namespace {
+
+constexpr std::size_t kBlock = 8;  // cells per block edge
+constexpr std::size_t kTile = 16;  // pixels per tile edge
+constexpr float kOpaque = 1.0f - 1.0f / 512.0f;
+
+// The classified volume: t per voxel (NaN = transparent for float storage).
+template <class T>
+struct Volume {
+    std::vector<T> t;
+    std::size_t nx = 0, ny = 0, nz = 0;
+    float scale = 1.0f;  // stored value * scale = t
+};
+
+struct Blocks {
+    std::size_t bx = 0, by = 0, bz = 0;
+    std::vector<std::uint8_t> visible;  // 1: some t in the block has alpha > 0
+    bool at(std::size_t i, std::size_t j, std::size_t k) const { return visible[(i * by + j) * bz + k] != 0; }
+};
+
+// Largest table alpha over normalised values [t0, t1] (the table is piecewise linear between entries).
+bool any_alpha(const TransferFunction& tf, float t0, float t1) {
+    const auto n = static_cast<float>(tf.lut.size());
+    const float x0 = std::clamp(t0 * n - 0.5f, 0.0f, n - 1.0f);
+    const float x1 = std::clamp(t1 * n - 0.5f, 0.0f, n - 1.0f);
+    const auto i0 = static_cast<std::size_t>(std::floor(x0));
+    const auto i1 = std::min(static_cast<std::size_t>(std::ceil(x1)), tf.lut.size() - 1);
+    for (std::size_t i = i0; i <= i1; ++i)
+        if (tf.lut[i][3] > 0.0f) return true;
+    return false;
+}
+
+template <class T>
+Volume<T> classify(const ScalarField3D& field, const TransferFunction& tf, TexturePrecision precision) {
+    Volume<T> vol;
+    const Grid3& g = field.grid();
+    vol.nx = g.dims[0], vol.ny = g.dims[1], vol.nz = g.dims[2];
+    vol.t.resize(g.size());
+    if constexpr (std::is_same_v<T, std::uint8_t>) vol.scale = 1.0f / 255.0f;
+    field.visit([&](const auto& v) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, v.size(), std::size_t{1} << 16), [&](const auto& r) {
+            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                const float t = tf.normalized(static_cast<double>(v[i]));
+                if constexpr (std::is_same_v<T, std::uint8_t>)
+                    vol.t[i] = static_cast<std::uint8_t>(std::nearbyint(std::clamp(std::isnan(t) ? 0.0f : t, 0.0f, 1.0f) * 255.0f));
+                else
+                    vol.t[i] = quantize(t, precision);
+            }
+        });
+    });
+    return vol;
+}
+
+template <class T>
+Blocks block_grid(const Volume<T>& vol, const TransferFunction& tf) {
+    Blocks b;
+    const std::size_t cx = std::max<std::size_t>(vol.nx, 2) - 1, cy = std::max<std::size_t>(vol.ny, 2) - 1,
+                      cz = std::max<std::size_t>(vol.nz, 2) - 1;
+    b.bx = (cx + kBlock - 1) / kBlock, b.by = (cy + kBlock - 1) / kBlock, b.bz = (cz + kBlock - 1) / kBlock;
+    b.visible.assign(b.bx * b.by * b.bz, 0);
+    tbb::parallel_for(std::size_t{0}, b.bx, [&](std::size_t bi) {
+        for (std::size_t bj = 0; bj < b.by; ++bj)
+            for (std::size_t bk = 0; bk < b.bz; ++bk) {
+                float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+                for (std::size_t i = bi * kBlock; i <= std::min((bi + 1) * kBlock, vol.nx - 1); ++i)
+                    for (std::size_t j = bj * kBlock; j <= std::min((bj + 1) * kBlock, vol.ny - 1); ++j) {
+                        const T* row = &vol.t[(i * vol.ny + j) * vol.nz];
+                        for (std::size_t k = bk * kBlock; k <= std::min((bk + 1) * kBlock, vol.nz - 1); ++k) {
+                            const float t = static_cast<float>(row[k]) * vol.scale;
+                            if (std::isnan(t)) continue;
+                            lo = std::min(lo, t);
+                            hi = std::max(hi, t);
+                        }
+                    }
+                b.visible[(bi * b.by + bj) * b.bz + bk] = lo <= hi && any_alpha(tf, lo, hi);
+            }
+    });
+    return b;
+}
+
+// Table with alpha and colour in separate arrays for a branch-free linear lookup.
+struct Table {
+    std::vector<Rgba> lut;
+    float n = 0.0f;
+    Rgba at(float t) const {
+        const float x = std::clamp(t * n - 0.5f, 0.0f, n - 1.0f);
+        const auto i0 = static_cast<std::size_t>(x);
+        const std::size_t i1 = std::min(i0 + 1, lut.size() - 1);
+        const float w = x - static_cast<float>(i0);
+        const Rgba& a = lut[i0];
+        const Rgba& b = lut[i1];
+        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]), a[3] + w * (b[3] - a[3])};
+    }
+};
+
+template <class T>
+float trilinear(const Volume<T>& v, float x, float y, float z) {
+    x = std::clamp(x, 0.0f, static_cast<float>(v.nx - 1));
+    y = std::clamp(y, 0.0f, static_cast<float>(v.ny - 1));
+    z = std::clamp(z, 0.0f, static_cast<float>(v.nz - 1));
+    const std::size_t i = std::min(static_cast<std::size_t>(x), v.nx - 2);
+    const std::size_t j = std::min(static_cast<std::size_t>(y), v.ny - 2);
+    const std::size_t k = std::min(static_cast<std::size_t>(z), v.nz - 2);
+    const float fx = x - static_cast<float>(i), fy = y - static_cast<float>(j), fz = z - static_cast<float>(k);
+    const std::size_t sy = v.nz, sx = v.ny * v.nz;
+    const T* p = &v.t[i * sx + j * sy + k];
+    auto f = [](T s) { return static_cast<float>(s); };
+    const float c00 = f(p[0]) + fz * (f(p[1]) - f(p[0]));
+    const float c01 = f(p[sy]) + fz * (f(p[sy + 1]) - f(p[sy]));
+    const float c10 = f(p[sx]) + fz * (f(p[sx + 1]) - f(p[sx]));
+    const float c11 = f(p[sx + sy]) + fz * (f(p[sx + sy + 1]) - f(p[sx + sy]));
+    const float c0 = c00 + fy * (c01 - c00);
+    const float c1 = c10 + fy * (c11 - c10);
+    return (c0 + fx * (c1 - c0)) * v.scale;
+}
+
+struct Frame {
+    Vec3 box_min{}, box_max{};
+    Vec3 spacing{};
+    SliceStack stack;
+};
+
+template <class T>
+Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const Frame& fr, const Camera& cam,
+          const Vec3& dir, double reference_m) {
+    // Ray-box intersection (slab method) in world space.
+    double t_near = 0.0, t_far = std::numeric_limits<double>::infinity();
+    for (std::size_t a = 0; a < 3; ++a) {
+        if (dir[a] == 0.0) {
+            if (cam.eye[a] < fr.box_min[a] || cam.eye[a] > fr.box_max[a]) return {0, 0, 0, 0};
+            continue;
+        }
+        double t0 = (fr.box_min[a] - cam.eye[a]) / dir[a], t1 = (fr.box_max[a] - cam.eye[a]) / dir[a];
+        if (t0 > t1) std::swap(t0, t1);
+        t_near = std::max(t_near, t0);
+        t_far = std::min(t_far, t1);
+    }
+    if (!(t_near <= t_far)) return {0, 0, 0, 0};
+    const SliceStack& st = fr.stack;
+    const double cos_theta = dir[0] * st.forward[0] + dir[1] * st.forward[1] + dir[2] * st.forward[2];
+    if (!(cos_theta > 0.0)) return {0, 0, 0, 0};
+    // Plane k at depth first_depth + k step meets the ray at t = depth / cos_theta.
+    const double k_first = std::ceil((t_near * cos_theta - st.first_depth) / st.step - 1e-9);
+    const double k_last = std::floor((t_far * cos_theta - st.first_depth) / st.step + 1e-9);
+    const double k_begin = std::max(k_first, 0.0);
+    const double k_end = std::min(k_last, static_cast<double>(st.count - 1));
+    if (k_begin > k_end) return {0, 0, 0, 0};
+    const double dt = st.step / cos_theta;  // path length between planes
+    const double exponent = dt / reference_m;
+    const double t0 = (st.first_depth + k_begin * st.step) / cos_theta;
+    // Voxel coordinates of the first sample and the step between samples.
+    float u[3], du[3];
+    for (std::size_t a = 0; a < 3; ++a) {
+        u[a] = static_cast<float>((cam.eye[a] + t0 * dir[a] - fr.box_min[a]) / fr.spacing[a]);
+        du[a] = static_cast<float>(dt * dir[a] / fr.spacing[a]);
+    }
+    const auto count = static_cast<long>(k_end - k_begin) + 1;
+    const float block = static_cast<float>(kBlock);
+    float r = 0.0f, g = 0.0f, b = 0.0f, acc = 0.0f;
+    for (long s = 0; s < count;) {
+        const float x = u[0] + static_cast<float>(s) * du[0];
+        const float y = u[1] + static_cast<float>(s) * du[1];
+        const float z = u[2] + static_cast<float>(s) * du[2];
+        const auto bi = std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx - 1);
+        const auto bj = std::min(static_cast<std::size_t>(std::max(y, 0.0f) / block), blocks.by - 1);
+        const auto bk = std::min(static_cast<std::size_t>(std::max(z, 0.0f) / block), blocks.bz - 1);
+        if (!blocks.at(bi, bj, bk)) {
+            // Steps to the block's exit along the ray; jump to the first plane past it.
+            float k_exit = std::numeric_limits<float>::infinity();
+            const float pos[3] = {x, y, z};
+            const std::size_t idx[3] = {bi, bj, bk};
+            for (std::size_t a = 0; a < 3; ++a) {
+                if (du[a] > 0.0f) k_exit = std::min(k_exit, ((static_cast<float>(idx[a]) + 1.0f) * block - pos[a]) / du[a]);
+                else if (du[a] < 0.0f) k_exit = std::min(k_exit, (static_cast<float>(idx[a]) * block - pos[a]) / du[a]);
+            }
+            s += std::max<long>(1, static_cast<long>(std::floor(k_exit)) + 1);
+            continue;
+        }
+        const float t = trilinear(vol, x, y, z);
+        ++s;
+        if (std::isnan(t)) continue;
+        const Rgba c = table.at(t);
+        if (!(c[3] > 0.0f)) continue;
+        const float a = c[3] >= 1.0f ? 1.0f
+                                     : static_cast<float>(-std::expm1(std::log1p(-static_cast<double>(c[3])) * exponent));
+        const float w = (1.0f - acc) * a;
+        r += w * c[0], g += w * c[1], b += w * c[2];
+        acc += w;
+        if (acc >= kOpaque) break;
+    }
+    return {r, g, b, acc};
+}
+
+std::uint8_t to_byte(float v) {
+    return static_cast<std::uint8_t>(std::nearbyint(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+}
+
+template <class T>
+void render_volume(const VolumeScene& scene, const Volume<T>& vol, Image& img) {
+    const Blocks blocks = block_grid(vol, scene.transfer);
+    Table table{scene.transfer.lut, static_cast<float>(scene.transfer.lut.size())};
+    Frame fr;
+    field_box(scene.field->grid(), fr.box_min, fr.box_max);
+    fr.spacing = scene.field->grid().spacing;
+    fr.stack = slice_stack(scene.camera, fr.box_min, fr.box_max, scene.slices);
+    const Rgba bg = scene.background;
+    const std::size_t w = scene.width, h = scene.height;
+    tbb::parallel_for(tbb::blocked_range2d<std::size_t>(0, h, kTile, 0, w, kTile), [&](const auto& range) {
+        for (std::size_t py = range.rows().begin(); py != range.rows().end(); ++py)
+            for (std::size_t px = range.cols().begin(); px != range.cols().end(); ++px) {
+                const Vec3 dir = pixel_ray_direction(scene.camera, w, h, static_cast<double>(px) + 0.5,
+                                                     static_cast<double>(py) + 0.5);
+                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, scene.transfer.opacity_reference_length_m);
+                std::uint8_t* out = &img.rgba[(py * w + px) * 4];
+                for (std::size_t ch = 0; ch < 3; ++ch) out[ch] = to_byte(c[ch] + (1.0f - c[3]) * bg[ch]);
+                out[3] = to_byte(c[3] + (1.0f - c[3]) * bg[3]);
+            }
+    });
+}
+
+bool has_nan(const ScalarField3D& field) {
+    return field.visit([](const auto& v) { return std::any_of(v.begin(), v.end(), [](auto x) { return std::isnan(x); }); });
+}
+
+}  // namespace
+
+Image render_raycast(const VolumeScene& scene) {
+    if (scene.width == 0 || scene.height == 0) throw std::invalid_argument("image width and height must be > 0");
+    if (scene.slices < 1) throw std::invalid_argument("slices must be >= 1");
+    const TransferFunction& tf = scene.transfer;
+    if (scene.field && tf.lut.empty()) throw std::invalid_argument("the transfer function has no table");
+    if (scene.field && !(tf.opacity_reference_length_m > 0.0))
+        throw std::invalid_argument("the opacity reference length must be > 0");
+    Image img;
+    img.width = scene.width;
+    img.height = scene.height;
+    img.rgba.resize(scene.width * scene.height * 4);
+    const Rgba bg = scene.background;
+    for (std::size_t p = 0; p < scene.width * scene.height; ++p)
+        for (std::size_t c = 0; c < 4; ++c) img.rgba[p * 4 + c] = to_byte(bg[c]);
+    if (!scene.field) return img;
+    const Grid3& g = scene.field->grid();
+    // A box without volume (a dimension of 1 sample) has nothing for a ray to cross.
+    if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2) return img;
+    TexturePrecision precision = scene.precision;
+    if (precision == TexturePrecision::U8 && has_nan(*scene.field)) precision = TexturePrecision::F16;
+    if (precision == TexturePrecision::U8) render_volume(scene, classify<std::uint8_t>(*scene.field, tf, precision), img);
+    else render_volume(scene, classify<float>(*scene.field, tf, precision), img);
+    return img;
+}
+
+}  // namespace pf::render
