@@ -7,6 +7,7 @@ file(GLOB test_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/render_gl/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_executable(plasmaflow_tests ${test_sources})
 target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_cli plasmaflow_nodes plasmaflow_core

@@ -1,0 +1,68 @@
+// OpenGL renderer of a VolumeScene (render/scene.hpp): the paper's texture-based volume rendering
+// (the field as a 3D texture, view-aligned slices through its box drawn back to front with alpha
+// blending) plus lit triangle meshes and coloured polylines, headless (see gl_context.hpp).
+//
+// Draw order, per the contract's compositing rule: clear to the background; meshes, then lines,
+// with depth test and depth write; then the slices farthest first with depth test and no depth
+// write, so a slice fragment behind a surface is hidden and one in front is blended over it.
+// Blending happens in a 32-bit float colour buffer (8-bit blending of hundreds of faint slices
+// would round away most of the picture); the final value is round(clamp(x, 0, 1) * 255) on the CPU.
+// Mesh or line layers with alpha < 1 are blended over what is behind them at the time they are
+// drawn (no sorting among surfaces): exact only for opaque surfaces.
+//
+// Thread safety: render_slicing() may be called from any thread, also concurrently: each call
+// creates its own context, makes it current on the calling thread for the call, and destroys it.
+// SlicingRenderer keeps a context and the uploaded texture between calls (the viewer, orbit
+// frames); it may move between threads but must not be used by two at once.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "render/scene.hpp"
+
+namespace pf::render {
+
+// nullopt when a GL 3.3 core context can be created here (OSMesa or EGL), else why not.
+std::optional<std::string> gl_unavailable_reason();
+
+struct SlicingReport {
+    std::string context;              // backend, renderer and GL version
+    Dims3 texture_dims{0, 0, 0};      // samples per field axis (x, y, z) in the 3D texture
+    TexturePrecision precision = TexturePrecision::F32;  // as uploaded (U8 becomes F16 with NaNs)
+    bool uploaded = false;            // the field was (re-)uploaded by this call
+    double context_s = 0.0;           // creating the context (0 when kept)
+    double upload_s = 0.0;            // classification + texture upload
+    double draw_s = 0.0;              // drawing until finished (glFinish)
+    double readback_s = 0.0;          // glReadPixels + conversion to 8 bit
+    std::vector<std::string> warnings;  // e.g. the field was resampled to fit the texture limits
+};
+
+// Renders the scene (volume, meshes, lines; overlays are the caller's). Throws std::runtime_error
+// with a clear text when GL fails, std::invalid_argument for an invalid scene.
+Image render_slicing(const VolumeScene& scene, SlicingReport* report = nullptr);
+
+// Largest texture the renderer uploads, in bytes; a larger field is resampled (trilinearly, the
+// box unchanged) to fit, with a warning. Also bounded per side by GL_MAX_3D_TEXTURE_SIZE.
+inline constexpr double kMaxVolumeTextureBytes = 2.0 * (1ull << 30);
+
+class SlicingRenderer {
+public:
+    SlicingRenderer();  // creates a context (throws std::runtime_error)
+    ~SlicingRenderer();
+    SlicingRenderer(const SlicingRenderer&) = delete;
+    SlicingRenderer& operator=(const SlicingRenderer&) = delete;
+
+    // Like render_slicing(). The 3D texture is uploaded again only when the field object, the
+    // value mapping (range, scale, threshold) or the precision changed since the last call.
+    Image render(const VolumeScene& scene, SlicingReport* report = nullptr);
+
+    struct State;
+
+private:
+    std::unique_ptr<State> state_;
+};
+
+}  // namespace pf::render
