@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages plasmaflow needs. Idempotent: prints nothing when all are there.
-# `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy).
+# `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy, ParaView, VTK, Xvfb).
 set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
   libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
   libgtest-dev libbenchmark-dev
+  libosmesa6-dev libegl-dev python3-glad
 )
-if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy); fi
+if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy paraview xvfb xauth python3-vtk9); fi
 
 missing=()
 for p in "${packages[@]}"; do
