@@ -130,6 +130,7 @@ struct TransferFunction {
     // be > 0); symlog: f(v) = sign(v) log10(1 + |v|/threshold) applied to v, lo, hi. Clamped.
     // NaN maps to NaN (a renderer draws it transparent).
     float normalized(double value) const;
+    double denormalized(double t) const;  // inverse of normalized on [0,1] (colour-bar labels)
     Rgba lookup_normalized(float t) const;  // NaN -> {0,0,0,0}
     Rgba lookup(double value) const { return lookup_normalized(normalized(value)); }
 };

@@ -51,6 +51,21 @@ float TransferFunction::normalized(double value) const {
     return static_cast<float>(std::clamp(t, 0.0, 1.0));
 }
 
+double TransferFunction::denormalized(double t) const {
+    switch (scale) {
+    case Scale::Linear:
+        return lo + t * (hi - lo);
+    case Scale::Log:
+        return std::pow(10.0, std::log10(lo) + t * (std::log10(hi) - std::log10(lo)));
+    case Scale::Symlog: {
+        const double f0 = symlog(lo, linear_threshold);
+        const double f = f0 + t * (symlog(hi, linear_threshold) - f0);
+        return std::copysign(linear_threshold * (std::pow(10.0, std::abs(f)) - 1.0), f);
+    }
+    }
+    return lo;
+}
+
 Rgba TransferFunction::lookup_normalized(float t) const {
     if (std::isnan(t) || lut.empty()) return {0.0f, 0.0f, 0.0f, 0.0f};
     const auto n = static_cast<float>(lut.size());
