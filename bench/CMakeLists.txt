@@ -11,3 +11,11 @@ target_compile_definitions(bench_gradient PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_
 add_executable(bench_potential potential.cpp)
 target_link_libraries(bench_potential PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
 target_compile_definitions(bench_potential PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# Volume rendering: GL slicing and the CPU ray caster on the full wakefield vs a 2048-slice reference,
+# with ParaView (bench/paraview_volume.py) and VTK (bench/vtk_volume.py) side by side.
+if(TARGET plasmaflow_render_gl)
+  add_executable(bench_volume_render volume_render.cpp)
+  target_link_libraries(bench_volume_render PRIVATE plasmaflow_nodes plasmaflow_render_gl plasmaflow_render plasmaflow_core plasmaflow_warnings)
+  target_compile_definitions(bench_volume_render PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+endif()

@@ -6,6 +6,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
@@ -126,6 +127,38 @@ void store(float t, TexturePrecision p, std::uint8_t* out) {
     case TexturePrecision::F32:
         std::memcpy(out, &t, 4);
         return;
+    }
+}
+
+// The contract's TransferFunction::normalized() for the linear scale, the same double arithmetic
+// written inline so that the compiler can vectorise it: (v - lo) / (hi - lo), NaN -> NaN, a NaN
+// quotient (degenerate range) -> 0, clamped to [0,1]. Tests compare it with normalized() bit for bit.
+template <class T>
+inline float normalized_linear(T value, double lo, double range) {
+    if (std::isnan(value)) return std::numeric_limits<float>::quiet_NaN();
+    const double t = (static_cast<double>(value) - lo) / range;
+    if (std::isnan(t)) return 0.0f;
+    return static_cast<float>(std::clamp(t, 0.0, 1.0));
+}
+
+template <TexturePrecision P, class T>
+void classify_typed(const TransferFunction& tf, const T* v, std::size_t n, std::uint8_t* out) {
+    constexpr std::size_t bytes = P == TexturePrecision::U8 ? 1 : P == TexturePrecision::F16 ? 2 : 4;
+    if (tf.scale == Scale::Linear) {
+        const double lo = tf.lo, range = tf.hi - tf.lo;
+        for (std::size_t i = 0; i < n; ++i) store(normalized_linear(v[i], lo, range), P, out + i * bytes);
+    } else {
+        for (std::size_t i = 0; i < n; ++i) store(tf.normalized(static_cast<double>(v[i])), P, out + i * bytes);
+    }
+}
+
+// Normalised values of n samples stored at precision p (1, 2 or 4 bytes each) into out.
+template <class T>
+void classify_range(const TransferFunction& tf, TexturePrecision p, const T* v, std::size_t n, std::uint8_t* out) {
+    switch (p) {
+    case TexturePrecision::U8: return classify_typed<TexturePrecision::U8>(tf, v, n, out);
+    case TexturePrecision::F16: return classify_typed<TexturePrecision::F16>(tf, v, n, out);
+    case TexturePrecision::F32: return classify_typed<TexturePrecision::F32>(tf, v, n, out);
     }
 }
 
@@ -259,20 +292,49 @@ bool SlicingRenderer::State::ensure_volume(const VolumeScene& scene) {
     const Dims3 dims = f.grid().dims;
     const Dims3 td = texture_dims(dims, texel_bytes(p), max_3d_size);
     const std::size_t bpt = texel_bytes(p);
+    const auto& g = gl();
+    g.BindTexture(GL_TEXTURE_3D, volume_texture);
+    g.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const GLint internal = p == TexturePrecision::U8 ? GL_R8 : p == TexturePrecision::F16 ? GL_R16F : GL_R32F;
+    const GLenum type = p == TexturePrecision::U8 ? GL_UNSIGNED_BYTE : p == TexturePrecision::F16 ? GL_HALF_FLOAT : GL_FLOAT;
+    // Field storage is C order with z fastest: texture width = z, height = y, depth = x.
+    auto upload = [&](const std::uint8_t* data, std::size_t x0, std::size_t planes) {
+        g.TexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, static_cast<GLint>(x0), static_cast<GLsizei>(td[2]),
+                        static_cast<GLsizei>(td[1]), static_cast<GLsizei>(planes), GL_RED, type, data);
+    };
+    g.TexImage3D(GL_TEXTURE_3D, 0, internal, static_cast<GLsizei>(td[2]), static_cast<GLsizei>(td[1]),
+                 static_cast<GLsizei>(td[0]), 0, GL_RED, type, nullptr);
+    check_gl(g, std::string("allocating the ").append(precision_label(p)).append(" 3D texture").c_str());
     const std::size_t count = td[0] * td[1] * td[2];
-    std::vector<std::uint8_t> texels(count * bpt);
     if (td == dims) {
-        f.visit([&](const auto& v) {
-            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1 << 15), [&](const auto& r) {
-                for (std::size_t i = r.begin(); i != r.end(); ++i) store(tf.normalized(v[i]), p, &texels[i * bpt]);
+        // Classify slabs of x-planes into two small buffers while GL copies the previous slab:
+        // no field-sized temporary (whose page faults alone would cost as much as the copy).
+        const std::size_t plane = td[1] * td[2];
+        const std::size_t slab = std::clamp<std::size_t>((std::size_t{8} << 20) / (plane * bpt), 1, td[0]);
+        std::vector<std::uint8_t> buffers[2] = {std::vector<std::uint8_t>(slab * plane * bpt),
+                                                std::vector<std::uint8_t>(slab * plane * bpt)};
+        auto classify = [&](std::size_t x0, std::vector<std::uint8_t>& out) {
+            const std::size_t begin = x0 * plane, end = std::min(td[0], x0 + slab) * plane;
+            f.visit([&](const auto& v) {
+                tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 1 << 14), [&](const auto& r) {
+                    classify_range(tf, p, v.data() + r.begin(), r.size(), &out[(r.begin() - begin) * bpt]);
+                });
             });
-        });
+        };
+        classify(0, buffers[0]);
+        for (std::size_t x0 = 0, b = 0; x0 < td[0]; x0 += slab, b ^= 1) {
+            tbb::task_group next;
+            if (x0 + slab < td[0]) next.run([&, x0, b] { classify(x0 + slab, buffers[b ^ 1]); });
+            upload(buffers[b].data(), x0, std::min(slab, td[0] - x0));
+            next.wait();
+        }
     } else {
         std::ostringstream s;
         s << "the field (" << dims[0] << " x " << dims[1] << " x " << dims[2] << ") exceeds the 3D texture limits ("
           << max_3d_size << " per side, " << kMaxVolumeTextureBytes / (1 << 20) << " MiB): resampled trilinearly to "
           << td[0] << " x " << td[1] << " x " << td[2] << " over the same box";
         upload_warnings.push_back(s.str());
+        std::vector<std::uint8_t> texels(count * bpt);
         // Trilinear interpolation of the normalised values (what the texture filter does anyway).
         auto coord = [&](std::size_t a, std::size_t i, std::size_t& i0, float& w) {
             const double x = td[a] > 1 ? static_cast<double>(i) * static_cast<double>(dims[a] - 1) /
@@ -304,15 +366,8 @@ bool SlicingRenderer::State::ensure_volume(const VolumeScene& scene) {
                 }
             }
         });
+        upload(texels.data(), 0, td[0]);
     }
-    const auto& g = gl();
-    g.BindTexture(GL_TEXTURE_3D, volume_texture);
-    g.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    const GLint internal = p == TexturePrecision::U8 ? GL_R8 : p == TexturePrecision::F16 ? GL_R16F : GL_R32F;
-    const GLenum type = p == TexturePrecision::U8 ? GL_UNSIGNED_BYTE : p == TexturePrecision::F16 ? GL_HALF_FLOAT : GL_FLOAT;
-    // Field storage is C order with z fastest: texture width = z, height = y, depth = x.
-    g.TexImage3D(GL_TEXTURE_3D, 0, internal, static_cast<GLsizei>(td[2]), static_cast<GLsizei>(td[1]),
-                 static_cast<GLsizei>(td[0]), 0, GL_RED, type, texels.data());
     g.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     g.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
