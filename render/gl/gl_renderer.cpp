@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <variant>
 
+#include "render/gl/classify.hpp"
 #include "render/gl/gl_context.hpp"
 #include "render/gl/shaders.hpp"
 #include "render/gl/slice_geometry.hpp"
@@ -111,55 +112,6 @@ bool has_nan(const ScalarField3D& field) {
             },
             [](bool a, bool b) { return a || b; });
     });
-}
-
-// Storage of one normalised value at a texture precision (U8: round(t*255), the contract's quantize()).
-void store(float t, TexturePrecision p, std::uint8_t* out) {
-    switch (p) {
-    case TexturePrecision::U8:
-        *out = static_cast<std::uint8_t>(std::nearbyint(std::clamp(std::isnan(t) ? 0.0f : t, 0.0f, 1.0f) * 255.0f));
-        return;
-    case TexturePrecision::F16: {
-        const auto h = static_cast<_Float16>(t);
-        std::memcpy(out, &h, 2);
-        return;
-    }
-    case TexturePrecision::F32:
-        std::memcpy(out, &t, 4);
-        return;
-    }
-}
-
-// The contract's TransferFunction::normalized() for the linear scale, the same double arithmetic
-// written inline so that the compiler can vectorise it: (v - lo) / (hi - lo), NaN -> NaN, a NaN
-// quotient (degenerate range) -> 0, clamped to [0,1]. Tests compare it with normalized() bit for bit.
-template <class T>
-inline float normalized_linear(T value, double lo, double range) {
-    if (std::isnan(value)) return std::numeric_limits<float>::quiet_NaN();
-    const double t = (static_cast<double>(value) - lo) / range;
-    if (std::isnan(t)) return 0.0f;
-    return static_cast<float>(std::clamp(t, 0.0, 1.0));
-}
-
-template <TexturePrecision P, class T>
-void classify_typed(const TransferFunction& tf, const T* v, std::size_t n, std::uint8_t* out) {
-    constexpr std::size_t bytes = P == TexturePrecision::U8 ? 1 : P == TexturePrecision::F16 ? 2 : 4;
-    if (tf.scale == Scale::Linear) {
-        const double lo = tf.lo, range = tf.hi - tf.lo;
-        for (std::size_t i = 0; i < n; ++i) store(normalized_linear(v[i], lo, range), P, out + i * bytes);
-    } else {
-        for (std::size_t i = 0; i < n; ++i) store(tf.normalized(static_cast<double>(v[i])), P, out + i * bytes);
-    }
-}
-
-// Normalised values of n samples stored at precision p (1, 2 or 4 bytes each) into out.
-template <class T>
-void classify_range(const TransferFunction& tf, TexturePrecision p, const T* v, std::size_t n, std::uint8_t* out) {
-    switch (p) {
-    case TexturePrecision::U8: return classify_typed<TexturePrecision::U8>(tf, v, n, out);
-    case TexturePrecision::F16: return classify_typed<TexturePrecision::F16>(tf, v, n, out);
-    case TexturePrecision::F32: return classify_typed<TexturePrecision::F32>(tf, v, n, out);
-    }
 }
 
 // Texture sample count per field axis within the size and byte limits (the box stays the same).
@@ -317,7 +269,7 @@ bool SlicingRenderer::State::ensure_volume(const VolumeScene& scene) {
             const std::size_t begin = x0 * plane, end = std::min(td[0], x0 + slab) * plane;
             f.visit([&](const auto& v) {
                 tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 1 << 14), [&](const auto& r) {
-                    classify_range(tf, p, v.data() + r.begin(), r.size(), &out[(r.begin() - begin) * bpt]);
+                    gl::classify(tf, p, v.data() + r.begin(), r.size(), &out[(r.begin() - begin) * bpt]);
                 });
             });
         };
@@ -362,7 +314,7 @@ bool SlicingRenderer::State::ensure_volume(const VolumeScene& scene) {
                     const float c10 = t(i1, j0, k0) * (1 - wk) + t(i1, j0, k1) * wk;
                     const float c11 = t(i1, j1, k0) * (1 - wk) + t(i1, j1, k1) * wk;
                     const float c0 = c00 * (1 - wj) + c01 * wj, c1 = c10 * (1 - wj) + c11 * wj;
-                    store(c0 * (1 - wi) + c1 * wi, p, &texels[((i * td[1] + j) * td[2] + k) * bpt]);
+                    gl::store_normalized(c0 * (1 - wi) + c1 * wi, p, &texels[((i * td[1] + j) * td[2] + k) * bpt]);
                 }
             }
         });

@@ -130,10 +130,10 @@ TEST(GlGeometry, PlaneBoxPolygons) {
     EXPECT_EQ(tris.size() % 3, 0u);
 }
 
-// Both methods follow the contract: the same scene gives nearly the same picture. The budget,
-// 2.0 RMS and 24 max in 8-bit units, covers the methods' differences: the ray caster's early
-// termination (< 0.5 unit), llvmpipe's 8-bit texture-filter weights, and pixels at the box's
-// silhouette where a slice polygon edge and a ray entry round differently.
+// Both methods follow the contract (same planes, same classification, same table and opacity
+// correction), so the same scene gives nearly the same picture: measured RMS 0.01 (f32) and 0.12
+// (u8), max 1, in 8-bit units. Budget: RMS 0.5 and max 3 (the ray caster's early termination is
+// < 0.5 unit; rasterisation and ray entry round differently at the box's silhouette).
 TEST(GlRenderer, AgreesWithTheRayCaster) {
     PF_REQUIRE_GL();
     for (auto p : {render::TexturePrecision::F32, render::TexturePrecision::U8}) {
@@ -143,8 +143,8 @@ TEST(GlRenderer, AgreesWithTheRayCaster) {
         const Image cpu = render::render_raycast(scene);
         const auto d = image_diff(gl, cpu);
         std::cout << "slicing vs raycast, precision " << int(p) << ": RMS " << d.rms << ", max " << d.max << "\n";
-        EXPECT_LT(d.rms, 2.0) << "precision " << int(p);
-        EXPECT_LE(d.max, 24) << "precision " << int(p);
+        EXPECT_LT(d.rms, 0.5) << "precision " << int(p);
+        EXPECT_LE(d.max, 3) << "precision " << int(p);
         EXPECT_GT(image_diff(gl, Image{64, 64, std::vector<std::uint8_t>(gl.rgba.size(), 26)}).rms, 5.0);
     }
 }
