@@ -10,6 +10,7 @@
 
 #include "cli/node_docs.hpp"
 #include "cli/progress.hpp"
+#include "cli/volume.hpp"
 #include "core/atomic_file.hpp"
 #include "core/executor.hpp"
 #include "core/graph_json.hpp"
@@ -32,6 +33,7 @@ const char* kUsage =
     "                 [--threads N] [--output NODE ...] [--cache-mb MB]\n"
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
     "  plasmaflow nodes [--markdown]\n"
+    "  plasmaflow volume [FILE.h5] [-o OUT.png] [--dataset D] [--size WxH] ...   (see volume --help)\n"
     "exit codes: 0 ok, 1 a node failed, 2 bad graph or bad command line\n";
 
 struct RunArgs {
@@ -256,6 +258,14 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         }
         out << (markdown ? node_docs_markdown(registry) : node_docs_text(registry));
         return kOk;
+    }
+    if (cmd == "volume") {
+        const std::vector<std::string> rest(args.begin() + 1, args.end());
+        if (!rest.empty() && (rest[0] == "-h" || rest[0] == "--help")) {
+            out << "usage:\n" << kVolumeUsage;
+            return kOk;
+        }
+        return cmd_volume(rest, registry, out, err, cancel);
     }
     if (cmd == "run" || cmd == "validate") {
         RunArgs r;

@@ -65,9 +65,6 @@ struct Canvas {
     }
 };
 
-long text_width(const std::string& s, int scale) {
-    return s.empty() ? 0 : static_cast<long>(s.size()) * kGlyphAdvance * scale - scale;
-}
 
 double luminance(const Rgba& c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; }
 
@@ -124,58 +121,37 @@ void draw_box_and_axes(Canvas& cv, const VolumeScene& s, const Style& st) {
         const double amin = lo[static_cast<std::size_t>(a)], amax = hi[static_cast<std::size_t>(a)];
         const double step = nice_step(length / unit.factor, std::max(2, std::min(5, static_cast<int>(slen / (40.0 * st.scale))))) * unit.factor;
         const double tick = 4.0 * st.scale;
+        long widest = 0;
         for (double v = std::ceil(amin / step - 1e-9) * step; v <= amax + step * 1e-9; v += step) {
             const double f = (v - from[static_cast<std::size_t>(a)]) / (to[static_cast<std::size_t>(a)] - from[static_cast<std::size_t>(a)]);
             const double x = p->x + f * sx, y = p->y + f * sy;
             cv.line(x, y, x + nx * tick, y + ny * tick, st.ink);
             const std::string label = short_number(std::abs(v / step) < 1e-9 ? 0.0 : v / unit.factor);
             const long w = text_width(label, st.scale), h = kGlyphHeight * st.scale;
+            widest = std::max(widest, w);
             const double lx = x + nx * (tick + 3 * st.scale + 0.5 * w), ly = y + ny * (tick + 3 * st.scale + 0.5 * h);
             cv.text(label, std::lround(lx - 0.5 * w), std::lround(ly - 0.5 * h), st.scale, st.ink, st.halo);
         }
         const std::string name = std::string(names[a]) + " [" + unit.name + "]";
-        const double off = tick + 8.0 * st.scale + kGlyphHeight * st.scale * 1.5;
-        const double lx = p->x + 0.5 * sx + nx * off, ly = p->y + 0.5 * sy + ny * off;
+        // Beyond the tick labels: their extent along the normal is at most their width or height.
+        const double extent = std::abs(nx) * static_cast<double>(widest) + std::abs(ny) * kGlyphHeight * st.scale;
         const long w = text_width(name, st.scale);
+        const double off = tick + 8.0 * st.scale + extent + 0.5 * (std::abs(nx) * w + std::abs(ny) * kGlyphHeight * st.scale);
+        const double lx = p->x + 0.5 * sx + nx * off, ly = p->y + 0.5 * sy + ny * off;
         cv.text(name, std::lround(lx - 0.5 * w), std::lround(ly - 0.5 * kGlyphHeight * st.scale), st.scale, st.ink, st.halo);
     }
 }
 
-void draw_colour_bar(Canvas& cv, const VolumeScene& s, const Style& st) {
+void draw_scene_colour_bar(Image& img, const VolumeScene& s, const Style& st) {
     const TransferFunction& tf = s.transfer;
     if (tf.lut.empty()) return;
     const long h = static_cast<long>(s.height), w = static_cast<long>(s.width);
     const long bar_h = std::max<long>(h / 2, 16), bar_w = std::max<long>(10 * st.scale, w / 60);
-    const std::array<std::string, 3> labels{short_number(tf.denormalized(1.0)), short_number(tf.denormalized(0.5)),
-                                            short_number(tf.denormalized(0.0))};
     long label_w = 0;
-    for (const auto& l : labels) label_w = std::max(label_w, text_width(l, st.scale));
+    for (double t : {0.0, 0.5, 1.0}) label_w = std::max(label_w, text_width(short_number(tf.denormalized(t)), st.scale));
     const long x0 = w - bar_w - label_w - 10 * st.scale, y0 = (h - bar_h) / 2;
     if (x0 < 0) return;
-    for (long y = 0; y < bar_h; ++y) {
-        const float t = 1.0f - (static_cast<float>(y) + 0.5f) / static_cast<float>(bar_h);
-        const Rgba c = tf.lookup_normalized(t);
-        cv.rect(x0, y0 + y, x0 + bar_w / 2, y0 + y + 1, {c[0], c[1], c[2], 1.0f});
-        const Rgba bg = s.background;
-        const Rgba over{c[3] * c[0] + (1 - c[3]) * bg[0], c[3] * c[1] + (1 - c[3]) * bg[1], c[3] * c[2] + (1 - c[3]) * bg[2], 1.0f};
-        cv.rect(x0 + bar_w / 2, y0 + y, x0 + bar_w, y0 + y + 1, over);
-    }
-    cv.line(x0 - 0.5, y0 - 0.5, x0 + bar_w + 0.5, y0 - 0.5, st.faint);
-    cv.line(x0 - 0.5, y0 + bar_h + 0.5, x0 + bar_w + 0.5, y0 + bar_h + 0.5, st.faint);
-    const long lh = kGlyphHeight * st.scale;
-    const long ys[3] = {y0, y0 + bar_h / 2, y0 + bar_h};
-    for (std::size_t i = 0; i < 3; ++i) {
-        cv.line(x0 + bar_w, ys[i] + 0.5, x0 + bar_w + 3 * st.scale, ys[i] + 0.5, st.ink);
-        cv.text(labels[i], x0 + bar_w + 5 * st.scale, ys[i] - lh / 2, st.scale, st.ink, st.halo);
-    }
-    std::string title = s.overlays.value_label;
-    if (tf.scale == Scale::Log) title += " (log)";
-    if (tf.scale == Scale::Symlog) title += " (symlog)";
-    if (!title.empty()) {
-        const long tw = text_width(title, st.scale);
-        const long tx = std::clamp(x0 + bar_w / 2 - tw / 2, 2L, std::max(2L, w - tw - 2));
-        cv.text(title, tx, y0 - lh - 6 * st.scale, st.scale, st.ink, st.halo);
-    }
+    draw_colour_bar(img, tf, s.overlays.value_label, s.background, x0, y0, bar_w, bar_h, TextStyle{st.ink, st.halo, st.scale}, true);
 }
 
 }  // namespace
@@ -234,7 +210,71 @@ void draw_overlays(Image& image, const VolumeScene& scene) {
     st.faint = {st.ink[0], st.ink[1], st.ink[2], 0.45f};
     st.scale = std::max(1, static_cast<int>(image.height / 400));
     if (scene.field && (scene.overlays.bounding_box || scene.overlays.axes)) draw_box_and_axes(cv, scene, st);
-    if (scene.overlays.colour_bar && scene.field) draw_colour_bar(cv, scene, st);
+    if (scene.overlays.colour_bar && scene.field) draw_scene_colour_bar(image, scene, st);
+}
+
+}  // namespace pf::render
+
+namespace pf::render {
+
+long text_width(const std::string& s, int scale) {
+    return s.empty() ? 0 : static_cast<long>(s.size()) * kGlyphAdvance * scale - scale;
+}
+
+TextStyle text_style_for(const Rgba& background, std::size_t image_height) {
+    TextStyle t;
+    if (luminance(background) >= 0.5) t.ink = {0.08f, 0.08f, 0.08f, 1.0f}, t.halo = {1.0f, 1.0f, 1.0f, 0.8f};
+    t.scale = std::max(1, static_cast<int>(image_height / 400));
+    return t;
+}
+
+void draw_line(Image& image, double x0, double y0, double x1, double y1, const Rgba& colour) {
+    Canvas{image}.line(x0, y0, x1, y1, colour);
+}
+
+void fill_rect(Image& image, long x0, long y0, long x1, long y1, const Rgba& colour) {
+    Canvas{image}.rect(x0, y0, x1, y1, colour);
+}
+
+void draw_text(Image& image, const std::string& text, long x, long y, const TextStyle& style) {
+    Canvas{image}.text(text, x, y, style.scale, style.ink, style.halo);
+}
+
+long draw_colour_bar(Image& img, const TransferFunction& tf, const std::string& title, const Rgba& bg, long x0, long y0,
+                     long bar_w, long bar_h, const TextStyle& st, bool with_alpha) {
+    if (tf.lut.empty() || bar_h < 2) return 0;
+    Canvas cv{img};
+    const long split = with_alpha ? bar_w / 2 : bar_w;
+    for (long y = 0; y < bar_h; ++y) {
+        const float t = 1.0f - (static_cast<float>(y) + 0.5f) / static_cast<float>(bar_h);
+        const Rgba c = tf.lookup_normalized(t);
+        cv.rect(x0, y0 + y, x0 + split, y0 + y + 1, {c[0], c[1], c[2], 1.0f});
+        if (!with_alpha) continue;
+        const Rgba over{c[3] * c[0] + (1 - c[3]) * bg[0], c[3] * c[1] + (1 - c[3]) * bg[1], c[3] * c[2] + (1 - c[3]) * bg[2], 1.0f};
+        cv.rect(x0 + split, y0 + y, x0 + bar_w, y0 + y + 1, over);
+    }
+    const Rgba faint{st.ink[0], st.ink[1], st.ink[2], 0.45f};
+    cv.line(x0 - 0.5, y0 - 0.5, x0 + bar_w + 0.5, y0 - 0.5, faint);
+    cv.line(x0 - 0.5, y0 + bar_h + 0.5, x0 + bar_w + 0.5, y0 + bar_h + 0.5, faint);
+    const long lh = kGlyphHeight * st.scale;
+    const long ys[3] = {y0, y0 + bar_h / 2, y0 + bar_h};
+    const double ts[3] = {1.0, 0.5, 0.0};
+    long used = bar_w;
+    for (std::size_t i = 0; i < 3; ++i) {
+        const std::string label = short_number(tf.denormalized(ts[i]));
+        cv.text(label, x0 + bar_w + 5 * st.scale, ys[i] - lh / 2, st.scale, st.ink, st.halo);
+        used = std::max(used, bar_w + 5 * st.scale + text_width(label, st.scale));
+    }
+    std::string text = title;
+    if (tf.scale == Scale::Log) text += " (log)";
+    if (tf.scale == Scale::Symlog) text += " (symlog)";
+    if (!text.empty()) {
+        const long w = static_cast<long>(img.width);
+        const long tw = text_width(text, st.scale);
+        const long tx = std::clamp(x0 + bar_w / 2 - tw / 2, 2L, std::max(2L, w - tw - 2));
+        cv.text(text, tx, y0 - lh - 6 * st.scale, st.scale, st.ink, st.halo);
+    }
+    return used;
 }
 
 }  // namespace pf::render

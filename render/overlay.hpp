@@ -17,6 +17,23 @@ namespace pf::render {
 // Draws what scene.overlays asks for; the box is the field's (nothing box-related without a field).
 void draw_overlays(Image& image, const VolumeScene& scene);
 
+// 2D drawing primitives the overlays use, for other image makers (the Slice node).
+struct TextStyle {
+    Rgba ink{0.92f, 0.92f, 0.92f, 1.0f};
+    Rgba halo{0.0f, 0.0f, 0.0f, 0.8f};
+    int scale = 1;  // glyph pixels per font pixel
+};
+TextStyle text_style_for(const Rgba& background, std::size_t image_height);
+void draw_line(Image& image, double x0, double y0, double x1, double y1, const Rgba& colour);
+void fill_rect(Image& image, long x0, long y0, long x1, long y1, const Rgba& colour);
+void draw_text(Image& image, const std::string& text, long x, long y, const TextStyle& style);  // top left
+long text_width(const std::string& text, int scale);
+// Vertical colour bar with its top left at (x, y): left half the colours, right half at their alpha
+// over `background` (with_alpha; else the full width is colour), labels at both ends and the middle
+// to the right of the bar, `title` above it. Returns the width used including labels.
+long draw_colour_bar(Image& image, const TransferFunction& tf, const std::string& title, const Rgba& background,
+                     long x, long y, long bar_width, long bar_height, const TextStyle& style, bool with_alpha);
+
 // A length in metres with an SI prefix chosen for `scale_m` (e.g. 2.5e-6 -> "2.5"), and that unit.
 struct SiUnit {
     double factor = 1.0;  // metres per unit

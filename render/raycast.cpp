@@ -20,6 +20,7 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include "render/scene.hpp"
+#include "render/surfaces.hpp"
 
 namespace pf::render {
 namespace {
@@ -146,7 +147,7 @@ struct Frame {
 
 template <class T>
 Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const Frame& fr, const Camera& cam,
-          const Vec3& dir, double reference_m) {
+          const Vec3& dir, double reference_m, float surface_depth) {
     // Ray-box intersection (slab method) in world space.
     double t_near = 0.0, t_far = std::numeric_limits<double>::infinity();
     for (std::size_t a = 0; a < 3; ++a) {
@@ -167,7 +168,10 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
     const double k_first = std::ceil((t_near * cos_theta - st.first_depth) / st.step - 1e-9);
     const double k_last = std::floor((t_far * cos_theta - st.first_depth) / st.step + 1e-9);
     const double k_begin = std::max(k_first, 0.0);
-    const double k_end = std::min(k_last, static_cast<double>(st.count - 1));
+    double k_end = std::min(k_last, static_cast<double>(st.count - 1));
+    // Planes at or behind an opaque surface are hidden.
+    if (std::isfinite(surface_depth))
+        k_end = std::min(k_end, std::ceil((static_cast<double>(surface_depth) - st.first_depth) / st.step) - 1.0);
     if (k_begin > k_end) return {0, 0, 0, 0};
     const double dt = st.step / cos_theta;  // path length between planes
     const double exponent = dt / reference_m;
@@ -219,23 +223,34 @@ std::uint8_t to_byte(float v) {
     return static_cast<std::uint8_t>(std::nearbyint(std::clamp(v, 0.0f, 1.0f) * 255.0f));
 }
 
+// What lies behind the volume at a pixel: the nearest surface, else the background.
+Rgba behind(const SurfaceBuffer& surf, std::size_t i, const Rgba& bg) {
+    return !surf.empty && std::isfinite(surf.depth[i]) ? surf.colour[i] : bg;
+}
+
+float surface_depth(const SurfaceBuffer& surf, std::size_t i) {
+    return surf.empty ? std::numeric_limits<float>::infinity() : surf.depth[i];
+}
+
 template <class T>
-void render_volume(const VolumeScene& scene, const Volume<T>& vol, Image& img) {
+void render_volume(const VolumeScene& scene, const Volume<T>& vol, const SurfaceBuffer& surf, Image& img) {
     const Blocks blocks = block_grid(vol, scene.transfer);
     Table table{scene.transfer.lut, static_cast<float>(scene.transfer.lut.size())};
     Frame fr;
     field_box(scene.field->grid(), fr.box_min, fr.box_max);
     fr.spacing = scene.field->grid().spacing;
     fr.stack = slice_stack(scene.camera, fr.box_min, fr.box_max, scene.slices);
-    const Rgba bg = scene.background;
     const std::size_t w = scene.width, h = scene.height;
     tbb::parallel_for(tbb::blocked_range2d<std::size_t>(0, h, kTile, 0, w, kTile), [&](const auto& range) {
         for (std::size_t py = range.rows().begin(); py != range.rows().end(); ++py)
             for (std::size_t px = range.cols().begin(); px != range.cols().end(); ++px) {
                 const Vec3 dir = pixel_ray_direction(scene.camera, w, h, static_cast<double>(px) + 0.5,
                                                      static_cast<double>(py) + 0.5);
-                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, scene.transfer.opacity_reference_length_m);
-                std::uint8_t* out = &img.rgba[(py * w + px) * 4];
+                const std::size_t i = py * w + px;
+                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, scene.transfer.opacity_reference_length_m,
+                                    surface_depth(surf, i));
+                const Rgba bg = behind(surf, i, scene.background);
+                std::uint8_t* out = &img.rgba[i * 4];
                 for (std::size_t ch = 0; ch < 3; ++ch) out[ch] = to_byte(c[ch] + (1.0f - c[3]) * bg[ch]);
                 out[3] = to_byte(c[3] + (1.0f - c[3]) * bg[3]);
             }
@@ -259,17 +274,19 @@ Image render_raycast(const VolumeScene& scene) {
     img.width = scene.width;
     img.height = scene.height;
     img.rgba.resize(scene.width * scene.height * 4);
-    const Rgba bg = scene.background;
-    for (std::size_t p = 0; p < scene.width * scene.height; ++p)
+    const SurfaceBuffer surf = rasterize_surfaces(scene);
+    for (std::size_t p = 0; p < scene.width * scene.height; ++p) {
+        const Rgba bg = behind(surf, p, scene.background);
         for (std::size_t c = 0; c < 4; ++c) img.rgba[p * 4 + c] = to_byte(bg[c]);
+    }
     if (!scene.field) return img;
     const Grid3& g = scene.field->grid();
     // A box without volume (a dimension of 1 sample) has nothing for a ray to cross.
     if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2) return img;
     TexturePrecision precision = scene.precision;
     if (precision == TexturePrecision::U8 && has_nan(*scene.field)) precision = TexturePrecision::F16;
-    if (precision == TexturePrecision::U8) render_volume(scene, classify<std::uint8_t>(*scene.field, tf, precision), img);
-    else render_volume(scene, classify<float>(*scene.field, tf, precision), img);
+    if (precision == TexturePrecision::U8) render_volume(scene, classify<std::uint8_t>(*scene.field, tf, precision), surf, img);
+    else render_volume(scene, classify<float>(*scene.field, tf, precision), surf, img);
     return img;
 }
 

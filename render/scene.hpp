@@ -180,8 +180,9 @@ struct VolumeScene {
     OverlayOptions overlays;
 };
 
-// The CPU ray caster (render/raycast.cpp). Draws the volume only (meshes and lines are not drawn;
-// overlays are the caller's job). Throws std::invalid_argument for an invalid scene.
+// The CPU ray caster (render/raycast.cpp). Draws the volume and, through render/surfaces.hpp, the
+// meshes and lines as opaque surfaces the rays stop at (overlays are the caller's job).
+// Throws std::invalid_argument for an invalid scene.
 Image render_raycast(const VolumeScene& scene);
 
 }  // namespace pf::render

@@ -7,6 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
   libgtest-dev libbenchmark-dev
+  libpng-dev
   libosmesa6-dev libegl-dev python3-glad
 )
 if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy paraview xvfb xauth python3-vtk9); fi

@@ -17,6 +17,7 @@ const std::map<std::string, std::map<std::string, Value>> kTinyParams{
     {"SyntheticWakefield",
      {{"dims", Int3{24, 24, 24}}, {"box_size", Vec3{2.4e-6, 2.4e-6, 2.4e-6}}, {"bubble_radius", Vec3{6e-7, 6e-7, 6e-7}},
       {"sheath_thickness", 1e-7}, {"particles_per_species", std::int64_t{64}}}},
+    {"VolumeRender", {{"width", std::int64_t{24}}, {"height", std::int64_t{16}}, {"slices", std::int64_t{16}}}},
 };
 
 Value tiny_input(ValueType t) {
@@ -57,6 +58,12 @@ Value tiny_input(ValueType t) {
             m->triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
             m->normals = {{-0.577f, -0.577f, -0.577f}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
             return std::shared_ptr<const TriangleMesh>(m);
+        }
+        case ValueType::Image: {
+            auto img = std::make_shared<Image>();
+            img->width = 2, img->height = 1;
+            img->rgba = {255, 0, 0, 255, 0, 0, 255, 128};
+            return std::shared_ptr<const Image>(img);
         }
         case ValueType::Number: return 1.0;
         case ValueType::Integer: return std::int64_t{1};

@@ -1,0 +1,205 @@
+// The `volume` subcommand (see cli/volume.hpp).
+#include "cli/volume.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <cmath>
+#include <map>
+#include <optional>
+
+#include "cli/progress.hpp"
+#include "core/executor.hpp"
+#include "core/graph.hpp"
+#include "nodes/support/hdf5_file.hpp"
+
+namespace pf {
+
+const char* const kVolumeUsage =
+    "  plasmaflow volume [FILE.h5] [-o OUT.png] [--dataset D] [--size WxH] [--slices N]\n"
+    "                    [--method auto|raycast|slicing] [--azimuth DEG] [--elevation DEG]\n"
+    "                    [--colormap NAME] [--scale auto|linear|log|symlog] [--range LO:HI]\n"
+    "                    [--precision u8|f16|f32] [--threads N]\n"
+    "      renders FILE's only or largest 3D dataset (no FILE: the built-in wakefield) to OUT.png\n";
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kOk = 0;
+constexpr int kNodeFailed = 1;
+constexpr int kBadInput = 2;
+
+struct VolumeArgs {
+    std::string file;
+    std::string out = "volume.png";
+    std::string dataset;
+    std::map<std::string, Value> render;  // VolumeRender parameters set on the command line
+    int threads = 0;
+};
+
+std::optional<double> to_number(const std::string& s) {
+    try {
+        std::size_t used = 0;
+        const double v = std::stod(s, &used);
+        if (used != s.size()) return std::nullopt;
+        return v;
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
+std::optional<std::int64_t> to_integer(const std::string& s) {
+    const auto v = to_number(s);
+    if (!v || *v != std::floor(*v) || std::abs(*v) > 1e15) return std::nullopt;
+    return static_cast<std::int64_t>(*v);
+}
+
+std::optional<std::string> parse(const std::vector<std::string>& a, VolumeArgs& r) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string& s = a[i];
+        auto value = [&]() -> std::optional<std::string> {
+            if (i + 1 >= a.size()) return std::nullopt;
+            return a[++i];
+        };
+        if (s == "-o" || s == "--output" || s == "--dataset" || s == "--size" || s == "--slices" || s == "--method" ||
+            s == "--azimuth" || s == "--elevation" || s == "--colormap" || s == "--scale" || s == "--range" ||
+            s == "--precision" || s == "--threads") {
+            const auto v = value();
+            if (!v) return s + " needs a value";
+            if (s == "-o" || s == "--output") {
+                r.out = *v;
+            } else if (s == "--dataset") {
+                r.dataset = *v;
+            } else if (s == "--size") {
+                const auto x = v->find('x');
+                const auto w = x == std::string::npos ? std::nullopt : to_integer(v->substr(0, x));
+                const auto h = x == std::string::npos ? std::nullopt : to_integer(v->substr(x + 1));
+                if (!w || !h) return "--size needs WIDTHxHEIGHT, e.g. 1024x768, got '" + *v + "'";
+                r.render["width"] = *w;
+                r.render["height"] = *h;
+            } else if (s == "--slices" || s == "--threads") {
+                const auto n = to_integer(*v);
+                if (!n || *n < 1) return s + " needs a positive integer, got '" + *v + "'";
+                if (s == "--slices") r.render["slices"] = *n;
+                else r.threads = static_cast<int>(std::min<std::int64_t>(*n, 4096));
+            } else if (s == "--azimuth" || s == "--elevation") {
+                const auto n = to_number(*v);
+                if (!n) return s + " needs a number (degrees), got '" + *v + "'";
+                r.render[s.substr(2)] = *n;
+            } else if (s == "--range") {
+                const auto c = v->find(':');
+                const auto lo = c == std::string::npos ? std::nullopt : to_number(v->substr(0, c));
+                const auto hi = c == std::string::npos ? std::nullopt : to_number(v->substr(c + 1));
+                if (!lo || !hi) return "--range needs LO:HI, e.g. -2e6:2e6, got '" + *v + "'";
+                r.render["range"] = std::string("manual");
+                r.render["range_lo"] = *lo;
+                r.render["range_hi"] = *hi;
+            } else {
+                r.render[s.substr(2)] = *v;  // enum parameters; VolumeRender checks the option
+            }
+        } else if (!s.empty() && s[0] == '-') {
+            return "unknown option '" + s + "'";
+        } else if (r.file.empty()) {
+            r.file = s;
+        } else {
+            return "unexpected argument '" + s + "'";
+        }
+    }
+    return std::nullopt;
+}
+
+// The dataset to read: the one named, else the file's only or largest 3D dataset.
+std::optional<std::string> choose_dataset(const VolumeArgs& r, std::ostream& out, std::ostream& err) {
+    try {
+        h5::File f = h5::open_file(r.file);
+        const auto found = h5::list_datasets(f, 3);
+        if (!r.dataset.empty()) {
+            h5::Dataset d = h5::open_dataset(f, r.dataset, r.file);
+            out << "dataset: " << r.dataset << " (" << h5::shape_text(h5::shape_of(d)) << ")\n";
+            return r.dataset;
+        }
+        if (found.empty()) {
+            err << "error: volume: " << r.file << " has no 3D dataset\n";
+            return std::nullopt;
+        }
+        std::string best;
+        std::vector<hsize_t> best_shape;
+        hsize_t best_count = 0;
+        for (const auto& path : found) {
+            h5::Dataset d = h5::open_dataset(f, path, r.file);
+            const auto shape = h5::shape_of(d);
+            hsize_t n = 1;
+            for (hsize_t s : shape) n *= s;
+            if (best.empty() || n > best_count) best = path, best_shape = shape, best_count = n;
+        }
+        out << "dataset: " << best << " (" << h5::shape_text(best_shape) << ")"
+            << (found.size() == 1 ? ", the file's only 3D dataset" : ", the largest of " + std::to_string(found.size()) + " 3D datasets")
+            << "\n";
+        return best;
+    } catch (const UserError& e) {
+        err << "error: volume: " << e.format() << "\n";
+        return std::nullopt;
+    }
+}
+
+}  // namespace
+
+int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out,
+               std::ostream& err, const std::atomic<bool>* cancel) {
+    VolumeArgs r;
+    if (auto e = parse(args, r)) {
+        err << "error: volume: " << *e << "\nusage:\n" << kVolumeUsage;
+        return kBadInput;
+    }
+    Graph g;
+    NodeInstance read{"read", "ReadHDF5", {}};
+    if (!r.file.empty()) {
+        const auto dataset = choose_dataset(r, out, err);
+        if (!dataset) return kBadInput;
+        read.params["file"] = fs::absolute(r.file).string();
+        read.params["dataset"] = *dataset;
+    } else {
+        out << "dataset: the built-in synthetic wakefield (charge density rho, 241 x 401 x 401)\n";
+    }
+    const fs::path png = fs::absolute(r.out);
+    g.nodes = {read, NodeInstance{"render", "VolumeRender", r.render},
+               NodeInstance{"write", "WritePNG", {{"file", png.string()}}}};
+    g.links = {Link{{"read", "field"}, {"render", "field"}}, Link{{"render", "image"}, {"write", "image"}}};
+    RunResult result;
+    {
+        TerminalProgress progress(err, ::isatty(STDERR_FILENO) && &err == &std::cerr);
+        RunOptions opt;
+        opt.targets = {"write"};
+        opt.threads = r.threads;
+        opt.output_dir = fs::current_path();
+        opt.cancel = cancel;
+        opt.observer = &progress;
+        try {
+            result = Executor(registry).run(g, opt);
+        } catch (const UserError& e) {
+            err << "error: volume: " << e.format() << "\n";
+            return kBadInput;
+        }
+    }
+    if (!result.ok()) {
+        for (const auto& n : result.nodes)
+            if (!n.error.empty() && n.status != NodeStatus::Skipped) err << "error: " << n.error << "\n";
+        return kNodeFailed;
+    }
+    if (const NodeRecord* rec = result.find("render")) {
+        auto get = [&](const char* k) { return rec->outputs.count(k) ? plain_to_string(rec->outputs.at(k)) : std::string("?"); };
+        const auto choices = rec->outputs.count("choices") ? std::get_if<std::string>(&rec->outputs.at("choices")) : nullptr;
+        out << "range: [" << get("value_lo") << ", " << get("value_hi") << "]\n";
+        if (choices) out << "chose: " << *choices << "\n";
+        for (const auto& w : rec->warnings) out << "warning: " << w << "\n";
+    }
+    char t[64];
+    std::snprintf(t, sizeof t, "%.2f s", result.wall_seconds);
+    out << "wrote " << png.string() << " in " << t << "\n";
+    return kOk;
+}
+
+}  // namespace pf

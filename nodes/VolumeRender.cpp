@@ -1,0 +1,186 @@
+// VolumeRender: a scalar field (and optionally meshes and lines in the same scene) rendered as an
+// RGBA image by the render library (render/scene.hpp has the exact sampling and compositing rules
+// every method follows). Why: the paper's sec. 3.2 volume rendering with no configuration beyond
+// "open the file, press volume" — every parameter has a default from the data.
+// Defaults (render/transfer_function_defaults.hpp): colour along a colormap between the ends of a
+// robust value range (p0.5..p99.5; +-p99.5(|v|) and a diverging map when the data has both signs),
+// alpha rising with the normalised magnitude m, log/symlog when |v| spans over 3 decades. Opacity:
+// alpha = opacity_scale * m^opacity_exponent is the opacity of a slab opacity_length thick (0 = 1/30
+// of the box diagonal). Exponent 1 is the paper's "alpha proportional to the value"; the default 2
+// (with scale 0.6) was picked by eye on the built-in wakefield: with 1, the ion-filled bubble (half
+// the sheath's magnitude, ten times its thickness) fogs over the bunch; with 2 the sheath, the
+// bubble and the bunch behind it all show.
+// Meshes and lines (optional inputs) are drawn as opaque surfaces in the same scene (light grey
+// meshes with headlight shading, white lines) by both methods.
+// Methods: raycast = the CPU ray caster (TBB over tiles, trilinear, early ray termination,
+// empty-space skipping); slicing = OpenGL 3D-texture slicing (headless). `auto` picks one in
+// choose_renderer(), the one place that dispatches.
+// Knobs: width/height, camera (azimuth/elevation/distance/up_axis), slices (speed vs accuracy:
+// the sampling step is diagonal / slices), precision (u8/f16/f32 texture), colour parameters
+// shared with Slice, background, overlays (box, axes with SI ticks, colour bar).
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "core/node_type.hpp"
+#include "nodes/support/volume_defaults.hpp"
+#include "render/overlay.hpp"
+#include "render/scene.hpp"
+
+namespace pf {
+namespace {
+
+constexpr const char* kField = "field";
+constexpr const char* kMeshes = "meshes";
+constexpr const char* kLines = "lines";
+constexpr const char* kImage = "image";
+constexpr const char* kRangeLoOut = "value_lo";
+constexpr const char* kRangeHiOut = "value_hi";
+constexpr const char* kChoice = "choices";
+constexpr const char* kWidth = "width";
+constexpr const char* kHeight = "height";
+constexpr const char* kAzimuth = "azimuth";
+constexpr const char* kElevation = "elevation";
+constexpr const char* kDistance = "distance";
+constexpr const char* kUpAxis = "up_axis";
+constexpr const char* kSlices = "slices";
+constexpr const char* kPrecision = "precision";
+constexpr const char* kOpacityScale = "opacity_scale";
+constexpr const char* kOpacityExponent = "opacity_exponent";
+constexpr const char* kOpacityLength = "opacity_length";
+constexpr const char* kBackground = "background";
+constexpr const char* kOverlays = "overlays";
+constexpr const char* kMethod = "method";
+constexpr const char* kAuto = "auto";
+constexpr const char* kSlicing = "slicing";
+constexpr const char* kRaycast = "raycast";
+
+NodeDecl declare() {
+    NodeDecl d;
+    d.type = "VolumeRender";
+    d.label = "Volume render";
+    d.category = "Rendering";
+    d.doc = "Renders a scalar field as a volume (colour and opacity from the data by default) into an RGBA image.";
+    d.inputs = {
+        port(kField, ValueType::ScalarField3D, "the field, e.g. the charge density rho"),
+        optional_port(kMeshes, ValueType::TriangleMesh, "a surface drawn in the same scene (e.g. an isosurface)", "m"),
+        optional_port(kLines, ValueType::Polylines, "lines drawn in the same scene (e.g. field lines)", "m"),
+    };
+    d.outputs = {
+        port(kImage, ValueType::Image, "RGBA8 image, top row first"),
+        port(kRangeLoOut, ValueType::Number, "lower end of the value range used (field's unit)"),
+        port(kRangeHiOut, ValueType::Number, "upper end of the value range used (field's unit)"),
+        port(kChoice, ValueType::String, "what was chosen and why: method, colormap, scale, range"),
+    };
+    d.params = {
+        integer_param(kWidth, 512, 8, 8192, "image width (px)"),
+        integer_param(kHeight, 512, 8, 8192, "image height (px)"),
+        number_param(kAzimuth, -110.0, -360.0, 360.0, "deg",
+                     "orbit angle around the up axis (up z: 0 looks from +x, -90 from -y with +x to the right)"),
+        number_param(kElevation, 15.0, -90.0, 90.0, "deg", "angle above the plane normal to the up axis"),
+        number_param(kDistance, 0.0, 0.0, std::nullopt, "m", "eye distance from the box centre; 0 = fit the box"),
+        enum_param(kUpAxis, "z", {"x", "y", "z"}, "world axis shown pointing up"),
+        integer_param(kSlices, 256, 1, 8192,
+                      "sampling planes across the box diagonal (step = diagonal / slices): the speed/accuracy knob"),
+        enum_param(kPrecision, "f16", {"u8", "f16", "f32"},
+                   "texture precision of the normalised field (u8 is fastest; fields with NaN use at least f16)"),
+        number_param(kOpacityScale, 0.6, 0.0, 1e6, "", "multiplies the table's alpha (clamped to 1)"),
+        number_param(kOpacityExponent, 2.0, 0.05, 20.0, "",
+                     "opacity curve: alpha = scale * (normalised magnitude)^exponent; 1 = proportional (the paper's); "
+                     "2 keeps large weak regions (an ion-filled bubble) from hiding the strong ones (sheath, bunch)"),
+        number_param(kOpacityLength, 0.0, 0.0, std::nullopt, "m",
+                     "thickness whose opacity the table gives; 0 = 1/30 of the box diagonal"),
+        vec3_param(kBackground, {0.0, 0.0, 0.0}, 0.0, 1.0, "", "background colour (r, g, b in 0..1), opaque"),
+        bool_param(kOverlays, true, "draw the bounding box, axes with SI-scaled ticks and the colour bar"),
+        enum_param(kMethod, kAuto, {kAuto, kSlicing, kRaycast},
+                   "renderer: raycast (CPU), slicing (OpenGL 3D texture, headless); auto picks the faster here"),
+    };
+    for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
+    return d;
+}
+
+// The one place that picks and runs a renderer; `used` gets the method's name.
+Image choose_renderer(const ComputeContext& ctx, const render::VolumeScene& scene, std::string& used) {
+    const std::string& method = ctx.string(kMethod);
+    if (method == kSlicing)
+        throw ctx.error(ErrorCode::BadParameter, kMethod, "the OpenGL slicing renderer is not available in this build",
+                        {}, "use method raycast (or auto)");
+    used = kRaycast;
+    return render::render_raycast(scene);
+}
+
+render::TexturePrecision precision_of(const std::string& name) {
+    if (name == "u8") return render::TexturePrecision::U8;
+    if (name == "f32") return render::TexturePrecision::F32;
+    return render::TexturePrecision::F16;
+}
+
+render::UpAxis up_axis_of(const std::string& name) {
+    return name == "x" ? render::UpAxis::X : name == "y" ? render::UpAxis::Y : render::UpAxis::Z;
+}
+
+void compute(ComputeContext& ctx) {
+    auto field = ctx.input<ScalarField3D>(kField);
+    const Grid3& g = field->grid();
+    for (std::size_t a = 0; a < 3; ++a)
+        if (!(g.spacing[a] > 0.0) || !std::isfinite(g.spacing[a]))
+            throw ctx.error(ErrorCode::BadInput, kField, "the field's spacing must be positive and finite");
+    if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2)
+        ctx.warn("the field is less than 2 samples thick on some axis: its box has no volume and nothing is drawn");
+
+    render::TransferSpec spec = kernels::colour_spec(ctx, *field);
+    Vec3 lo, hi;
+    render::field_box(g, lo, hi);
+    const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                      (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    spec.opacity_scale = ctx.number(kOpacityScale);
+    spec.opacity_exponent = ctx.number(kOpacityExponent);
+    spec.opacity_reference_length_m =
+        ctx.number(kOpacityLength) > 0.0 ? ctx.number(kOpacityLength) : (diagonal > 0.0 ? diagonal / 30.0 : 1.0);
+
+    render::VolumeScene scene;
+    scene.field = field;
+    scene.transfer = render::build_transfer_function(spec);
+    scene.width = static_cast<std::size_t>(ctx.integer(kWidth));
+    scene.height = static_cast<std::size_t>(ctx.integer(kHeight));
+    const render::OrbitView view{ctx.number(kAzimuth), ctx.number(kElevation), ctx.number(kDistance),
+                                 up_axis_of(ctx.string(kUpAxis))};
+    scene.camera = render::orbit_camera(lo, hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
+    scene.slices = static_cast<int>(ctx.integer(kSlices));
+    scene.precision = precision_of(ctx.string(kPrecision));
+    const Vec3 bg = ctx.vec3(kBackground);
+    scene.background = {static_cast<float>(bg[0]), static_cast<float>(bg[1]), static_cast<float>(bg[2]), 1.0f};
+    if (auto m = ctx.optional_input<TriangleMesh>(kMeshes)) scene.meshes.push_back({m, {0.85f, 0.85f, 0.85f, 1.0f}, {}, {}});
+    if (auto l = ctx.optional_input<Polylines>(kLines)) scene.lines.push_back({l, {1.0f, 1.0f, 1.0f, 1.0f}, {}, {}, 1.5f});
+    const bool overlays = ctx.boolean(kOverlays);
+    scene.overlays = {overlays, overlays, overlays, kernels::value_label(*field)};
+    ctx.progress(0.3);
+    ctx.check_cancelled();
+
+    std::string used;
+    auto image = std::make_shared<Image>([&] {
+        try {
+            return choose_renderer(ctx, scene, used);
+        } catch (const UserError&) {
+            throw;
+        } catch (const Cancelled&) {
+            throw;
+        } catch (const std::runtime_error& e) {
+            throw ctx.error(ErrorCode::Internal, kMethod, std::string("rendering failed: ") + e.what());
+        } catch (const std::invalid_argument& e) {
+            throw ctx.error(ErrorCode::BadParameter, kMethod, std::string("invalid scene: ") + e.what());
+        }
+    }());
+    render::draw_overlays(*image, scene);
+    ctx.set_output(kRangeLoOut, spec.lo);
+    ctx.set_output(kRangeHiOut, spec.hi);
+    ctx.set_output(kChoice, "method " + used + ", colormap " + std::string(render::colormap_name(spec.colormap)) + "; " +
+                                spec.reason);
+    ctx.set_output(kImage, std::shared_ptr<const Image>(std::move(image)));
+}
+
+}  // namespace
+}  // namespace pf
+
+PLASMAFLOW_REGISTER_NODE(VolumeRender, pf::declare, pf::compute)
