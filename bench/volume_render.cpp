@@ -9,8 +9,8 @@
 // texture upload, draw, readback (the ray caster: classification + min/max grid + rays).
 // "orbit" = the next frame after a 15 deg azimuth rotation, texture kept (SlicingRenderer).
 // Errors: RMS and max over RGB in 8-bit units against the reference of the same size and view.
-// Transfer function: the defaults from the data (render/transfer_function_defaults.hpp), with the
-// opacity reference length kReferenceFraction of the box diagonal.
+// Transfer function and camera: the VolumeRender node's defaults (the transfer function from the
+// data, render/transfer_function_defaults.hpp, with the node's opacity curve and reference length).
 //
 // Run: build/bench/bench_volume_render [--quick] [--no-external] [--png DIR]
 //   --quick: 512 x 512 only, f32 and u8, and no external tools; --png: write the images (needs PIL).
@@ -40,9 +40,12 @@ using namespace pf;
 using render::TexturePrecision;
 using Clock = std::chrono::steady_clock;
 
-constexpr double kReferenceFraction = 0.05;  // opacity reference length / box diagonal
+// The VolumeRender node's defaults (nodes/VolumeRender.cpp): opacity = 0.6 m^2 of a slab 1/30 of
+// the diagonal thick, camera azimuth -110 deg, elevation 15 deg.
+constexpr double kReferenceFraction = 1.0 / 30.0;  // opacity reference length / box diagonal
+constexpr double kOpacityScale = 0.6, kOpacityExponent = 2.0;
 constexpr int kReferenceSlices = 2048;
-constexpr double kAzimuth = -60.0, kElevation = 25.0, kOrbitStep = 15.0;  // deg
+constexpr double kAzimuth = -110.0, kElevation = 15.0, kOrbitStep = 15.0;  // deg
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -248,6 +251,8 @@ int main(int argc, char** argv) {
     const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                                       (hi[2] - lo[2]) * (hi[2] - lo[2]));
     spec.opacity_reference_length_m = kReferenceFraction * diagonal;
+    spec.opacity_scale = kOpacityScale;
+    spec.opacity_exponent = kOpacityExponent;
     const render::TransferFunction tf = render::build_transfer_function(spec);
     const double defaults_s = since(t0);
     {

@@ -10,7 +10,7 @@ packages=(
   libpng-dev
   libosmesa6-dev libegl-dev python3-glad
 )
-if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy paraview xvfb xauth python3-vtk9); fi
+if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy paraview python3-paraview xvfb xauth python3-vtk9); fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -28,3 +28,5 @@ if(EGL_FOUND)
   target_link_libraries(plasmaflow_render_gl PRIVATE PkgConfig::EGL)
   target_compile_definitions(plasmaflow_render_gl PRIVATE PLASMAFLOW_HAVE_EGL=1)
 endif()
+# Code that links the renderer (nodes/VolumeRender.cpp) offers method `slicing` where this is set.
+target_compile_definitions(plasmaflow_render_gl INTERFACE PLASMAFLOW_HAVE_GL_RENDERER=1)
