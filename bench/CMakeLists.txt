@@ -19,3 +19,7 @@ if(TARGET plasmaflow_render_gl)
   target_link_libraries(bench_volume_render PRIVATE plasmaflow_nodes plasmaflow_render_gl plasmaflow_render plasmaflow_core plasmaflow_warnings)
   target_compile_definitions(bench_volume_render PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endif()
+
+# CPU ray caster alone on the full wakefield: time and error against a 2048-slice reference per slices/texture.
+add_executable(bench_raycast raycast.cpp)
+target_link_libraries(bench_raycast PRIVATE plasmaflow_nodes plasmaflow_render plasmaflow_core plasmaflow_warnings)

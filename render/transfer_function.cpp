@@ -1,5 +1,6 @@
 // Value mapping, table lookup, opacity correction and texture quantisation of the contract.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -13,17 +14,18 @@ double symlog(double v, double threshold) {
     return std::copysign(std::log10(1.0 + std::abs(v) / threshold), v);
 }
 
-// Round-to-nearest-even float -> IEEE half -> float, for emulating a GL_R16F texture.
+// Round-to-nearest-even float -> IEEE half -> float, for emulating a GL_R16F texture: in the half's
+// normal range drop 13 of the 23 mantissa bits with round-half-even on the bit pattern; below 2^-14
+// the half is subnormal with a fixed step of 2^-24.
 float round_to_half(float f) {
     if (std::isnan(f) || std::isinf(f)) return f;
     const float a = std::abs(f);
     if (a >= 65520.0f) return std::copysign(std::numeric_limits<float>::infinity(), f);
-    // Half has 10 mantissa bits; below 2^-14 it is subnormal with a fixed step of 2^-24.
-    int exponent = 0;
-    std::frexp(a, &exponent);  // a = m * 2^exponent, m in [0.5, 1)
-    const int e = std::max(exponent - 1, -14);
-    const float quantum = std::ldexp(1.0f, e - 10);
-    return std::copysign(std::nearbyint(a / quantum) * quantum, f);
+    if (a < 6.103515625e-05f) return std::copysign(std::nearbyint(a * 16777216.0f) / 16777216.0f, f);
+    std::uint32_t bits = std::bit_cast<std::uint32_t>(f);
+    bits += 0x0FFFu + ((bits >> 13) & 1u);
+    bits &= ~0x1FFFu;
+    return std::bit_cast<float>(bits);
 }
 
 }  // namespace

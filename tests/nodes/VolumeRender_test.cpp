@@ -20,6 +20,7 @@ std::map<std::string, Value> small(std::map<std::string, Value> p = {}) {
     p.emplace("width", std::int64_t{48});
     p.emplace("height", std::int64_t{40});
     p.emplace("slices", std::int64_t{64});
+    p.emplace("method", std::string("raycast"));  // the CPU renderer's tests; render_gl tests cover slicing
     return p;
 }
 
@@ -60,7 +61,6 @@ TEST(VolumeRender, ParametersChangeThePicture) {
     EXPECT_TRUE(differs({{"background", Vec3{1, 1, 1}}}));
     EXPECT_TRUE(differs({{"range", std::string("manual")}, {"range_lo", 0.0}, {"range_hi", 1e5}}));
     EXPECT_TRUE(differs({{"scale", std::string("linear")}}));  // the Gaussian tails made auto pick symlog
-    EXPECT_FALSE(differs({{"method", std::string("raycast")}}));  // auto is the ray caster here
 }
 
 TEST(VolumeRender, MeshesAndLinesAreDrawnInTheScene) {
@@ -87,10 +87,7 @@ TEST(VolumeRender, MeshesAndLinesAreDrawnInTheScene) {
 }
 
 TEST(VolumeRender, BadInputsAreClearErrors) {
-    std::string t = error_of([&] { run_node("VolumeRender", {{"field", blob()}}, small({{"method", std::string("slicing")}})); },
-                             ErrorCode::BadParameter);
-    EXPECT_NE(t.find("parameter 'method'"), std::string::npos) << t;
-    t = error_of([&] { run_node("VolumeRender", {{"field", blob()}}, small({{"range", std::string("manual")}, {"range_lo", 2.0}, {"range_hi", 1.0}})); },
+    std::string t = error_of([&] { run_node("VolumeRender", {{"field", blob()}}, small({{"range", std::string("manual")}, {"range_lo", 2.0}, {"range_hi", 1.0}})); },
                  ErrorCode::BadParameter);
     EXPECT_NE(t.find("range_hi"), std::string::npos) << t;
     error_of([&] { run_node("VolumeRender", {{"field", blob()}}, small({{"width", std::int64_t{0}}})); }, ErrorCode::BadParameter);

@@ -63,6 +63,9 @@ TEST(RenderTransferFunction, QuantizeMatchesTexturePrecisions) {
     const float h = quantize(0.3f, TexturePrecision::F16);
     EXPECT_NEAR(h, 0.3f, 0.3f / 2048.0f);
     EXPECT_NE(h, 0.3f);
+    EXPECT_EQ(h, 0.300048828125f);  // half 0x34CD = 0.25 * (1 + 205/1024), the nearest to 0.3
+    EXPECT_EQ(quantize(1e-6f, TexturePrecision::F16), 17.0f / 16777216.0f);  // subnormal half: steps of 2^-24
+    EXPECT_EQ(quantize(0.5f + 1.0f / 4096.0f, TexturePrecision::F16), 0.5f);  // a tie rounds to even
     EXPECT_EQ(quantize(1.0f, TexturePrecision::F16), 1.0f);
     EXPECT_TRUE(std::isnan(quantize(std::nanf(""), TexturePrecision::F16)));
     EXPECT_EQ(quantize(std::nanf(""), TexturePrecision::U8), 0.0f);

@@ -1,0 +1,78 @@
+// Golden image: the built-in wakefield at small size rendered by VolumeRender's defaults (ray
+// caster, 256 x 256, 64 slices, overlays on) against tests/data/golden/wakefield_raycast_256.png.
+// Tolerance: per-pixel RMS over RGB <= 1.5 8-bit levels and under 0.5% of the pixels off by more
+// than 24 levels (room for compiler/optimiser rounding, not for a changed picture: a 10 degree
+// turn of the camera or a 20% opacity change fails it).
+// Regenerate only on purpose, after checking the new picture by eye:
+//   PLASMAFLOW_UPDATE_GOLDEN=1 build/tests/plasmaflow_tests --gtest_filter='RenderGolden*'
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include "nodes/support/synthetic_wakefield.hpp"
+#include "render/png_io.hpp"
+#include "tests/support/node_harness.hpp"
+
+namespace pf::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kGolden = fs::path(PLASMAFLOW_SOURCE_DIR) / "tests" / "data" / "golden" / "wakefield_raycast_256.png";
+
+Image render_small_wakefield(std::map<std::string, Value> extra = {}) {
+    kernels::WakefieldParams p;
+    p.dims = {61, 101, 101};
+    p.cell_size = {241e-7 / 61, 401e-7 / 101, 401e-7 / 101};
+    auto field = std::make_shared<const ScalarField3D>(kernels::wakefield_rho(p, Precision::Float32));
+    std::map<std::string, Value> params{{"width", std::int64_t{256}}, {"height", std::int64_t{256}},
+                                        {"slices", std::int64_t{64}}, {"method", std::string("raycast")}};
+    for (auto& [k, v] : extra) params[k] = v;
+    return *run_node("VolumeRender", {{"field", field}}, params).get<Image>("image");
+}
+
+struct Difference {
+    double rms = 0;
+    double far_fraction = 0;
+};
+
+Difference compare(const Image& a, const Image& b) {
+    double s = 0;
+    std::size_t far = 0;
+    for (std::size_t p = 0; p < a.width * a.height; ++p) {
+        int worst = 0;
+        for (std::size_t c = 0; c < 3; ++c) {
+            const int d = int(a.rgba[p * 4 + c]) - int(b.rgba[p * 4 + c]);
+            s += double(d) * d;
+            worst = std::max(worst, std::abs(d));
+        }
+        far += worst > 24;
+    }
+    const double n = double(a.width * a.height);
+    return {std::sqrt(s / (3 * n)), double(far) / n};
+}
+
+TEST(RenderGolden, SmallWakefieldMatchesTheCommittedImage) {
+    const Image img = render_small_wakefield();
+    if (std::getenv("PLASMAFLOW_UPDATE_GOLDEN")) {
+        render::write_png(kGolden, img);
+        GTEST_SKIP() << "wrote " << kGolden << "; check it by eye and commit it";
+    }
+    ASSERT_TRUE(fs::exists(kGolden)) << kGolden << " is missing (see the top of this file)";
+    const Image golden = render::read_png(kGolden);
+    ASSERT_EQ(golden.width, img.width);
+    ASSERT_EQ(golden.height, img.height);
+    const Difference d = compare(img, golden);
+    EXPECT_LE(d.rms, 1.5);
+    EXPECT_LT(d.far_fraction, 0.005);
+    // The tolerance is tight enough to notice a changed picture.
+    const Difference turned = compare(render_small_wakefield({{"azimuth", -100.0}}), golden);
+    EXPECT_TRUE(turned.rms > 1.5 || turned.far_fraction >= 0.005) << turned.rms;
+    const Difference fainter = compare(render_small_wakefield({{"opacity_scale", 0.48}}), golden);
+    EXPECT_TRUE(fainter.rms > 1.5 || fainter.far_fraction >= 0.005) << fainter.rms;
+}
+
+}  // namespace
+}  // namespace pf::test
