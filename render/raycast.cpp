@@ -12,12 +12,14 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
 
 #include <oneapi/tbb/blocked_range2d.h>
 #include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/partitioner.h>
 
 #include "render/scene.hpp"
 #include "render/surfaces.hpp"
@@ -32,7 +34,7 @@ constexpr float kOpaque = 1.0f - 1.0f / 512.0f;
 // The classified volume: t per voxel (NaN = transparent for float storage).
 template <class T>
 struct Volume {
-    std::vector<T> t;
+    std::unique_ptr<T[]> t;  // uninitialised on allocation: every voxel is written once
     std::size_t nx = 0, ny = 0, nz = 0;
     float scale = 1.0f;  // stored value * scale = t
 };
@@ -60,7 +62,7 @@ Volume<T> classify(const ScalarField3D& field, const TransferFunction& tf, Textu
     Volume<T> vol;
     const Grid3& g = field.grid();
     vol.nx = g.dims[0], vol.ny = g.dims[1], vol.nz = g.dims[2];
-    vol.t.resize(g.size());
+    vol.t.reset(new T[g.size()]);
     if constexpr (std::is_same_v<T, std::uint8_t>) vol.scale = 1.0f / 255.0f;
     field.visit([&](const auto& v) {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, v.size(), std::size_t{1} << 16), [&](const auto& r) {
@@ -103,18 +105,30 @@ Blocks block_grid(const Volume<T>& vol, const TransferFunction& tf) {
     return b;
 }
 
-// Table with alpha and colour in separate arrays for a branch-free linear lookup.
+// The transfer table for one tile of pixels: colour as in the transfer function, alpha already
+// corrected for the path length between planes of the tile's centre ray (the exponent varies by
+// under 0.1% across a 16 px tile; interpolating corrected instead of raw alpha between entries
+// differs at second order in the entry spacing). Saves a log and an exp per sample.
 struct Table {
-    std::vector<Rgba> lut;
+    const std::vector<Rgba>* lut = nullptr;
+    std::vector<float> alpha;  // corrected
     float n = 0.0f;
+    double exponent = -1.0;
+    void correct_for(double e) {
+        if (std::abs(e - exponent) <= 1e-12 * e) return;
+        exponent = e;
+        alpha.resize(lut->size());
+        for (std::size_t i = 0; i < alpha.size(); ++i) alpha[i] = corrected_alpha((*lut)[i][3], e, 1.0);
+    }
     Rgba at(float t) const {
         const float x = std::clamp(t * n - 0.5f, 0.0f, n - 1.0f);
         const auto i0 = static_cast<std::size_t>(x);
-        const std::size_t i1 = std::min(i0 + 1, lut.size() - 1);
+        const std::size_t i1 = std::min(i0 + 1, alpha.size() - 1);
         const float w = x - static_cast<float>(i0);
-        const Rgba& a = lut[i0];
-        const Rgba& b = lut[i1];
-        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]), a[3] + w * (b[3] - a[3])};
+        const Rgba& a = (*lut)[i0];
+        const Rgba& b = (*lut)[i1];
+        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]),
+                alpha[i0] + w * (alpha[i1] - alpha[i0])};
     }
 };
 
@@ -147,7 +161,7 @@ struct Frame {
 
 template <class T>
 Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const Frame& fr, const Camera& cam,
-          const Vec3& dir, double reference_m, float surface_depth) {
+          const Vec3& dir, float surface_depth) {
     // Ray-box intersection (slab method) in world space.
     double t_near = 0.0, t_far = std::numeric_limits<double>::infinity();
     for (std::size_t a = 0; a < 3; ++a) {
@@ -174,7 +188,6 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
         k_end = std::min(k_end, std::ceil((static_cast<double>(surface_depth) - st.first_depth) / st.step) - 1.0);
     if (k_begin > k_end) return {0, 0, 0, 0};
     const double dt = st.step / cos_theta;  // path length between planes
-    const double exponent = dt / reference_m;
     const double t0 = (st.first_depth + k_begin * st.step) / cos_theta;
     // Voxel coordinates of the first sample and the step between samples.
     float u[3], du[3];
@@ -208,9 +221,8 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
         ++s;
         if (std::isnan(t)) continue;
         const Rgba c = table.at(t);
-        if (!(c[3] > 0.0f)) continue;
-        const float a = c[3] >= 1.0f ? 1.0f
-                                     : static_cast<float>(-std::expm1(std::log1p(-static_cast<double>(c[3])) * exponent));
+        const float a = c[3];
+        if (!(a > 0.0f)) continue;
         const float w = (1.0f - acc) * a;
         r += w * c[0], g += w * c[1], b += w * c[2];
         acc += w;
@@ -235,26 +247,35 @@ float surface_depth(const SurfaceBuffer& surf, std::size_t i) {
 template <class T>
 void render_volume(const VolumeScene& scene, const Volume<T>& vol, const SurfaceBuffer& surf, Image& img) {
     const Blocks blocks = block_grid(vol, scene.transfer);
-    Table table{scene.transfer.lut, static_cast<float>(scene.transfer.lut.size())};
+
     Frame fr;
     field_box(scene.field->grid(), fr.box_min, fr.box_max);
     fr.spacing = scene.field->grid().spacing;
     fr.stack = slice_stack(scene.camera, fr.box_min, fr.box_max, scene.slices);
     const std::size_t w = scene.width, h = scene.height;
+    const double reference_m = scene.transfer.opacity_reference_length_m;
+    // simple_partitioner: tiles of at most kTile x kTile pixels (the table correction assumes it).
     tbb::parallel_for(tbb::blocked_range2d<std::size_t>(0, h, kTile, 0, w, kTile), [&](const auto& range) {
+        Table table{&scene.transfer.lut, {}, static_cast<float>(scene.transfer.lut.size()), -1.0};
+        {
+            const double cx = 0.5 * static_cast<double>(range.cols().begin() + range.cols().end());
+            const double cy = 0.5 * static_cast<double>(range.rows().begin() + range.rows().end());
+            const Vec3 d = pixel_ray_direction(scene.camera, w, h, cx, cy);
+            const double cos_theta = d[0] * fr.stack.forward[0] + d[1] * fr.stack.forward[1] + d[2] * fr.stack.forward[2];
+            table.correct_for(fr.stack.step / std::max(cos_theta, 1e-6) / reference_m);
+        }
         for (std::size_t py = range.rows().begin(); py != range.rows().end(); ++py)
             for (std::size_t px = range.cols().begin(); px != range.cols().end(); ++px) {
                 const Vec3 dir = pixel_ray_direction(scene.camera, w, h, static_cast<double>(px) + 0.5,
                                                      static_cast<double>(py) + 0.5);
                 const std::size_t i = py * w + px;
-                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, scene.transfer.opacity_reference_length_m,
-                                    surface_depth(surf, i));
+                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, surface_depth(surf, i));
                 const Rgba bg = behind(surf, i, scene.background);
                 std::uint8_t* out = &img.rgba[i * 4];
                 for (std::size_t ch = 0; ch < 3; ++ch) out[ch] = to_byte(c[ch] + (1.0f - c[3]) * bg[ch]);
                 out[3] = to_byte(c[3] + (1.0f - c[3]) * bg[3]);
             }
-    });
+    }, tbb::simple_partitioner());
 }
 
 bool has_nan(const ScalarField3D& field) {
