@@ -11,6 +11,7 @@ import sys
 import time
 
 import numpy as np
+import paraview.simple
 from paraview.simple import (ColorBy, GetColorTransferFunction, GetOpacityTransferFunction,
                              GetActiveViewOrCreate, ImageReader, Render, Show)
 from paraview.vtk.util import numpy_support
@@ -22,6 +23,8 @@ def main():
     s = json.load(open(f"{d}/scene.json"))
     nx, ny, nz = s["dims"]
     w, h = s["width"], s["height"]
+    # Our camera, not the one paraview.simple's first Render() would fit to the data.
+    paraview.simple._DisableFirstRenderCameraReset()
     t0 = time.perf_counter()
     reader = ImageReader(FileNames=[f"{d}/field.raw"])
     reader.DataScalarType = "float"

@@ -12,8 +12,9 @@
 // Transfer function and camera: the VolumeRender node's defaults (the transfer function from the
 // data, render/transfer_function_defaults.hpp, with the node's opacity curve and reference length).
 //
-// Run: build/bench/bench_volume_render [--quick] [--no-external] [--png DIR]
-//   --quick: 512 x 512 only, f32 and u8, and no external tools; --png: write the images (needs PIL).
+// Run: build/bench/bench_volume_render [--quick] [--no-external] [--side-by-side] [--png DIR]
+//   --quick: 512 x 512 only, f32 and u8, and no external tools; --side-by-side: only the 800 x 800
+//   comparison with ParaView and VTK; --png: write the images (needs PIL).
 #include <unistd.h>
 
 #include <chrono>
@@ -223,14 +224,15 @@ void print_rows(const std::vector<Row>& rows) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    bool quick = false, external = true;
+    bool quick = false, external = true, table = true;
     std::string png_dir;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--quick")) quick = true, external = false;
         else if (!std::strcmp(argv[i], "--no-external")) external = false;
+        else if (!std::strcmp(argv[i], "--side-by-side")) table = false;
         else if (!std::strcmp(argv[i], "--png") && i + 1 < argc) png_dir = argv[++i];
         else {
-            std::fprintf(stderr, "usage: %s [--quick] [--no-external] [--png DIR]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--quick] [--no-external] [--side-by-side] [--png DIR]\n", argv[0]);
             return 2;
         }
     }
@@ -273,7 +275,7 @@ int main(int argc, char** argv) {
         quick ? std::vector<TexturePrecision>{TexturePrecision::U8, TexturePrecision::F32}
               : std::vector<TexturePrecision>{TexturePrecision::U8, TexturePrecision::F16, TexturePrecision::F32};
     std::vector<Row> rows;
-    for (std::size_t size : sizes) {
+    for (std::size_t size : table ? sizes : std::vector<std::size_t>{}) {
         t0 = Clock::now();
         const Image reference = render::render_slicing(make_scene(field, tf, size, kReferenceSlices, TexturePrecision::F32, kAzimuth));
         const double ref_s = since(t0);
@@ -317,7 +319,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "  %zu px, %d slices done\n", size, slices);
         }
     }
-    print_rows(rows);
+    if (table) print_rows(rows);
 
     if (!external) return 0;
     // Side by side at 800 x 800 with ParaView and VTK.
@@ -359,7 +361,9 @@ int main(int argc, char** argv) {
          "xvfb-run -a -s '-screen 0 1024x1024x24' pvbatch " + bench_dir + "/paraview_volume.py " + tmp.string() + " 2>&1",
          "paraview.rgba"},
         {"VTK 9.1 vtkFixedPointVolumeRayCastMapper",
-         python() + " " + bench_dir + "/vtk_volume.py " + tmp.string() + " 2>&1", "vtk.rgba"}};
+         "xvfb-run -a -s '-screen 0 1024x1024x24' " + python() + " " + bench_dir + "/vtk_volume.py " + tmp.string() +
+             " 2>&1",
+         "vtk.rgba"}};
     for (const Tool& tool : tools) {
         double wall = 0.0;
         const std::string line = run_capture(tool.cmd, wall);

@@ -1,6 +1,6 @@
 """VTK's CPU vtkFixedPointVolumeRayCastMapper on the array and scene bench_volume_render exports.
 
-Usage: vtk_volume.py DIR   (DIR holds field.raw: float32, x fastest, and scene.json; lengths in um)
+Usage: xvfb-run -a python3 vtk_volume.py DIR   (DIR holds field.raw: float32, x fastest, and scene.json; lengths in um)
 Prints one JSON line: load_s (raw file -> vtkImageData), first_s (load + first render + readback),
 frame_s (one frame after an azimuth rotation), samples (ray samples across the box diagonal);
 writes DIR/vtk.rgba (8-bit RGBA, top row first). Runs under xvfb-run: Debian's VTK needs an X

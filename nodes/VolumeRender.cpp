@@ -15,7 +15,9 @@
 // Methods: raycast = the CPU ray caster (TBB over tiles, trilinear, early ray termination,
 // empty-space skipping); slicing = OpenGL 3D-texture slicing (headless). `auto` picks one in
 // choose_renderer(), the one place that dispatches.
-// Knobs: width/height, camera (azimuth/elevation/distance/up_axis), slices (speed vs accuracy:
+// Camera: orbit around the visible region (fit = visible: the samples whose opacity exceeds 2% of
+// the table's peak, so a bubble in a large box of faint plasma fills the picture), or the field's box.
+// Knobs: width/height, camera (azimuth/elevation/distance/up_axis/fit), slices (speed vs accuracy:
 // the sampling step is diagonal / slices), precision (u8/f16/f32 texture), colour parameters
 // shared with Slice, background, overlays (box, axes with SI ticks, colour bar).
 #include <cmath>
@@ -26,6 +28,9 @@
 #include "core/node_type.hpp"
 #include "nodes/support/volume_defaults.hpp"
 #include "render/overlay.hpp"
+#ifdef PLASMAFLOW_HAVE_GL_RENDERER
+#include "render/gl/gl_renderer.hpp"
+#endif
 #include "render/scene.hpp"
 
 namespace pf {
@@ -44,6 +49,7 @@ constexpr const char* kAzimuth = "azimuth";
 constexpr const char* kElevation = "elevation";
 constexpr const char* kDistance = "distance";
 constexpr const char* kUpAxis = "up_axis";
+constexpr const char* kFit = "fit";
 constexpr const char* kSlices = "slices";
 constexpr const char* kPrecision = "precision";
 constexpr const char* kOpacityScale = "opacity_scale";
@@ -81,6 +87,9 @@ NodeDecl declare() {
         number_param(kElevation, 15.0, -90.0, 90.0, "deg", "angle above the plane normal to the up axis"),
         number_param(kDistance, 0.0, 0.0, std::nullopt, "m", "eye distance from the box centre; 0 = fit the box"),
         enum_param(kUpAxis, "z", {"x", "y", "z"}, "world axis shown pointing up"),
+        enum_param(kFit, "visible", {"visible", "box"},
+                   "what distance 0 fits in the view (and the box overlay outlines): visible = the region whose "
+                   "opacity exceeds 2% of the table's peak (e.g. the bubble, not the empty plasma around it), box = the whole field"),
         integer_param(kSlices, 256, 1, 8192,
                       "sampling planes across the box diagonal (step = diagonal / slices): the speed/accuracy knob"),
         enum_param(kPrecision, "f16", {"u8", "f16", "f32"},
@@ -101,11 +110,33 @@ NodeDecl declare() {
 }
 
 // The one place that picks and runs a renderer; `used` gets the method's name.
-Image choose_renderer(const ComputeContext& ctx, const render::VolumeScene& scene, std::string& used) {
+// auto: slicing wherever a GL context can be made (EGL on a GPU, else OSMesa), the ray caster
+// otherwise (or when GL fails, with a warning). Why slicing even on llvmpipe: on the 2-core
+// machine it gave the first image 1.3-3x sooner than the ray caster at every image size (512,
+// 1024), slice count (64-512) and precision measured on the full wakefield, and orbit frames 4-8x
+// faster (bench/README.md, "Volume rendering"); a GPU only widens the gap.
+Image choose_renderer(ComputeContext& ctx, const render::VolumeScene& scene, std::string& used) {
     const std::string& method = ctx.string(kMethod);
+#ifdef PLASMAFLOW_HAVE_GL_RENDERER
+    if (method == kSlicing || method == kAuto) {
+        try {
+            render::SlicingReport report;
+            Image image = render::render_slicing(scene, &report);
+            for (const std::string& w : report.warnings) ctx.warn(w);
+            used = kSlicing;
+            return image;
+        } catch (const std::runtime_error& e) {
+            if (method == kSlicing)
+                throw ctx.error(ErrorCode::Internal, kMethod, std::string("OpenGL slicing failed: ") + e.what(), {},
+                                "use method raycast (or auto)");
+            ctx.warn(std::string("OpenGL slicing unavailable, using the ray caster: ") + e.what());
+        }
+    }
+#else
     if (method == kSlicing)
         throw ctx.error(ErrorCode::BadParameter, kMethod, "the OpenGL slicing renderer is not available in this build",
                         {}, "use method raycast (or auto)");
+#endif
     used = kRaycast;
     return render::render_raycast(scene);
 }
@@ -146,7 +177,10 @@ void compute(ComputeContext& ctx) {
     scene.height = static_cast<std::size_t>(ctx.integer(kHeight));
     const render::OrbitView view{ctx.number(kAzimuth), ctx.number(kElevation), ctx.number(kDistance),
                                  up_axis_of(ctx.string(kUpAxis))};
-    scene.camera = render::orbit_camera(lo, hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
+    Vec3 fit_lo = lo, fit_hi = hi;
+    const bool fit_visible = ctx.string(kFit) == "visible" &&
+                             kernels::visible_region(*field, scene.transfer, 0.02, fit_lo, fit_hi);
+    scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
     scene.slices = static_cast<int>(ctx.integer(kSlices));
     scene.precision = precision_of(ctx.string(kPrecision));
     const Vec3 bg = ctx.vec3(kBackground);
@@ -154,7 +188,7 @@ void compute(ComputeContext& ctx) {
     if (auto m = ctx.optional_input<TriangleMesh>(kMeshes)) scene.meshes.push_back({m, {0.85f, 0.85f, 0.85f, 1.0f}, {}, {}});
     if (auto l = ctx.optional_input<Polylines>(kLines)) scene.lines.push_back({l, {1.0f, 1.0f, 1.0f, 1.0f}, {}, {}, 1.5f});
     const bool overlays = ctx.boolean(kOverlays);
-    scene.overlays = {overlays, overlays, overlays, kernels::value_label(*field)};
+    scene.overlays = {overlays, overlays, overlays, kernels::value_label(*field), fit_visible, fit_lo, fit_hi};
     ctx.progress(0.3);
     ctx.check_cancelled();
 
