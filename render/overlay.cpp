@@ -80,6 +80,7 @@ struct Style {
 void draw_box_and_axes(Canvas& cv, const VolumeScene& s, const Style& st) {
     Vec3 lo, hi;
     field_box(s.field->grid(), lo, hi);
+    if (s.overlays.custom_box) lo = s.overlays.box_min, hi = s.overlays.box_max;
     auto corner = [&](int c) { return Vec3{c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]}; };
     auto project = [&](const Vec3& p) { return project_to_pixel(s.camera, s.width, s.height, p); };
     if (s.overlays.bounding_box) {

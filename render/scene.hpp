@@ -164,6 +164,9 @@ struct OverlayOptions {
     bool axes = true;        // axis lines along three box edges with SI-scaled tick labels
     bool colour_bar = true;  // the transfer function's colours with the labelled value range
     std::string value_label;  // e.g. "rho [C/m^3]" under the colour bar
+    // The box the box/axes overlays outline; when not set, the field's box.
+    bool custom_box = false;
+    Vec3 box_min{}, box_max{};
 };
 
 struct VolumeScene {

@@ -2,6 +2,11 @@
 // non-zero |v|, and the positive values only when the data is positive and may need log scale).
 #include "nodes/support/volume_defaults.hpp"
 
+#include <algorithm>
+#include <cstdint>
+
+#include <oneapi/tbb/parallel_for.h>
+
 #include "nodes/support/field_statistics.hpp"
 #include "nodes/support/marching_cubes.hpp"
 
@@ -100,6 +105,46 @@ render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field
     spec.reverse_colormap = spec.ramp == render::AlphaRamp::Falling;
     if (auto msg = render::make_valid(spec, s)) ctx.warn(*msg);
     return spec;
+}
+
+bool visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi) {
+    float peak = 0.0f;
+    for (const auto& c : tf.lut) peak = std::max(peak, c[3]);
+    if (!(peak > 0.0f)) return false;
+    const auto threshold = static_cast<float>(fraction) * peak;
+    const Grid3& g = field.grid();
+    struct Box {
+        std::size_t lo[3] = {SIZE_MAX, SIZE_MAX, SIZE_MAX}, hi[3] = {0, 0, 0};
+        bool any = false;
+    };
+    // Per x-plane boxes, merged: parallel and deterministic.
+    std::vector<Box> planes(g.dims[0]);
+    field.visit([&](const auto& v) {
+    tbb::parallel_for(std::size_t{0}, g.dims[0], [&](std::size_t i) {
+        Box b;
+        for (std::size_t j = 0; j < g.dims[1]; ++j)
+            for (std::size_t k = 0; k < g.dims[2]; ++k) {
+                if (!(tf.lookup(static_cast<double>(v[g.index(i, j, k)]))[3] > threshold)) continue;
+                const std::size_t idx[3] = {i, j, k};
+                for (std::size_t a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], idx[a]), b.hi[a] = std::max(b.hi[a], idx[a]);
+                b.any = true;
+            }
+        planes[i] = b;
+    });
+    });
+    Box all;
+    for (const Box& b : planes) {
+        if (!b.any) continue;
+        for (std::size_t a = 0; a < 3; ++a) all.lo[a] = std::min(all.lo[a], b.lo[a]), all.hi[a] = std::max(all.hi[a], b.hi[a]);
+        all.any = true;
+    }
+    if (!all.any) return false;
+    for (std::size_t a = 0; a < 3; ++a) {
+        const std::size_t l = all.lo[a] > 0 ? all.lo[a] - 1 : 0, h = std::min(all.hi[a] + 1, g.dims[a] - 1);
+        lo[a] = g.origin[a] + static_cast<double>(l) * g.spacing[a];
+        hi[a] = g.origin[a] + static_cast<double>(h) * g.spacing[a];
+    }
+    return true;
 }
 
 std::string value_label(const ScalarField3D& field) {

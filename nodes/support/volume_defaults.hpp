@@ -20,6 +20,10 @@ render::DataSummary summarize_for_rendering(const ScalarField3D& field, const st
 std::vector<ParamDecl> colour_params();
 // The defaults from the data with the user's overrides applied and made valid (warnings through ctx).
 render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field);
+// The box of the samples whose table alpha exceeds `fraction` of the table's largest alpha (what
+// the picture shows), grown by one sample; false when no sample qualifies.
+bool visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi);
+
 // "rho [C/m^3]" from the field's name and unit.
 std::string value_label(const ScalarField3D& field);
 
