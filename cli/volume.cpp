@@ -190,7 +190,13 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
         return kNodeFailed;
     }
     if (const NodeRecord* rec = result.find("render")) {
-        auto get = [&](const char* k) { return rec->outputs.count(k) ? plain_to_string(rec->outputs.at(k)) : std::string("?"); };
+        auto get = [&](const char* k) {
+            const double* v = rec->outputs.count(k) ? std::get_if<double>(&rec->outputs.at(k)) : nullptr;
+            if (!v) return std::string("?");
+            char b[32];
+            std::snprintf(b, sizeof b, "%.4g", *v);
+            return std::string(b);
+        };
         const auto choices = rec->outputs.count("choices") ? std::get_if<std::string>(&rec->outputs.at("choices")) : nullptr;
         out << "range: [" << get("value_lo") << ", " << get("value_hi") << "]\n";
         if (choices) out << "chose: " << *choices << "\n";

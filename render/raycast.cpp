@@ -2,7 +2,8 @@
 // normalised value t at the scene's texture precision (U8 stored as bytes: a quarter of the memory
 // traffic of float), each ray samples t trilinearly where it crosses the contract's slice planes,
 // looks colour and alpha up in the transfer function's table, corrects alpha for the path length
-// between planes and composites front to back.
+// between planes (from a per-tile table, see Table) and composites front to back. Meshes and lines
+// (render/surfaces.hpp) are rasterised first; rays stop at them and composite over their colour.
 // Speed: TBB over 16 x 16 pixel tiles; early ray termination once the remaining transmittance is
 // below half an 8-bit level (1/512), so the result differs from a full composite by < 0.5/255;
 // empty-space skipping with a min/max grid of 8^3-cell blocks: a block whose range of t maps only

@@ -86,6 +86,21 @@ TEST(VolumeRender, MeshesAndLinesAreDrawnInTheScene) {
     EXPECT_TRUE(lrun.warnings.empty());
 }
 
+TEST(VolumeRender, FitVisibleZoomsOntoWhatTheTableShows) {
+    // A small blob in one corner of a large, faint box: fit = visible fills the picture with it.
+    auto corner = make_field({32, 32, 32}, [](auto i, auto j, auto k) {
+        const double x = double(i) - 6, y = double(j) - 6, z = double(k) - 6;
+        return std::exp(-(x * x + y * y + z * z) / 12.0) + 1e-6 * double((i * 7 + j * 3 + k) % 5);
+    }, {1e-7, 1e-7, 1e-7});
+    auto lit = [&](const char* fit) {
+        const auto img = run_node("VolumeRender", {{"field", corner}}, small({{"overlays", false}, {"fit", std::string(fit)}, {"scale", std::string("linear")}}))
+                             .get<Image>("image");
+        return drawn(*img, 0);
+    };
+    const int visible = lit("visible"), box = lit("box");
+    EXPECT_GT(visible, 3 * box) << visible << " vs " << box;
+}
+
 TEST(VolumeRender, BadInputsAreClearErrors) {
     std::string t = error_of([&] { run_node("VolumeRender", {{"field", blob()}}, small({{"range", std::string("manual")}, {"range_lo", 2.0}, {"range_hi", 1.0}})); },
                  ErrorCode::BadParameter);
