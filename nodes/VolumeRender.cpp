@@ -85,7 +85,7 @@ NodeDecl declare() {
         number_param(kAzimuth, -110.0, -360.0, 360.0, "deg",
                      "orbit angle around the up axis (up z: 0 looks from +x, -90 from -y with +x to the right)"),
         number_param(kElevation, 15.0, -90.0, 90.0, "deg", "angle above the plane normal to the up axis"),
-        number_param(kDistance, 0.0, 0.0, std::nullopt, "m", "eye distance from the box centre; 0 = fit the box"),
+        number_param(kDistance, 0.0, 0.0, std::nullopt, "m", "eye distance from the centre of what is fitted; 0 = fit it in the view (see fit)"),
         enum_param(kUpAxis, "z", {"x", "y", "z"}, "world axis shown pointing up"),
         enum_param(kFit, "visible", {"visible", "box"},
                    "what distance 0 fits in the view (and the box overlay outlines): visible = the region whose "
