@@ -1,5 +1,6 @@
 // CPU ray caster (render_raycast) on the full built-in wakefield (241 x 401 x 401 float32 rho)
-// with VolumeRender's default camera and transfer function, at 512^2 and 1024^2 for 64..512 slices
+// with VolumeRender's default view angles and transfer function (camera fitted to the whole box,
+// i.e. fit = box), at 512^2 and 1024^2 for 64..512 slices
 // (f16 texture, VolumeRender's default) and the three texture precisions at 256 slices. Each time is one
 // whole call (classification of the field to the texture precision, the min/max block grid, the
 // rays), best of 2. Error columns: RMSE and max over all pixels and channels, in 8-bit levels,
