@@ -10,7 +10,8 @@
 // "orbit" = the next frame after a 15 deg azimuth rotation, texture kept (SlicingRenderer).
 // Errors: RMS and max over RGB in 8-bit units against the reference of the same size and view.
 // Transfer function and camera: the VolumeRender node's defaults (the transfer function from the
-// data, render/transfer_function_defaults.hpp, with the node's opacity curve and reference length).
+// data, render/transfer_function_defaults.hpp, with the node's opacity curve and reference length;
+// the camera fits the visible region, kernels::visible_region).
 //
 // Run: build/bench/bench_volume_render [--quick] [--no-external] [--side-by-side] [--png DIR]
 //   --quick: 512 x 512 only, f32 and u8, and no external tools; --side-by-side: only the 800 x 800
@@ -106,6 +107,9 @@ void save_png(const std::string& dir, const std::string& stem, const Image& img)
     if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "could not write %s.png (PIL missing?)\n", stem.c_str());
 }
 
+// The box the camera fits (the node's default fit = visible: where the table's alpha exceeds 2% of its maximum).
+Vec3 g_fit_lo{}, g_fit_hi{};
+
 render::VolumeScene make_scene(const std::shared_ptr<const ScalarField3D>& field, const render::TransferFunction& tf,
                                std::size_t size, int slices, TexturePrecision p, double azimuth) {
     render::VolumeScene s;
@@ -115,9 +119,7 @@ render::VolumeScene make_scene(const std::shared_ptr<const ScalarField3D>& field
     s.height = size;
     s.slices = slices;
     s.precision = p;
-    Vec3 lo{}, hi{};
-    render::field_box(field->grid(), lo, hi);
-    s.camera = render::orbit_camera(lo, hi, render::OrbitView{azimuth, kElevation, 0.0}, 1.0);
+    s.camera = render::orbit_camera(g_fit_lo, g_fit_hi, render::OrbitView{azimuth, kElevation, 0.0}, 1.0);
     s.background = {0.0f, 0.0f, 0.0f, 1.0f};
     return s;
 }
@@ -256,6 +258,9 @@ int main(int argc, char** argv) {
     spec.opacity_scale = kOpacityScale;
     spec.opacity_exponent = kOpacityExponent;
     const render::TransferFunction tf = render::build_transfer_function(spec);
+    g_fit_lo = lo;
+    g_fit_hi = hi;
+    const bool fit_visible = kernels::visible_region(*field, tf, 0.02, g_fit_lo, g_fit_hi);
     const double defaults_s = since(t0);
     {
         render::SlicingReport probe;
@@ -265,9 +270,11 @@ int main(int argc, char** argv) {
     std::printf("field %zu x %zu x %zu float32 (%.0f MB), generated in %.2f s; transfer defaults in %.2f s: %s\n",
                 field->grid().dims[0], field->grid().dims[1], field->grid().dims[2], field->byte_size() / 1e6, generate_s,
                 defaults_s, spec.reason.c_str());
-    std::printf("camera: orbit azimuth %.0f deg, elevation %.0f deg, fit to the box; orbit frames at +%.0f deg; "
-                "opacity reference length %.2f um\n",
-                kAzimuth, kElevation, kOrbitStep, tf.opacity_reference_length_m * 1e6);
+    std::printf("camera: orbit azimuth %.0f deg, elevation %.0f deg, fit to the %s [%.1f, %.1f] x [%.1f, %.1f] x [%.1f, %.1f] um; "
+                "orbit frames at +%.0f deg; opacity reference length %.2f um\n",
+                kAzimuth, kElevation, fit_visible ? "visible region" : "box", g_fit_lo[0] * 1e6, g_fit_hi[0] * 1e6,
+                g_fit_lo[1] * 1e6, g_fit_hi[1] * 1e6, g_fit_lo[2] * 1e6, g_fit_hi[2] * 1e6, kOrbitStep,
+                tf.opacity_reference_length_m * 1e6);
 
     const std::vector<std::size_t> sizes = quick ? std::vector<std::size_t>{512} : std::vector<std::size_t>{512, 1024};
     const std::vector<int> slice_counts{64, 128, 256, 512};

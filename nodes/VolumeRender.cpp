@@ -112,9 +112,9 @@ NodeDecl declare() {
 // The one place that picks and runs a renderer; `used` gets the method's name.
 // auto: slicing wherever a GL context can be made (EGL on a GPU, else OSMesa), the ray caster
 // otherwise (or when GL fails, with a warning). Why slicing even on llvmpipe: on the 2-core
-// machine it gave the first image as soon as the ray caster or sooner (1.0-2.0x) at every image
-// size (512, 1024), slice count (64-512) and precision measured on the full wakefield, and orbit
-// frames with the texture kept 2.5-7x faster (bench/README.md, "Volume rendering"); a GPU only
+// machine it gave the first image sooner than the ray caster (1.1-2.1x) at every image size
+// (512, 1024), slice count (64-512) and precision measured on the full wakefield, and orbit
+// frames with the texture kept 1.5-4x faster (bench/README.md, "Volume rendering"); a GPU only
 // widens the gap.
 Image choose_renderer(ComputeContext& ctx, const render::VolumeScene& scene, std::string& used) {
     const std::string& method = ctx.string(kMethod);
