@@ -11,6 +11,7 @@
 
 #include "cli/node_docs.hpp"
 #include "cli/progress.hpp"
+#include "cli/volume.hpp"
 #include "core/atomic_file.hpp"
 #include "core/executor.hpp"
 #include "core/graph_json.hpp"
@@ -39,6 +40,7 @@ const char* kUsage =
     "  iteration=N on every openPMD reader (nodes with those parameters); outputs of iteration N go to\n"
     "  DIR/iteration_N/ (DIR from --out), a report to FILE with _iteration_N before its extension; the\n"
     "  cache is shared, so nodes that do not depend on the iteration run once\n"
+    "  plasmaflow volume [FILE.h5] [-o OUT.png] [--dataset D] [--size WxH] ...   (see volume --help)\n"
     "exit codes: 0 ok, 1 a node failed, 2 bad graph or bad command line\n";
 
 struct RunArgs {
@@ -353,6 +355,14 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         return kOk;
     }
     if (cmd == "inspect") return cmd_inspect(args, out, err);
+    if (cmd == "volume") {
+        const std::vector<std::string> rest(args.begin() + 1, args.end());
+        if (!rest.empty() && (rest[0] == "-h" || rest[0] == "--help")) {
+            out << "usage:\n" << kVolumeUsage;
+            return kOk;
+        }
+        return cmd_volume(rest, registry, out, err, cancel);
+    }
     if (cmd == "run" || cmd == "validate") {
         RunArgs r;
         if (auto e = parse_run_args(args, 1, r, cmd == "run")) {

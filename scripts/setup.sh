@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages plasmaflow needs. Idempotent: prints nothing when all are there.
-# `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy, VTK, scikit-image).
+# `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy,
+# scikit-image, VTK, ParaView, Xvfb).
 set -euo pipefail
 
 packages=(
@@ -8,8 +9,12 @@ packages=(
   libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
   libcgal-dev libgmp-dev libmpfr-dev
   libgtest-dev libbenchmark-dev
+  libpng-dev
+  libosmesa6-dev libegl-dev python3-glad
 )
-if [ "${1:-}" = "bench" ]; then packages+=(python3-scipy python3-numpy python3-vtk9 python3-skimage); fi
+if [ "${1:-}" = "bench" ]; then
+  packages+=(python3-scipy python3-numpy python3-skimage python3-vtk9 paraview python3-paraview xvfb xauth)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

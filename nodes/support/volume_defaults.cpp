@@ -1,0 +1,156 @@
+// Summary of a field for the render defaults: four exact percentile passes (values, |v|,
+// non-zero |v|, and the positive values only when the data is positive and may need log scale).
+#include "nodes/support/volume_defaults.hpp"
+
+#include <algorithm>
+#include <cstdint>
+
+#include <oneapi/tbb/parallel_for.h>
+
+#include "nodes/support/field_statistics.hpp"
+#include "nodes/support/marching_cubes.hpp"
+
+namespace pf::kernels {
+
+render::DataSummary summarize_for_rendering(const ScalarField3D& field, const std::function<bool()>& cancelled) {
+    const Phases ph{[](double) {}, [&] { return cancelled && cancelled(); }};
+    render::DataSummary s;
+    const FieldRange r = field_range(field);
+    s.finite = r.finite;
+    s.nonfinite = r.nonfinite;
+    if (r.finite == 0) return s;
+    s.min = r.min;
+    s.max = r.max;
+    const auto v = field_percentiles(field, PercentileOf::Value, {render::kLowPercentile, render::kHighPercentile}, ph);
+    s.low = v[0];
+    s.high = v[1];
+    s.abs_high = field_percentiles(field, PercentileOf::Magnitude, {render::kHighPercentile}, ph)[0];
+    const auto small = field_percentiles(field, PercentileOf::NonzeroMagnitude, {render::kSmallMagnitudePercentile}, ph);
+    s.nonzero_abs_small = small.empty() ? 0.0 : small[0];
+    const bool may_need_log = s.low >= 0.0 && s.nonzero_abs_small > 0.0 &&
+                              s.abs_high / s.nonzero_abs_small > render::kManyDecades;
+    if (may_need_log && r.max > 0.0) {
+        const auto p = field_percentiles(field, PercentileOf::Positive,
+                                         {render::kLowPercentile, render::kHighPercentile}, ph);
+        s.positive_low = p[0];
+        s.positive_high = p[1];
+    }
+    return s;
+}
+
+}  // namespace pf::kernels
+
+namespace pf::kernels {
+namespace {
+
+constexpr const char* kColormap = "colormap";
+constexpr const char* kScale = "scale";
+constexpr const char* kSymlogThreshold = "symlog_threshold";
+constexpr const char* kRange = "range";
+constexpr const char* kRangeLo = "range_lo";
+constexpr const char* kRangeHi = "range_hi";
+constexpr const char* kAuto = "auto";
+
+}  // namespace
+
+std::vector<ParamDecl> colour_params() {
+    std::vector<std::string> maps{kAuto};
+    for (const auto& n : render::colormap_names()) maps.push_back(n);
+    return {
+        enum_param(kColormap, kAuto, maps,
+                   "auto: diverging (blue-white-red, 0 in the middle) when the data has both signs, else sequential "
+                   "(viridis-like); two_colour is the paper's blue-to-red line"),
+        enum_param(kScale, kAuto, {kAuto, "linear", "log", "symlog"},
+                   "value scale; auto: log (one sign) or symlog (both signs) when |v| spans over 3 decades, else linear"),
+        number_param(kSymlogThreshold, 0.0, 0.0, std::nullopt, "",
+                     "symlog: |v| below this is mapped linearly (field's unit); 0 = p25 of the non-zero |v|"),
+        enum_param(kRange, kAuto, {kAuto, "manual"},
+                   "value range: auto = robust percentiles (p0.5..p99.5; +-p99.5(|v|) for both signs), manual = range_lo..range_hi"),
+        number_param(kRangeLo, 0.0, std::nullopt, std::nullopt, "", "lower end of a manual range (field's unit)"),
+        number_param(kRangeHi, 1.0, std::nullopt, std::nullopt, "", "upper end of a manual range (field's unit)"),
+    };
+}
+
+render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field) {
+    const render::DataSummary s = summarize_for_rendering(field, [&] { return ctx.cancelled(); });
+    ctx.check_cancelled();
+    if (s.finite == 0)
+        ctx.warn(field.size() == 0 ? "the field has no samples" : "the field has no finite sample: nothing to draw");
+    render::TransferSpec spec = render::choose_transfer(s);
+    if (ctx.string(kRange) != kAuto) {
+        spec.lo = ctx.number(kRangeLo);
+        spec.hi = ctx.number(kRangeHi);
+        if (!(spec.hi > spec.lo))
+            throw ctx.error(ErrorCode::BadParameter, kRangeHi,
+                            "range_hi " + plain_to_string(spec.hi) + " must exceed range_lo " + plain_to_string(spec.lo));
+        spec.reason = "manual range [" + plain_to_string(spec.lo) + ", " + plain_to_string(spec.hi) + "]";
+    }
+    const std::string& map = ctx.string(kColormap);
+    if (map != kAuto) spec.colormap = *render::colormap_from_name(map);
+    const std::string& scale = ctx.string(kScale);
+    if (scale == "linear") spec.scale = render::Scale::Linear;
+    else if (scale == "log") spec.scale = render::Scale::Log;
+    else if (scale == "symlog") spec.scale = render::Scale::Symlog;
+    if (scale != kAuto && ctx.string(kRange) == kAuto && spec.scale == render::Scale::Log && s.positive_high > 0.0) {
+        spec.lo = s.positive_low, spec.hi = s.positive_high;
+    }
+    if (scale == "log" && ctx.string(kRange) == kAuto && !(s.positive_high > 0.0) && s.max > 0.0) {
+        // The summary skipped the positive percentiles (no sign of many decades): compute them now.
+        const Phases ph{[](double) {}, [&] { return ctx.cancelled(); }};
+        const auto p = field_percentiles(field, PercentileOf::Positive, {render::kLowPercentile, render::kHighPercentile}, ph);
+        if (p.size() == 2 && p[1] > p[0]) spec.lo = p[0], spec.hi = p[1];
+    }
+    if (ctx.number(kSymlogThreshold) > 0.0) spec.linear_threshold = ctx.number(kSymlogThreshold);
+    if (map != kAuto || ctx.string(kRange) != kAuto) spec.ramp = render::default_ramp(spec.colormap, spec.lo, spec.hi);
+    spec.reverse_colormap = spec.ramp == render::AlphaRamp::Falling;
+    if (auto msg = render::make_valid(spec, s)) ctx.warn(*msg);
+    return spec;
+}
+
+bool visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi) {
+    float peak = 0.0f;
+    for (const auto& c : tf.lut) peak = std::max(peak, c[3]);
+    if (!(peak > 0.0f)) return false;
+    const auto threshold = static_cast<float>(fraction) * peak;
+    const Grid3& g = field.grid();
+    struct Box {
+        std::size_t lo[3] = {SIZE_MAX, SIZE_MAX, SIZE_MAX}, hi[3] = {0, 0, 0};
+        bool any = false;
+    };
+    // Per x-plane boxes, merged: parallel and deterministic.
+    std::vector<Box> planes(g.dims[0]);
+    field.visit([&](const auto& v) {
+    tbb::parallel_for(std::size_t{0}, g.dims[0], [&](std::size_t i) {
+        Box b;
+        for (std::size_t j = 0; j < g.dims[1]; ++j)
+            for (std::size_t k = 0; k < g.dims[2]; ++k) {
+                if (!(tf.lookup(static_cast<double>(v[g.index(i, j, k)]))[3] > threshold)) continue;
+                const std::size_t idx[3] = {i, j, k};
+                for (std::size_t a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], idx[a]), b.hi[a] = std::max(b.hi[a], idx[a]);
+                b.any = true;
+            }
+        planes[i] = b;
+    });
+    });
+    Box all;
+    for (const Box& b : planes) {
+        if (!b.any) continue;
+        for (std::size_t a = 0; a < 3; ++a) all.lo[a] = std::min(all.lo[a], b.lo[a]), all.hi[a] = std::max(all.hi[a], b.hi[a]);
+        all.any = true;
+    }
+    if (!all.any) return false;
+    for (std::size_t a = 0; a < 3; ++a) {
+        const std::size_t l = all.lo[a] > 0 ? all.lo[a] - 1 : 0, h = std::min(all.hi[a] + 1, g.dims[a] - 1);
+        lo[a] = g.origin[a] + static_cast<double>(l) * g.spacing[a];
+        hi[a] = g.origin[a] + static_cast<double>(h) * g.spacing[a];
+    }
+    return true;
+}
+
+std::string value_label(const ScalarField3D& field) {
+    std::string label = field.name().empty() ? "value" : field.name();
+    if (!field.unit().empty()) label += " [" + field.unit() + "]";
+    return label;
+}
+
+}  // namespace pf::kernels
