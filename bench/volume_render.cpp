@@ -107,11 +107,10 @@ void save_png(const std::string& dir, const std::string& stem, const Image& img)
     if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "could not write %s.png (PIL missing?)\n", stem.c_str());
 }
 
-// The box the camera fits (the node's default fit = visible: where the table's alpha exceeds 2% of its maximum).
-Vec3 g_fit_lo{}, g_fit_hi{};
-
-render::VolumeScene make_scene(const std::shared_ptr<const ScalarField3D>& field, const render::TransferFunction& tf,
-                               std::size_t size, int slices, TexturePrecision p, double azimuth) {
+// fit_lo/fit_hi: the box the camera fits (the node's default fit = visible: where the table's alpha
+// exceeds 2% of its maximum).
+render::VolumeScene make_scene(const Vec3& fit_lo, const Vec3& fit_hi, const std::shared_ptr<const ScalarField3D>& field,
+                               const render::TransferFunction& tf, std::size_t size, int slices, TexturePrecision p, double azimuth) {
     render::VolumeScene s;
     s.field = field;
     s.transfer = tf;
@@ -119,7 +118,7 @@ render::VolumeScene make_scene(const std::shared_ptr<const ScalarField3D>& field
     s.height = size;
     s.slices = slices;
     s.precision = p;
-    s.camera = render::orbit_camera(g_fit_lo, g_fit_hi, render::OrbitView{azimuth, kElevation, 0.0}, 1.0);
+    s.camera = render::orbit_camera(fit_lo, fit_hi, render::OrbitView{azimuth, kElevation, 0.0}, 1.0);
     s.background = {0.0f, 0.0f, 0.0f, 1.0f};
     return s;
 }
@@ -258,13 +257,13 @@ int main(int argc, char** argv) {
     spec.opacity_scale = kOpacityScale;
     spec.opacity_exponent = kOpacityExponent;
     const render::TransferFunction tf = render::build_transfer_function(spec);
-    g_fit_lo = lo;
-    g_fit_hi = hi;
-    const bool fit_visible = kernels::visible_region(*field, tf, 0.02, g_fit_lo, g_fit_hi);
+    Vec3 fit_lo = lo;
+    Vec3 fit_hi = hi;
+    const bool fit_visible = kernels::visible_region(*field, tf, 0.02, fit_lo, fit_hi);
     const double defaults_s = since(t0);
     {
         render::SlicingReport probe;
-        render::render_slicing(make_scene(field, tf, 8, 1, TexturePrecision::U8, kAzimuth), &probe);
+        render::render_slicing(make_scene(fit_lo, fit_hi, field, tf, 8, 1, TexturePrecision::U8, kAzimuth), &probe);
         std::printf("GL: %s\n", probe.context.c_str());
     }
     std::printf("field %zu x %zu x %zu float32 (%.0f MB), generated in %.2f s; transfer defaults in %.2f s: %s\n",
@@ -272,8 +271,8 @@ int main(int argc, char** argv) {
                 defaults_s, spec.reason.c_str());
     std::printf("camera: orbit azimuth %.0f deg, elevation %.0f deg, fit to the %s [%.1f, %.1f] x [%.1f, %.1f] x [%.1f, %.1f] um; "
                 "orbit frames at +%.0f deg; opacity reference length %.2f um\n",
-                kAzimuth, kElevation, fit_visible ? "visible region" : "box", g_fit_lo[0] * 1e6, g_fit_hi[0] * 1e6,
-                g_fit_lo[1] * 1e6, g_fit_hi[1] * 1e6, g_fit_lo[2] * 1e6, g_fit_hi[2] * 1e6, kOrbitStep,
+                kAzimuth, kElevation, fit_visible ? "visible region" : "box", fit_lo[0] * 1e6, fit_hi[0] * 1e6,
+                fit_lo[1] * 1e6, fit_hi[1] * 1e6, fit_lo[2] * 1e6, fit_hi[2] * 1e6, kOrbitStep,
                 tf.opacity_reference_length_m * 1e6);
 
     const std::vector<std::size_t> sizes = quick ? std::vector<std::size_t>{512} : std::vector<std::size_t>{512, 1024};
@@ -284,24 +283,24 @@ int main(int argc, char** argv) {
     std::vector<Row> rows;
     for (std::size_t size : table ? sizes : std::vector<std::size_t>{}) {
         t0 = Clock::now();
-        const Image reference = render::render_slicing(make_scene(field, tf, size, kReferenceSlices, TexturePrecision::F32, kAzimuth));
+        const Image reference = render::render_slicing(make_scene(fit_lo, fit_hi, field, tf, size, kReferenceSlices, TexturePrecision::F32, kAzimuth));
         const double ref_s = since(t0);
         save_png(png_dir, "reference_" + std::to_string(size), reference);
         {
             t0 = Clock::now();
-            const Image ray = render::render_raycast(make_scene(field, tf, size, kReferenceSlices, TexturePrecision::F32, kAzimuth));
+            const Image ray = render::render_raycast(make_scene(fit_lo, fit_hi, field, tf, size, kReferenceSlices, TexturePrecision::F32, kAzimuth));
             rows.push_back({"raycast (vs slicing reference)", size, kReferenceSlices, "f32", since(t0), 0.0, diff(ray, reference), ""});
         }
         rows.push_back({"slicing (reference)", size, kReferenceSlices, "f32", ref_s, 0.0, {}, ""});
         for (int slices : slice_counts) {
             for (TexturePrecision p : precisions) {
-                auto scene = make_scene(field, tf, size, slices, p, kAzimuth);
+                auto scene = make_scene(fit_lo, fit_hi, field, tf, size, slices, p, kAzimuth);
                 t0 = Clock::now();
                 render::SlicingRenderer renderer;
                 render::SlicingReport report;
                 const Image img = renderer.render(scene, &report);
                 const double cold = since(t0);
-                scene.camera = make_scene(field, tf, size, slices, p, kAzimuth + kOrbitStep).camera;
+                scene.camera = make_scene(fit_lo, fit_hi, field, tf, size, slices, p, kAzimuth + kOrbitStep).camera;
                 t0 = Clock::now();
                 renderer.render(scene);
                 const double orbit = since(t0);
@@ -312,11 +311,11 @@ int main(int argc, char** argv) {
                 if (size == 512 && p == TexturePrecision::U8) save_png(png_dir, "slicing_512_" + std::to_string(slices) + "_u8", img);
             }
             for (TexturePrecision p : {TexturePrecision::U8, TexturePrecision::F32}) {
-                auto scene = make_scene(field, tf, size, slices, p, kAzimuth);
+                auto scene = make_scene(fit_lo, fit_hi, field, tf, size, slices, p, kAzimuth);
                 t0 = Clock::now();
                 const Image img = render::render_raycast(scene);
                 const double cold = since(t0);
-                scene.camera = make_scene(field, tf, size, slices, p, kAzimuth + kOrbitStep).camera;
+                scene.camera = make_scene(fit_lo, fit_hi, field, tf, size, slices, p, kAzimuth + kOrbitStep).camera;
                 t0 = Clock::now();
                 render::render_raycast(scene);
                 const double orbit = since(t0);
@@ -334,27 +333,27 @@ int main(int argc, char** argv) {
     const int default_slices = 128;
     const auto tmp = std::filesystem::temp_directory_path() / ("plasmaflow_bench_volume_" + std::to_string(getpid()));
     std::filesystem::create_directories(tmp);
-    auto ref_scene = make_scene(field, tf, side, kReferenceSlices, TexturePrecision::F32, kAzimuth);
+    auto ref_scene = make_scene(fit_lo, fit_hi, field, tf, side, kReferenceSlices, TexturePrecision::F32, kAzimuth);
     const Image reference = render::render_slicing(ref_scene);
     save_png(png_dir, "reference_800", reference);
     write_exchange(tmp, *field, ref_scene, diagonal / default_slices);
     std::vector<Row> ext;
     for (TexturePrecision p : {TexturePrecision::U8, TexturePrecision::F32}) {
-        auto scene = make_scene(field, tf, side, default_slices, p, kAzimuth);
+        auto scene = make_scene(fit_lo, fit_hi, field, tf, side, default_slices, p, kAzimuth);
         t0 = Clock::now();
         render::SlicingRenderer renderer;
         const Image img = renderer.render(scene);
         const double cold = since(t0);
-        scene.camera = make_scene(field, tf, side, default_slices, p, kAzimuth + kOrbitStep).camera;
+        scene.camera = make_scene(fit_lo, fit_hi, field, tf, side, default_slices, p, kAzimuth + kOrbitStep).camera;
         t0 = Clock::now();
         renderer.render(scene);
         ext.push_back({"plasmaflow slicing", side, default_slices, name(p), cold, since(t0), diff(img, reference), ""});
         if (p == TexturePrecision::U8) save_png(png_dir, "slicing_800", img);
-        scene.camera = make_scene(field, tf, side, default_slices, p, kAzimuth).camera;
+        scene.camera = make_scene(fit_lo, fit_hi, field, tf, side, default_slices, p, kAzimuth).camera;
         t0 = Clock::now();
         const Image ray = render::render_raycast(scene);
         const double ray_cold = since(t0);
-        scene.camera = make_scene(field, tf, side, default_slices, p, kAzimuth + kOrbitStep).camera;
+        scene.camera = make_scene(fit_lo, fit_hi, field, tf, side, default_slices, p, kAzimuth + kOrbitStep).camera;
         t0 = Clock::now();
         render::render_raycast(scene);
         ext.push_back({"plasmaflow raycast", side, default_slices, name(p), ray_cold, since(t0), diff(ray, reference), ""});

@@ -20,6 +20,7 @@
 // Knobs: width/height, camera (azimuth/elevation/distance/up_axis/fit), slices (speed vs accuracy:
 // the sampling step is diagonal / slices), precision (u8/f16/f32 texture), colour parameters
 // shared with Slice, background, overlays (box, axes with SI ticks, colour bar).
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -32,6 +33,7 @@
 #include "render/gl/gl_renderer.hpp"
 #endif
 #include "render/scene.hpp"
+#include "render/transfer_function_defaults.hpp"
 
 namespace pf {
 namespace {
@@ -57,6 +59,10 @@ constexpr const char* kOpacityExponent = "opacity_exponent";
 constexpr const char* kOpacityLength = "opacity_length";
 constexpr const char* kBackground = "background";
 constexpr const char* kOverlays = "overlays";
+constexpr const char* kLineColourBy = "line_colour_by";
+constexpr const char* kLineColour = "line_colour";
+constexpr const char* kMeshColourBy = "mesh_colour_by";
+constexpr const char* kMeshColour = "mesh_colour";
 constexpr const char* kMethod = "method";
 constexpr const char* kAuto = "auto";
 constexpr const char* kSlicing = "slicing";
@@ -90,7 +96,7 @@ NodeDecl declare() {
         enum_param(kFit, "visible", {"visible", "box"},
                    "what distance 0 fits in the view (and the box overlay outlines): visible = the region whose "
                    "opacity exceeds 2% of the table's peak (e.g. the bubble, not the empty plasma around it), box = the whole field"),
-        integer_param(kSlices, 256, 1, 8192,
+        integer_param(kSlices, 128, 1, 8192,
                       "sampling planes across the box diagonal (step = diagonal / slices): the speed/accuracy knob"),
         enum_param(kPrecision, "f16", {"u8", "f16", "f32"},
                    "texture precision of the normalised field (u8 is fastest; fields with NaN use at least f16)"),
@@ -102,11 +108,63 @@ NodeDecl declare() {
                      "thickness whose opacity the table gives; 0 = 1/30 of the box diagonal"),
         vec3_param(kBackground, {0.0, 0.0, 0.0}, 0.0, 1.0, "", "background colour (r, g, b in 0..1), opaque"),
         bool_param(kOverlays, true, "draw the bounding box, axes with SI-scaled ticks and the colour bar"),
+        string_param(kLineColourBy, "magnitude",
+                     "vertex scalar of the lines to colour them by (the sequential map over its p1..p99 range, log when that "
+                     "spans over 3 decades; FieldLines gives 'magnitude' = |E|); empty or absent = line_colour"),
+        vec3_param(kLineColour, {1.0, 1.0, 1.0}, 0.0, 1.0, "", "constant line colour (r, g, b in 0..1)"),
+        string_param(kMeshColourBy, "",
+                     "vertex scalar of the mesh to colour it by (sequential map, as for lines); empty or absent = mesh_colour"),
+        vec3_param(kMeshColour, {0.85, 0.85, 0.85}, 0.0, 1.0, "", "constant mesh colour (r, g, b in 0..1)"),
         enum_param(kMethod, kAuto, {kAuto, kSlicing, kRaycast},
                    "renderer: raycast (CPU), slicing (OpenGL 3D texture, headless); auto picks the faster here"),
     };
     for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
     return d;
+}
+
+// A colour table for a vertex scalar of lines or a mesh: the sequential (viridis-like) map over the p1..p99 range of
+// the finite values (so a few extreme vertices, e.g. |E| at a field line's start, do not flatten
+// the rest), log scale when that range is positive and spans over 3 decades (|E| often does).
+// Returns nullopt when the scalar has no finite value or the range is empty.
+std::optional<render::TransferFunction> scalar_colours(const std::vector<float>& values) {
+    std::vector<float> finite;
+    finite.reserve(values.size());
+    for (float v : values)
+        if (std::isfinite(v)) finite.push_back(v);
+    if (finite.empty()) return std::nullopt;
+    auto at = [&](double q) {
+        const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(finite.size() - 1)));
+        std::nth_element(finite.begin(), finite.begin() + static_cast<std::ptrdiff_t>(k), finite.end());
+        return static_cast<double>(finite[k]);
+    };
+    render::TransferSpec spec;
+    spec.colormap = render::Colormap::Sequential;
+    spec.lo = at(0.01);
+    spec.hi = at(0.99);
+    if (!(spec.hi > spec.lo)) return std::nullopt;
+    spec.scale = spec.lo > 0.0 && spec.hi / spec.lo > 1e3 ? render::Scale::Log : render::Scale::Linear;
+    spec.opacity_scale = 1.0;  // the tables' alpha is not used for surfaces and lines
+    return render::build_transfer_function(spec);
+}
+
+// Colour of a layer: by the named vertex scalar when present, else constant. A scalar the user
+// named but the data lacks is worth a warning; the default name missing (lines without it) is not.
+template <class Layer, class Data>
+void colour_layer(ComputeContext& ctx, Layer& layer, const Data& data, const char* by_key, const char* colour_key,
+                  const std::string& default_by) {
+    const Vec3 c = ctx.vec3(colour_key);
+    layer.colour = {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]), 1.0f};
+    const std::string& by = ctx.string(by_key);
+    if (by.empty()) return;
+    const auto it = data.vertex_scalars.find(by);
+    if (it == data.vertex_scalars.end()) {
+        if (by != default_by) ctx.warn(std::string(by_key) + ": no vertex scalar '" + by + "'; using " + colour_key);
+        return;
+    }
+    if (auto table = scalar_colours(it->second)) {
+        layer.scalar = by;
+        layer.colour_map = *table;
+    }
 }
 
 // The one place that picks and runs a renderer; `used` gets the method's name.
@@ -186,8 +244,18 @@ void compute(ComputeContext& ctx) {
     scene.precision = precision_of(ctx.string(kPrecision));
     const Vec3 bg = ctx.vec3(kBackground);
     scene.background = {static_cast<float>(bg[0]), static_cast<float>(bg[1]), static_cast<float>(bg[2]), 1.0f};
-    if (auto m = ctx.optional_input<TriangleMesh>(kMeshes)) scene.meshes.push_back({m, {0.85f, 0.85f, 0.85f, 1.0f}, {}, {}});
-    if (auto l = ctx.optional_input<Polylines>(kLines)) scene.lines.push_back({l, {1.0f, 1.0f, 1.0f, 1.0f}, {}, {}, 1.5f});
+    if (auto m = ctx.optional_input<TriangleMesh>(kMeshes)) {
+        render::MeshLayer layer;
+        layer.mesh = m;
+        colour_layer(ctx, layer, *m, kMeshColourBy, kMeshColour, "");
+        scene.meshes.push_back(std::move(layer));
+    }
+    if (auto l = ctx.optional_input<Polylines>(kLines)) {
+        render::LineLayer layer;
+        layer.lines = l;
+        colour_layer(ctx, layer, *l, kLineColourBy, kLineColour, "magnitude");
+        scene.lines.push_back(std::move(layer));
+    }
     const bool overlays = ctx.boolean(kOverlays);
     scene.overlays = {overlays, overlays, overlays, kernels::value_label(*field), fit_visible, fit_lo, fit_hi};
     ctx.progress(0.3);

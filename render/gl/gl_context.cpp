@@ -163,7 +163,15 @@ std::unique_ptr<Context> Context::create() {
     const Choice choice = requested_backend();
 #ifdef PLASMAFLOW_HAVE_EGL
     if (choice != Choice::OSMesa) {
-        EGLDeviceEXT device = find_egl_device(choice == Choice::Egl);
+        // auto: a hardware EGL device first, then Mesa's software EGL device (llvmpipe, the same
+        // pictures as OSMesa), OSMesa last. Why not OSMesa first on a machine without a GPU: with
+        // OSMesa, a render on one TBB worker while other nodes ran on other threads corrupted the
+        // heap (glibc "malloc_consolidate(): unaligned fastbin chunk", ASan: double free in a
+        // worker; about every run of the main graph on 2 threads, never with 1 thread, never
+        // with EGL, never under valgrind's serialised threads). The cause inside Mesa's OSMesa
+        // state tracker is not pinned down; EGL avoids it.
+        EGLDeviceEXT device = find_egl_device(false);
+        if (device == nullptr) device = find_egl_device(true);
         if (device != nullptr) {
             if (choice == Choice::Egl) return std::make_unique<EglContextImpl>(device);
             try {

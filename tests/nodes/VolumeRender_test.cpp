@@ -86,6 +86,38 @@ TEST(VolumeRender, MeshesAndLinesAreDrawnInTheScene) {
     EXPECT_TRUE(lrun.warnings.empty());
 }
 
+TEST(VolumeRender, LinesAreColouredByTheirVertexScalar) {
+    auto none = make_field({16, 16, 16}, [](auto, auto, auto) { return 0.0; }, {1e-7, 1e-7, 1e-7});
+    auto lines = std::make_shared<Polylines>();
+    lines->vertices = {{0.75e-6f, 0.0f, 0.75e-6f}, {0.75e-6f, 0.75e-6f, 0.75e-6f}, {0.75e-6f, 1.5e-6f, 0.75e-6f}};
+    lines->offsets = {0, 3};
+    lines->vertex_scalars["magnitude"] = {1.0f, 50.0f, 100.0f};
+    const Value in = std::shared_ptr<const Polylines>(lines);
+    auto green_span = [&](std::map<std::string, Value> extra, std::vector<std::string>* warnings = nullptr) {
+        std::map<std::string, Value> p = small({{"overlays", false}, {"azimuth", 0.0}, {"elevation", 0.0},
+                                                {"range", std::string("manual")}, {"range_lo", 1.0}, {"range_hi", 2.0}});
+        for (auto& [k, v] : extra) p[k] = v;
+        auto run = run_node("VolumeRender", {{"field", none}, {"lines", in}}, p);
+        if (warnings) *warnings = run.warnings;
+        const auto img = run.get<Image>("image");
+        int lo = 255, hi = 0;
+        for (std::size_t y = 18; y < 22; ++y)
+            for (std::size_t x = 0; x < 48; ++x) {
+                const std::uint8_t* px = &img->rgba[(y * 48 + x) * 4];
+                if (px[0] + px[1] + px[2] < 60) continue;  // background
+                lo = std::min<int>(lo, px[1]);
+                hi = std::max<int>(hi, px[1]);
+            }
+        return hi - lo;
+    };
+    EXPECT_GT(green_span({}), 100);  // by 'magnitude' (the default): dark at 1, bright at 100
+    EXPECT_LT(green_span({{"line_colour_by", std::string("")}}), 30);  // one constant colour
+    std::vector<std::string> warnings;
+    EXPECT_LT(green_span({{"line_colour_by", std::string("energy")}}, &warnings), 30);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("energy"), std::string::npos);
+}
+
 TEST(VolumeRender, FitVisibleZoomsOntoWhatTheTableShows) {
     // A small blob in one corner of a large, faint box: fit = visible fills the picture with it.
     auto corner = make_field({32, 32, 32}, [](auto i, auto j, auto k) {
