@@ -8,8 +8,13 @@ add_executable(bench_gradient gradient.cpp)
 target_link_libraries(bench_gradient PRIVATE plasmaflow_nodes plasmaflow_core benchmark::benchmark plasmaflow_warnings)
 target_compile_definitions(bench_gradient PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
+# Running a case in its own process and reading the reference scripts' JSON (several benches).
+add_library(bench_process STATIC bench_process.cpp)
+target_include_directories(bench_process PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_process PRIVATE plasmaflow_warnings)
+
 add_executable(bench_potential potential.cpp)
-target_link_libraries(bench_potential PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
+target_link_libraries(bench_potential PRIVATE bench_process plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
 target_compile_definitions(bench_potential PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # ReadOpenPMDMesh (C order, F order, unitSI scaling) vs ReadHDF5 on the same samples, same run.
@@ -23,11 +28,11 @@ target_include_directories(bench_surface_support PUBLIC ${PROJECT_SOURCE_DIR})
 
 # AlphaShape on 100k / 1M wakefield electrons vs CGAL's textbook Alpha_shape_3 (same run).
 add_executable(bench_alpha_shape alpha_shape.cpp)
-target_link_libraries(bench_alpha_shape PRIVATE bench_surface_support plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
+target_link_libraries(bench_alpha_shape PRIVATE bench_process bench_surface_support plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
 
 # Isosurface on the built-in wakefield vs VTK flying edges and scikit-image (bench/iso_reference.py, same run).
 add_executable(bench_isosurface isosurface.cpp)
-target_link_libraries(bench_isosurface PRIVATE bench_surface_support plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
+target_link_libraries(bench_isosurface PRIVATE bench_process bench_surface_support plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
 target_compile_definitions(bench_isosurface PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Volume rendering: GL slicing and the CPU ray caster on the full wakefield vs a 2048-slice reference,

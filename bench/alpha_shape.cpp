@@ -27,21 +27,21 @@
 #include <vector>
 
 #include "bench/alpha_reference.hpp"
+#include "bench/bench_process.hpp"
 #include "bench/surface_distance.hpp"
 #include "nodes/support/alpha_shape.hpp"
 #include "nodes/support/synthetic_wakefield.hpp"
 
 namespace {
 
+using pf::bench::json_number;
+using pf::bench::peak_mb;
+using pf::bench::run_capture;
+using pf::bench::self_path;
+
 using namespace pf;
 
 constexpr double kAlpha = 2.5e-13;  // m^2
-
-double peak_mb() {
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    return static_cast<double>(u.ru_maxrss) / 1024.0;
-}
 
 std::array<std::vector<double>, 3> electrons(std::size_t n) {
     return kernels::wakefield_electrons(kernels::WakefieldParams{}, n).position;
@@ -87,22 +87,6 @@ int run_case(std::size_t n, const std::string& kind, std::size_t max_points) {
     return 0;
 }
 
-std::string self_path() {
-    char buf[4096];
-    const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-    return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "bench_alpha_shape";
-}
-
-std::string run_capture(const std::string& cmd) {
-    std::string out;
-    if (FILE* p = popen(cmd.c_str(), "r")) {
-        char buf[512];
-        while (fgets(buf, sizeof buf, p)) out += buf;
-        pclose(p);
-    }
-    return out;
-}
-
 struct Row {
     double tri = NAN, alpha = NAN, extract = NAN, total = NAN, peak = NAN, extra = NAN;
     std::size_t triangles = 0, components = 0;
@@ -110,7 +94,7 @@ struct Row {
 };
 
 Row child(std::size_t n, const char* kind, std::size_t max_points) {
-    const std::string out = run_capture(self_path() + " --case " + std::to_string(n) + " " + kind + " " +
+    const std::string out = run_capture(self_path("bench_alpha_shape") + " --case " + std::to_string(n) + " " + kind + " " +
                                         std::to_string(max_points) + " 2>&1");
     Row r;
     r.ok = std::sscanf(out.c_str(), "%lf %lf %lf %lf %lf %zu %zu %lf", &r.tri, &r.alpha, &r.extract, &r.total, &r.peak,

@@ -26,23 +26,23 @@
 #include <fstream>
 #include <string>
 
+#include "bench/bench_process.hpp"
 #include "bench/surface_distance.hpp"
 #include "nodes/support/marching_cubes.hpp"
 #include "nodes/support/synthetic_wakefield.hpp"
 
 namespace {
 
+using pf::bench::json_number;
+using pf::bench::peak_mb;
+using pf::bench::run_capture;
+using pf::bench::self_path;
+
 using namespace pf;
 
 constexpr double kIso = -1e6;     // C/m^3
 constexpr double kCell = 1e-7;    // m
 constexpr int kRounds = 3;
-
-double peak_mb() {
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    return static_cast<double>(u.ru_maxrss) / 1024.0;
-}
 
 ScalarField3D wake() { return kernels::wakefield_rho(kernels::WakefieldParams{}, Precision::Float32); }
 
@@ -71,27 +71,6 @@ int run_case(std::size_t stride, bool normals) {
     const TriangleMesh m = surface(f, stride, normals, &s);
     std::printf("%.5f %zu %zu %.1f\n", s, m.triangles.size(), m.vertices.size(), peak_mb());
     return 0;
-}
-
-std::string self_path() {
-    char buf[4096];
-    const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-    return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "bench_isosurface";
-}
-
-std::string run_capture(const std::string& cmd) {
-    std::string out;
-    if (FILE* p = popen(cmd.c_str(), "r")) {
-        char buf[512];
-        while (fgets(buf, sizeof buf, p)) out += buf;
-        pclose(p);
-    }
-    return out;
-}
-
-double json_number(const std::string& text, const std::string& key) {
-    const auto at = text.find("\"" + key + "\":");
-    return at == std::string::npos ? NAN : std::atof(text.c_str() + at + key.size() + 3);
 }
 
 std::string json_string(const std::string& text, const std::string& key) {
@@ -163,7 +142,7 @@ int main(int argc, char** argv) {
             std::size_t tris = 0, verts = 0;
             bool ok = true;
             for (int round = 0; round < (stride == 1 ? kRounds : 1) && ok; ++round) {
-                const std::string out = run_capture(self_path() + " --case " + std::to_string(stride) + (normals ? " normals" : " plain") + " 2>&1");
+                const std::string out = run_capture(self_path("bench_isosurface") + " --case " + std::to_string(stride) + (normals ? " normals" : " plain") + " 2>&1");
                 double t = NAN;
                 ok = std::sscanf(out.c_str(), "%lf %zu %zu %lf", &t, &tris, &verts, &peak) == 4;
                 if (!ok) std::printf("| Isosurface | %zu | %s | failed: %s |\n", stride, normals ? "yes" : "no", out.c_str());

@@ -22,9 +22,15 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_process.hpp"
 #include "nodes/support/poisson.hpp"
 
 namespace {
+
+using pf::bench::json_number;
+using pf::bench::peak_mb;
+using pf::bench::run_capture;
+using pf::bench::self_path;
 
 using namespace pf;
 using poisson::Boundary;
@@ -78,12 +84,6 @@ double analytic(const Grid3& g, std::size_t i, std::size_t j, std::size_t k, dou
     const double r = std::sqrt(x * x + y * y + z * z);
     if (r < 1e-30) return poisson::kCoulomb * kCharge * std::sqrt(2 / poisson::kPi) / s;
     return poisson::kCoulomb * kCharge * std::erf(r / (std::sqrt(2.0) * s)) / r;
-}
-
-double peak_mb() {
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -156,27 +156,6 @@ double naive_seconds_per_target(const Dims3& d, std::size_t targets) {
     return seconds_since(t0) / static_cast<double>(targets);
 }
 
-std::string self_path() {
-    char buf[4096];
-    ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-    return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "bench_potential";
-}
-
-std::string run_capture(const std::string& cmd) {
-    std::string out;
-    if (FILE* p = popen(cmd.c_str(), "r")) {
-        char buf[512];
-        while (fgets(buf, sizeof buf, p)) out += buf;
-        pclose(p);
-    }
-    return out;
-}
-
-double json_number(const std::string& text, const std::string& key) {
-    auto at = text.find("\"" + key + "\":");
-    return at == std::string::npos ? NAN : std::atof(text.c_str() + at + key.size() + 3);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -194,7 +173,7 @@ int main(int argc, char** argv) {
     const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
     std::vector<Dims3> sizes{{20, 20, 20}, {40, 40, 40}, {50, 50, 50}, {171, 171, 171}};
     if (!quick) sizes.push_back({241, 401, 401});
-    const std::string exe = self_path();
+    const std::string exe = self_path("bench_potential");
 
     std::printf("| grid | points | method | boundary | kernel | precision | cold (s) | warm (s) | peak MB | max rel err | rms rel err | reference |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
