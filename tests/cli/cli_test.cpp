@@ -9,22 +9,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "tests/support/cli_run.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
-
-struct CliResult {
-    int code;
-    std::string out;
-    std::string err;
-};
-
-CliResult cli(std::vector<std::string> args) {
-    std::ostringstream out, err;
-    int code = run_cli(args, out, err);
-    return {code, out.str(), err.str()};
-}
 
 void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 

@@ -5,23 +5,13 @@
 #include <sstream>
 
 #include "cli/cli.hpp"
+#include "tests/support/cli_run.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Out {
-    int code;
-    std::string out, err;
-};
-
-Out cli(std::vector<std::string> args) {
-    std::ostringstream o, e;
-    const int code = run_cli(args, o, e);
-    return {code, o.str(), e.str()};
-}
 
 // A fileBased series rho at iterations 10, 20, 30 (values = the iteration number).
 fs::path make_series(const TempDir& dir) {
@@ -37,13 +27,13 @@ fs::path make_series(const TempDir& dir) {
 TEST(OpenPMDCli, InspectListsIterationsAndRecords) {
     TempDir dir;
     const fs::path pattern = make_series(dir);
-    Out r = cli({"inspect", pattern.string()});
+    CliResult r = cli({"inspect", pattern.string()});
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("3 iteration(s)"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("iteration 20 (index 1): time 2e-14 s"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("mesh test (scalar) 6 x 6 x 6 float64"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("C/m^3 (L^-3 T I)"), std::string::npos) << r.out;
-    Out bad = cli({"inspect", (dir / "none.h5").string()});
+    CliResult bad = cli({"inspect", (dir / "none.h5").string()});
     EXPECT_EQ(bad.code, 1);
     EXPECT_NE(bad.err.find("file not found"), std::string::npos) << bad.err;
 }
@@ -61,7 +51,7 @@ TEST(OpenPMDCli, RunIterationsWritesOneFolderEachAndSharesTheCache) {
       "links": [{"from": "read.field", "to": "stats.field"}, {"from": "read.field", "to": "write.field"},
                 {"from": "wake.rho", "to": "write2.field"}]})";
     const fs::path out = dir / "out";
-    Out r = cli({"run", graph.string(), "--set", "read.file=" + pattern.string(), "--iterations", "10:30:10", "--out",
+    CliResult r = cli({"run", graph.string(), "--set", "read.file=" + pattern.string(), "--iterations", "10:30:10", "--out",
                  out.string()});
     ASSERT_EQ(r.code, 0) << r.err;
     for (int it : {10, 20, 30}) EXPECT_TRUE(fs::exists(out / ("iteration_" + std::to_string(it)) / "out.h5")) << it;
@@ -72,33 +62,33 @@ TEST(OpenPMDCli, RunIterationsWritesOneFolderEachAndSharesTheCache) {
          p = r.out.find(": 4 computed, 1 from cache", p + 1)) ++cached;
     EXPECT_EQ(cached, 2u) << r.out;
     EXPECT_NE(r.out.find("stats.mean = -0.02"), std::string::npos) << r.out;
-    Out missing = cli({"run", graph.string(), "--set", "read.file=" + pattern.string(), "--iterations", "10:15:5",
+    CliResult missing = cli({"run", graph.string(), "--set", "read.file=" + pattern.string(), "--iterations", "10:15:5",
                        "--out", out.string()});
     EXPECT_EQ(missing.code, 1);
     EXPECT_NE(missing.err.find("no iteration 15"), std::string::npos) << missing.err;
-    Out bad = cli({"run", graph.string(), "--iterations", "5:1"});
+    CliResult bad = cli({"run", graph.string(), "--iterations", "5:1"});
     EXPECT_EQ(bad.code, 2);
 }
 
 TEST(OpenPMDCli, EfieldGraphOnTheSmileiSeries) {
     const fs::path graph = fs::path(PLASMAFLOW_SOURCE_DIR) / "graphs/openpmd_efield.json";
     TempDir dir;
-    Out missing = cli({"run", graph.string(), "--set", "read.file=" + (dir / "absent.h5").string(), "--out",
+    CliResult missing = cli({"run", graph.string(), "--set", "read.file=" + (dir / "absent.h5").string(), "--out",
                        (dir / "o").string()});
     EXPECT_EQ(missing.code, 1);
     EXPECT_NE(missing.err.find("node 'read' (ReadOpenPMDMesh), parameter 'file'"), std::string::npos) << missing.err;
     EXPECT_NE(missing.err.find("file not found"), std::string::npos) << missing.err;
     const fs::path smilei = fs::path(PLASMAFLOW_SHARED_DIR) / "data/real/smilei/Fields0.h5";
     if (!fs::exists(smilei)) GTEST_SKIP() << smilei << " is absent; the run on real data is skipped";
-    Out r = cli({"run", graph.string(), "--out", (dir / "o").string()});  // the graph's default: the Smilei file
+    CliResult r = cli({"run", graph.string(), "--out", (dir / "o").string()});  // the graph's default: the Smilei file
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("read.iteration = 544"), std::string::npos) << r.out;
-    Out inspect = cli({"inspect", (dir / "o" / "efield_openpmd.h5").string()});
+    CliResult inspect = cli({"inspect", (dir / "o" / "efield_openpmd.h5").string()});
     EXPECT_NE(inspect.out.find("iteration 544"), std::string::npos) << inspect.out;
     EXPECT_NE(inspect.out.find("mesh E (vector: x y z) 321 x 49 x 49 float64"), std::string::npos) << inspect.out;
     EXPECT_NE(inspect.out.find("mesh V (scalar)"), std::string::npos) << inspect.out;
     // An electric field into the potential is refused before anything runs.
-    Out refused = cli({"validate", graph.string(), "--set", "read.record=Ex"});
+    CliResult refused = cli({"validate", graph.string(), "--set", "read.record=Ex"});
     EXPECT_EQ(refused.code, 2);
     EXPECT_NE(refused.err.find("gives V/m (L M T^-3 I^-1) but input 'density' expects C/m^3 (L^-3 T I)"),
               std::string::npos)

@@ -6,23 +6,13 @@
 
 #include "cli/cli.hpp"
 #include "render/png_io.hpp"
+#include "tests/support/cli_run.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Out {
-    int code;
-    std::string out, err;
-};
-
-Out cli(std::vector<std::string> args) {
-    std::ostringstream o, e;
-    const int code = run_cli(args, o, e);
-    return {code, o.str(), e.str()};
-}
 
 // A file with a small 3D field "small" (4^3) and a larger "big" (10 x 12 x 14, both signs).
 fs::path two_fields(const TempDir& dir) {
@@ -39,7 +29,7 @@ TEST(VolumeCli, PicksTheLargest3DDatasetAndPrintsTheRange) {
     TempDir dir;
     const fs::path file = two_fields(dir);
     const fs::path png = dir / "out.png";
-    const Out r = cli({"volume", file.string(), "-o", png.string(), "--size", "64x48", "--slices", "32", "--method", "raycast"});
+    const CliResult r = cli({"volume", file.string(), "-o", png.string(), "--size", "64x48", "--slices", "32", "--method", "raycast"});
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("dataset: /big (10 x 12 x 14), the largest of 2 3D datasets"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("range: ["), std::string::npos) << r.out;
@@ -48,14 +38,14 @@ TEST(VolumeCli, PicksTheLargest3DDatasetAndPrintsTheRange) {
     EXPECT_EQ(img.width, 64u);
     EXPECT_EQ(img.height, 48u);
     // A named dataset is used as named.
-    const Out named = cli({"volume", file.string(), "-o", png.string(), "--dataset", "/small", "--size", "32x32", "--method", "raycast"});
+    const CliResult named = cli({"volume", file.string(), "-o", png.string(), "--dataset", "/small", "--size", "32x32", "--method", "raycast"});
     ASSERT_EQ(named.code, 0) << named.err;
     EXPECT_NE(named.out.find("dataset: /small (4 x 4 x 4)"), std::string::npos) << named.out;
 }
 
 TEST(VolumeCli, BadArgumentsAndFilesAreClearErrors) {
     TempDir dir;
-    Out r = cli({"volume", "--size", "12"});
+    CliResult r = cli({"volume", "--size", "12"});
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("--size needs WIDTHxHEIGHT"), std::string::npos) << r.err;
     r = cli({"volume", (dir / "missing.h5").string()});
@@ -77,7 +67,7 @@ TEST(VolumeCli, SavedGraphDoesTheSameWithSet) {
     TempDir dir;
     const fs::path file = two_fields(dir);
     const std::string graph = (fs::path(PLASMAFLOW_SOURCE_DIR) / "graphs" / "volume.json").string();
-    const Out r = cli({"run", graph, "--out", dir.path().string(), "--set", "read.file=" + file.string(), "--set",
+    const CliResult r = cli({"run", graph, "--out", dir.path().string(), "--set", "read.file=" + file.string(), "--set",
                        "read.dataset=/big", "--set", "render.width=40", "--set", "render.height=30", "--set",
                        "render.method=raycast"});
     ASSERT_EQ(r.code, 0) << r.err;
