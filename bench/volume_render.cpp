@@ -32,6 +32,7 @@
 
 #include "nodes/support/synthetic_wakefield.hpp"
 #include "nodes/support/volume_defaults.hpp"
+#include "render/image_difference.hpp"
 #include "render/gl/gl_renderer.hpp"
 #include "render/scene.hpp"
 #include "render/transfer_function_defaults.hpp"
@@ -55,23 +56,10 @@ const char* name(TexturePrecision p) {
     return p == TexturePrecision::U8 ? "u8" : p == TexturePrecision::F16 ? "f16" : "f32";
 }
 
-struct Diff {
-    double rms = 0.0;
-    int max = 0;
-};
+using Diff = render::ImageDifference;
+// A reference image of another size (a script that failed to honour the size) is no comparison: -1.
 Diff diff(const Image& a, const Image& b) {
-    Diff d;
-    double sum = 0.0;
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < a.rgba.size() && i < b.rgba.size(); ++i) {
-        if (i % 4 == 3) continue;
-        const int e = std::abs(int(a.rgba[i]) - int(b.rgba[i]));
-        sum += double(e) * e;
-        d.max = std::max(d.max, e);
-        ++n;
-    }
-    d.rms = n ? std::sqrt(sum / double(n)) : 0.0;
-    return d;
+    return a.width == b.width && a.height == b.height ? render::image_difference(a, b) : Diff{-1, -1, 0};
 }
 
 std::string python() {
@@ -380,7 +368,7 @@ int main(int argc, char** argv) {
         }
         const Image img = read_raw(tmp / tool.image, side, side);
         Row r{tool.label, side, v.count("samples") ? int(v.at("samples")) : 0, "f32", v.at("first_s"),
-              v.count("frame_s") ? v.at("frame_s") : 0.0, img.rgba.empty() ? Diff{-1, -1} : diff(img, reference), ""};
+              v.count("frame_s") ? v.at("frame_s") : 0.0, img.rgba.empty() ? Diff{-1, -1, 0} : diff(img, reference), ""};
         char note[96];
         std::snprintf(note, sizeof note, " process wall %.1f s", wall);
         r.note = note;

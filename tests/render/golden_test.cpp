@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include "nodes/support/synthetic_wakefield.hpp"
+#include "render/image_difference.hpp"
 #include "render/png_io.hpp"
 #include "tests/support/node_harness.hpp"
 
@@ -33,27 +34,6 @@ Image render_small_wakefield(std::map<std::string, Value> extra = {}) {
     return *run_node("VolumeRender", {{"field", field}}, params).get<Image>("image");
 }
 
-struct Difference {
-    double rms = 0;
-    double far_fraction = 0;
-};
-
-Difference compare(const Image& a, const Image& b) {
-    double s = 0;
-    std::size_t far = 0;
-    for (std::size_t p = 0; p < a.width * a.height; ++p) {
-        int worst = 0;
-        for (std::size_t c = 0; c < 3; ++c) {
-            const int d = int(a.rgba[p * 4 + c]) - int(b.rgba[p * 4 + c]);
-            s += double(d) * d;
-            worst = std::max(worst, std::abs(d));
-        }
-        far += worst > 24;
-    }
-    const double n = double(a.width * a.height);
-    return {std::sqrt(s / (3 * n)), double(far) / n};
-}
-
 TEST(RenderGolden, SmallWakefieldMatchesTheCommittedImage) {
     const Image img = render_small_wakefield();
     if (std::getenv("PLASMAFLOW_UPDATE_GOLDEN")) {
@@ -64,13 +44,13 @@ TEST(RenderGolden, SmallWakefieldMatchesTheCommittedImage) {
     const Image golden = render::read_png(kGolden);
     ASSERT_EQ(golden.width, img.width);
     ASSERT_EQ(golden.height, img.height);
-    const Difference d = compare(img, golden);
+    const auto d = render::image_difference(img, golden);
     EXPECT_LE(d.rms, 1.5);
     EXPECT_LT(d.far_fraction, 0.005);
     // The tolerance is tight enough to notice a changed picture.
-    const Difference turned = compare(render_small_wakefield({{"azimuth", -100.0}}), golden);
+    const auto turned = render::image_difference(render_small_wakefield({{"azimuth", -100.0}}), golden);
     EXPECT_TRUE(turned.rms > 1.5 || turned.far_fraction >= 0.005) << turned.rms;
-    const Difference fainter = compare(render_small_wakefield({{"opacity_scale", 0.48}}), golden);
+    const auto fainter = render::image_difference(render_small_wakefield({{"opacity_scale", 0.48}}), golden);
     EXPECT_TRUE(fainter.rms > 1.5 || fainter.far_fraction >= 0.005) << fainter.rms;
 }
 

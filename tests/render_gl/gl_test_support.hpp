@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/data_types.hpp"
+#include "render/image_difference.hpp"
 #include "render/gl/gl_renderer.hpp"
 #include "render/scene.hpp"
 
@@ -60,23 +61,6 @@ inline const std::uint8_t* pixel(const Image& img, std::size_t x, std::size_t y)
 inline std::uint8_t to_u8(double v) { return static_cast<std::uint8_t>(std::nearbyint(std::clamp(v, 0.0, 1.0) * 255.0)); }
 
 // RMS and max difference over the RGB channels, in 8-bit units.
-struct ImageDiff {
-    double rms = 0.0;
-    int max = 0;
-};
-inline ImageDiff image_diff(const Image& a, const Image& b) {
-    ImageDiff d;
-    double sum = 0.0;
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < a.rgba.size(); ++i) {
-        if (i % 4 == 3) continue;
-        const int e = std::abs(int(a.rgba[i]) - int(b.rgba[i]));
-        sum += double(e) * e;
-        d.max = std::max(d.max, e);
-        ++n;
-    }
-    d.rms = n ? std::sqrt(sum / double(n)) : 0.0;
-    return d;
-}
+inline render::ImageDifference image_diff(const Image& a, const Image& b) { return render::image_difference(a, b); }
 
 }  // namespace pf::test
