@@ -36,6 +36,14 @@ add_library(plasmaflow_warnings INTERFACE)
 # (GCC bug 105329); our code has no restrict-qualified pointers.
 target_compile_options(plasmaflow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
                        $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict> $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
+option(PLASMAFLOW_TSAN "Build with ThreadSanitizer (the executor, cache and render tests: scripts/build.sh tsan)" OFF)
+if(PLASMAFLOW_SANITIZE AND PLASMAFLOW_TSAN)
+  message(FATAL_ERROR "PLASMAFLOW_SANITIZE (ASan+UBSan) and PLASMAFLOW_TSAN cannot be combined")
+endif()
+if(PLASMAFLOW_TSAN)
+  target_compile_options(plasmaflow_warnings INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(plasmaflow_warnings INTERFACE -fsanitize=thread)
+endif()
 if(PLASMAFLOW_SANITIZE)
   # Recoverable UBSan checks so that tests/ubsan.supp can silence TBB's header false positive;
   # halt_on_error=1 (set where the tests run) still stops at the first real report.

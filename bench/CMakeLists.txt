@@ -41,6 +41,9 @@ if(TARGET plasmaflow_render_gl)
   add_executable(bench_volume_render volume_render.cpp)
   target_link_libraries(bench_volume_render PRIVATE plasmaflow_nodes plasmaflow_render_gl plasmaflow_render plasmaflow_core plasmaflow_warnings)
   target_compile_definitions(bench_volume_render PRIVATE PLASMAFLOW_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # First image, then a second of the same field with another camera: the render thread's kept texture.
+  add_executable(bench_gl_second_image gl_second_image.cpp)
+  target_link_libraries(bench_gl_second_image PRIVATE bench_process plasmaflow_nodes plasmaflow_render_gl plasmaflow_render plasmaflow_core plasmaflow_warnings)
 endif()
 
 # CPU ray caster alone on the full wakefield: time and error against a 2048-slice reference per slices/texture.

@@ -5,9 +5,11 @@
 // vtkFixedPointVolumeRayCastMapper (bench/vtk_volume.py) of the same array, camera and transfer
 // function.
 //
-// "cold" = from the field in memory to the first image in memory: GL context, classification,
-// texture upload, draw, readback (the ray caster: classification + min/max grid + rays).
-// "orbit" = the next frame after a 15 deg azimuth rotation, texture kept (SlicingRenderer).
+// "cold" = from the field in memory to the first image in memory: classification, texture upload,
+// draw, readback (the render thread and its context are started once per process, before the
+// table; bench_gl_second_image times that start) (the ray caster: classification + min/max grid + rays).
+// "orbit" = the next frame after a 15 deg azimuth rotation, texture kept (by the render thread;
+// "cold" rows drop the kept textures first).
 // Errors: RMS and max over RGB in 8-bit units against the reference of the same size and view.
 // Transfer function and camera: the VolumeRender node's defaults (the transfer function from the
 // data, render/transfer_function_defaults.hpp, with the node's opacity curve and reference length;
@@ -283,14 +285,14 @@ int main(int argc, char** argv) {
         for (int slices : slice_counts) {
             for (TexturePrecision p : precisions) {
                 auto scene = make_scene(fit_lo, fit_hi, field, tf, size, slices, p, kAzimuth);
+                render::drop_kept_textures();
                 t0 = Clock::now();
-                render::SlicingRenderer renderer;
                 render::SlicingReport report;
-                const Image img = renderer.render(scene, &report);
+                const Image img = render::render_slicing(scene, &report);
                 const double cold = since(t0);
                 scene.camera = make_scene(fit_lo, fit_hi, field, tf, size, slices, p, kAzimuth + kOrbitStep).camera;
                 t0 = Clock::now();
-                renderer.render(scene);
+                render::render_slicing(scene);
                 const double orbit = since(t0);
                 char note[128];
                 std::snprintf(note, sizeof note, " upload %.2f, draw %.2f, readback %.3f", report.upload_s, report.draw_s,
@@ -328,13 +330,13 @@ int main(int argc, char** argv) {
     std::vector<Row> ext;
     for (TexturePrecision p : {TexturePrecision::U8, TexturePrecision::F32}) {
         auto scene = make_scene(fit_lo, fit_hi, field, tf, side, default_slices, p, kAzimuth);
+        render::drop_kept_textures();
         t0 = Clock::now();
-        render::SlicingRenderer renderer;
-        const Image img = renderer.render(scene);
+        const Image img = render::render_slicing(scene);
         const double cold = since(t0);
         scene.camera = make_scene(fit_lo, fit_hi, field, tf, side, default_slices, p, kAzimuth + kOrbitStep).camera;
         t0 = Clock::now();
-        renderer.render(scene);
+        render::render_slicing(scene);
         ext.push_back({"plasmaflow slicing", side, default_slices, name(p), cold, since(t0), diff(img, reference), ""});
         if (p == TexturePrecision::U8) save_png(png_dir, "slicing_800", img);
         scene.camera = make_scene(fit_lo, fit_hi, field, tf, side, default_slices, p, kAzimuth).camera;

@@ -15,10 +15,13 @@ target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_cli plasmaflow_nodes p
 target_compile_definitions(plasmaflow_tests PRIVATE
   PLASMAFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PLASMAFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-if(PLASMAFLOW_SANITIZE)
-  target_sources(plasmaflow_tests PRIVATE sanitizer/default_options.cpp)
-  target_compile_definitions(plasmaflow_tests PRIVATE
-    PLASMAFLOW_UBSAN_SUPPRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/ubsan.supp")
-endif()
+target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_sanitizer_options)
+# The CLI stress test (tests/cli/render_stress_test.cpp) runs the built executable.
+add_dependencies(plasmaflow_tests plasmaflow)
+target_compile_definitions(plasmaflow_tests PRIVATE PLASMAFLOW_CLI_EXE="$<TARGET_FILE:plasmaflow>")
 # Every test gets a timeout so a deadlock fails fast instead of hanging CI.
-gtest_discover_tests(plasmaflow_tests DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
+# A sanitizer report fails the test even when the process still exited 0 (a report from a worker
+# thread cut off by the main thread's exit).
+set(sanitizer_report "ERROR: AddressSanitizer;ERROR: LeakSanitizer;WARNING: ThreadSanitizer;SUMMARY: UndefinedBehaviorSanitizer")
+gtest_discover_tests(plasmaflow_tests DISCOVERY_MODE PRE_TEST
+  PROPERTIES TIMEOUT 300 FAIL_REGULAR_EXPRESSION "${sanitizer_report}")

@@ -59,7 +59,10 @@ public:
         }
         description_ = "OSMesa: " + gl_string(*gl_, GL_RENDERER) + ", GL " + gl_string(*gl_, GL_VERSION);
     }
-    ~OSMesaContextImpl() override { OSMesaDestroyContext(context_); }
+    ~OSMesaContextImpl() override {
+        release();
+        OSMesaDestroyContext(context_);
+    }
 
     void make_current() override {
         // OSMesa needs a colour buffer for its default framebuffer; ours is 1x1 and never drawn to.
@@ -134,9 +137,15 @@ public:
         }
         description_ = "EGL device: " + gl_string(*gl_, GL_RENDERER) + ", GL " + gl_string(*gl_, GL_VERSION);
     }
-    // The display stays initialised: EGL shares one display per device in the process, and
-    // eglTerminate would also end the contexts of other threads on it.
-    ~EglContextImpl() override { eglDestroyContext(display_, context_); }
+    // The render thread (render_thread.hpp) holds the process's only context, so ending the
+    // display with it ends nobody else's; eglReleaseThread frees this thread's EGL state now, on
+    // this thread, rather than in a thread-local destructor after Mesa's exit handlers.
+    ~EglContextImpl() override {
+        eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+        eglDestroyContext(display_, context_);
+        eglTerminate(display_);
+        eglReleaseThread();
+    }
 
     void make_current() override {
         eglBindAPI(EGL_OPENGL_API);  // per-thread EGL state
@@ -163,15 +172,14 @@ std::unique_ptr<Context> Context::create() {
     const Choice choice = requested_backend();
 #ifdef PLASMAFLOW_HAVE_EGL
     if (choice != Choice::OSMesa) {
-        // auto: a hardware EGL device first, then Mesa's software EGL device (llvmpipe, the same
-        // pictures as OSMesa), OSMesa last. Why not OSMesa first on a machine without a GPU: with
-        // OSMesa, a render on one TBB worker while other nodes ran on other threads corrupted the
-        // heap (glibc "malloc_consolidate(): unaligned fastbin chunk", ASan: double free in a
-        // worker; about every run of the main graph on 2 threads, never with 1 thread, never
-        // with EGL, never under valgrind's serialised threads). The cause inside Mesa's OSMesa
-        // state tracker is not pinned down; EGL avoids it.
+        // auto: a hardware EGL device (a GPU driver) when there is one, else OSMesa. Both software
+        // paths are Mesa's llvmpipe and give the same pictures; OSMesa is the safer of the two:
+        // it is one library with no display, device enumeration or driver loading through
+        // libglvnd, and no process-wide EGL display torn down by Mesa's exit handlers. (The heap
+        // corruption once blamed on OSMesa was the per-worker GL state of issue 10, fixed by the
+        // render thread for both backends.) PLASMAFLOW_GL=egl takes Mesa's software EGL device too.
         EGLDeviceEXT device = find_egl_device(false);
-        if (device == nullptr) device = find_egl_device(true);
+        if (device == nullptr && choice == Choice::Egl) device = find_egl_device(true);
         if (device != nullptr) {
             if (choice == Choice::Egl) return std::make_unique<EglContextImpl>(device);
             try {

@@ -10,12 +10,15 @@
 // Mesh or line layers with alpha < 1 are blended over what is behind them at the time they are
 // drawn (no sorting among surfaces): exact only for opaque surfaces.
 //
-// Thread safety: render_slicing() may be called from any thread, also concurrently: each call
-// creates its own context, makes it current on the calling thread for the call, and destroys it.
-// SlicingRenderer keeps a context and the uploaded texture between calls (the viewer, orbit
-// frames); it may move between threads but must not be used by two at once.
+// Threads: render_slicing() may be called from any thread, also concurrently. Every GL call runs
+// on the render thread (render_thread.hpp), which keeps one context for the process; the caller's
+// thread does the CPU work (classification into the texture's format, in the caller's TBB arena)
+// and waits for the GL work. A field's classified 3D texture is kept on the render thread, so
+// the next image of the same field with the same value mapping (another camera, another colour
+// or opacity table over the same range) only draws.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,8 +35,8 @@ struct SlicingReport {
     std::string context;              // backend, renderer and GL version
     Dims3 texture_dims{0, 0, 0};      // samples per field axis (x, y, z) in the 3D texture
     TexturePrecision precision = TexturePrecision::F32;  // as uploaded (U8 becomes F16 with NaNs)
-    bool uploaded = false;            // the field was (re-)uploaded by this call
-    double context_s = 0.0;           // creating the context (0 when kept)
+    bool uploaded = false;            // the field was classified and uploaded by this call
+    double context_s = 0.0;           // starting the render thread and its context (0 when running)
     double upload_s = 0.0;            // classification + texture upload
     double draw_s = 0.0;              // drawing until finished (glFinish)
     double readback_s = 0.0;          // glReadPixels + conversion to 8 bit
@@ -48,21 +51,17 @@ Image render_slicing(const VolumeScene& scene, SlicingReport* report = nullptr);
 // box unchanged) to fit, with a warning. Also bounded per side by GL_MAX_3D_TEXTURE_SIZE.
 inline constexpr double kMaxVolumeTextureBytes = 2.0 * (1ull << 30);
 
-class SlicingRenderer {
-public:
-    SlicingRenderer();  // creates a context (throws std::runtime_error)
-    ~SlicingRenderer();
-    SlicingRenderer(const SlicingRenderer&) = delete;
-    SlicingRenderer& operator=(const SlicingRenderer&) = delete;
-
-    // Like render_slicing(). The 3D texture is uploaded again only when the field object, the
-    // value mapping (range, scale, threshold) or the precision changed since the last call.
-    Image render(const VolumeScene& scene, SlicingReport* report = nullptr);
-
-    struct State;
-
-private:
-    std::unique_ptr<State> state_;
+// Kept textures: keyed by the field object (while it is alive) and its value mapping (range,
+// scale, linear threshold, requested precision). Textures of fields that no longer exist are
+// dropped; the others are dropped least recently used first when their total exceeds the budget,
+// never one a render is using. The budget: PLASMAFLOW_GL_TEXTURE_MB (MiB), else 1 GiB.
+inline constexpr std::size_t kDefaultKeptTextureBytes = std::size_t{1} << 30;
+std::size_t kept_texture_budget_bytes();
+// Drops every kept texture that no render is using (the next image classifies and uploads again).
+void drop_kept_textures();
+struct KeptTextures {
+    std::size_t count = 0, bytes = 0;
 };
+KeptTextures kept_textures();  // what the render thread keeps now ({0, 0} where there is no GL)
 
 }  // namespace pf::render

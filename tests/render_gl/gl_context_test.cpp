@@ -1,46 +1,39 @@
-// Backend choice of the headless GL context (PLASMAFLOW_GL = auto | osmesa | egl).
+// Backend choice of the render thread's context (PLASMAFLOW_GL = auto | osmesa | egl).
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <iostream>
-#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "render/gl/gl_context.hpp"
+#include "render/gl/render_thread.hpp"
 #include "tests/render_gl/gl_test_support.hpp"
 
 namespace pf::test {
 namespace {
 
-// Sets PLASMAFLOW_GL for a scope and restores the previous value.
-class BackendScope {
-public:
-    explicit BackendScope(const char* value) {
-        if (const char* old = std::getenv("PLASMAFLOW_GL")) previous_ = old;
-        setenv("PLASMAFLOW_GL", value, 1);
-    }
-    ~BackendScope() {
-        if (previous_) setenv("PLASMAFLOW_GL", previous_->c_str(), 1);
-        else unsetenv("PLASMAFLOW_GL");
-    }
+using render::gl::RenderThread;
 
-private:
-    std::optional<std::string> previous_;
-};
+render::gl::Backend backend_in_use() {
+    return RenderThread::instance().call([](render::gl::Context& c, auto&) { return c.backend(); });
+}
 
 TEST(GlContext, OSMesaOnRequestAndBadChoicesRejected) {
     PF_REQUIRE_GL();
     {
         BackendScope scope("osmesa");
-        auto c = render::gl::Context::create();
-        c->release();
-        EXPECT_EQ(c->backend(), render::gl::Backend::OSMesa);
-        EXPECT_EQ(c->description().rfind("OSMesa: ", 0), 0u) << c->description();
-        std::cout << "context: " << c->description() << "\n";
+        EXPECT_EQ(backend_in_use(), render::gl::Backend::OSMesa);
+        const std::string& d = RenderThread::instance().description();
+        EXPECT_EQ(d.rfind("OSMesa: ", 0), 0u) << d;
+        std::cout << "context: " << d << "\n";
     }
     BackendScope scope("vulkan");
-    EXPECT_THROW(render::gl::Context::create(), std::runtime_error);
+    try {
+        RenderThread::instance();
+        ADD_FAILURE() << "PLASMAFLOW_GL=vulkan was accepted";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("vulkan"), std::string::npos) << e.what();
+    }
     EXPECT_TRUE(render::gl_unavailable_reason().has_value());
 }
 
@@ -55,17 +48,26 @@ TEST(GlContext, EglDeviceGivesTheSamePicture) {
         osmesa = render::render_slicing(scene);
     }
     BackendScope scope("egl");
-    std::unique_ptr<render::gl::Context> c;
     try {
-        c = render::gl::Context::create();
+        RenderThread::instance();
     } catch (const std::runtime_error& e) {
         EXPECT_NE(std::string(e.what()).find("EGL"), std::string::npos) << e.what();
         GTEST_SKIP() << "no EGL device here: " << e.what();
     }
-    c->release();
-    EXPECT_EQ(c->backend(), render::gl::Backend::EglDevice);
-    std::cout << "context: " << c->description() << "\n";
+    EXPECT_EQ(backend_in_use(), render::gl::Backend::EglDevice);
+    std::cout << "context: " << RenderThread::instance().description() << "\n";
     EXPECT_EQ(render::render_slicing(scene).rgba, osmesa.rgba);
+}
+
+// auto never takes Mesa's software EGL device: without a GPU it is OSMesa (gl_context.cpp says why).
+TEST(GlContext, AutoPrefersAHardwareDeviceElseOSMesa) {
+    PF_REQUIRE_GL();
+    BackendScope scope("auto");
+    const std::string& d = RenderThread::instance().description();
+    std::cout << "auto: " << d << "\n";
+    if (d.find("llvmpipe") != std::string::npos || d.find("softpipe") != std::string::npos) {
+        EXPECT_EQ(backend_in_use(), render::gl::Backend::OSMesa) << d;
+    }
 }
 
 }  // namespace

@@ -4,13 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include "core/data_types.hpp"
 #include "render/image_difference.hpp"
 #include "render/gl/gl_renderer.hpp"
+#include "render/gl/render_thread.hpp"
 #include "render/scene.hpp"
 
 namespace pf::test {
@@ -21,6 +24,27 @@ namespace pf::test {
         if (auto reason = ::pf::render::gl_unavailable_reason())                              \
             GTEST_SKIP() << "OpenGL not available (install libosmesa6): " << *reason;          \
     } while (0)
+
+// Sets PLASMAFLOW_GL for a scope and restores the previous value; the render thread is stopped
+// on the way in and out, so the next render makes a context of the backend asked for.
+class BackendScope {
+public:
+    explicit BackendScope(const char* value) {
+        if (const char* old = std::getenv("PLASMAFLOW_GL")) previous_ = old;
+        render::gl::RenderThread::shutdown();
+        setenv("PLASMAFLOW_GL", value, 1);
+    }
+    ~BackendScope() {
+        render::gl::RenderThread::shutdown();
+        if (previous_) setenv("PLASMAFLOW_GL", previous_->c_str(), 1);
+        else unsetenv("PLASMAFLOW_GL");
+    }
+    BackendScope(const BackendScope&) = delete;
+    BackendScope& operator=(const BackendScope&) = delete;
+
+private:
+    std::optional<std::string> previous_;
+};
 
 inline std::shared_ptr<const ScalarField3D> constant_field(Dims3 dims, double value, Vec3 spacing = {1, 1, 1},
                                                            Vec3 origin = {0, 0, 0}) {

@@ -1,4 +1,4 @@
-// SlicingRenderer reuse, threads, oversize fields, slice geometry, agreement with the ray caster.
+// Value mappings, threads, oversize fields, slice geometry, agreement with the ray caster.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -56,26 +56,19 @@ render::VolumeScene blob_scene(std::size_t size, int slices, double azimuth) {
     return s;
 }
 
-TEST(GlRenderer, KeptTextureGivesTheSameImageAsAFreshRender) {
+// A kept texture re-classified for a new value mapping has the dims of the first upload.
+TEST(GlRenderer, NewValueMappingClassifiesAgain) {
     PF_REQUIRE_GL();
-    render::SlicingRenderer renderer;
     auto scene = blob_scene(48, 64, 30.0);
     render::SlicingReport first, second;
-    const Image a = renderer.render(scene, &first);
-    EXPECT_TRUE(first.uploaded);
-    scene.camera = blob_scene(48, 64, 75.0).camera;  // orbit: the texture stays
-    const Image b = renderer.render(scene, &second);
-    EXPECT_FALSE(second.uploaded);
-    EXPECT_EQ(b.rgba, render::render_slicing(scene).rgba);
-    EXPECT_GT(image_diff(a, b).rms, 1.0);  // the view did change
-    scene.transfer.hi = 2.0;  // a new value mapping re-classifies
-    render::SlicingReport third;
-    renderer.render(scene, &third);
-    EXPECT_TRUE(third.uploaded);
-    EXPECT_EQ(third.texture_dims, (Dims3{24, 32, 28}));
+    render::render_slicing(scene, &first);
+    scene.transfer.hi = 2.0;
+    render::render_slicing(scene, &second);
+    EXPECT_TRUE(second.uploaded);
+    EXPECT_EQ(second.texture_dims, (Dims3{24, 32, 28}));
 }
 
-// Two renders at once on two threads (each with its own context) give the sequential images.
+// Two renders at once from two threads (both served by the render thread) give the sequential images.
 TEST(GlRenderer, ConcurrentCallsOnTwoThreads) {
     PF_REQUIRE_GL();
     const auto s1 = blob_scene(40, 48, 10.0), s2 = blob_scene(40, 48, 100.0);

@@ -1,0 +1,18 @@
+// Sanitizer settings built into every executable of a sanitizer build (the CLI and the tests), so
+// they hold however the program is started: any report stops the process with a non-zero exit
+// (abort, which also ends a process whose main thread is already exiting when a worker reports),
+// and only the suppressions in tests/ (each one explained there) apply.
+#if defined(PLASMAFLOW_ASAN)
+extern "C" const char* __asan_default_options() { return "detect_leaks=1:halt_on_error=1:abort_on_error=1"; }
+
+extern "C" const char* __ubsan_default_options() {
+    return "halt_on_error=1:abort_on_error=1:print_stacktrace=1:suppressions=" PLASMAFLOW_UBSAN_SUPPRESSIONS;
+}
+#endif
+
+#if defined(PLASMAFLOW_TSAN)
+extern "C" const char* __tsan_default_options() {
+    return "halt_on_error=1:abort_on_error=1:second_deadlock_stack=1:history_size=4:suppressions="
+        PLASMAFLOW_TSAN_SUPPRESSIONS;
+}
+#endif
