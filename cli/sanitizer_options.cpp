@@ -5,6 +5,11 @@
 #if defined(PLASMAFLOW_ASAN)
 extern "C" const char* __asan_default_options() { return "detect_leaks=1:halt_on_error=1:abort_on_error=1"; }
 
+// Mesa's OSMesa keeps a small framebuffer record for every context made current and never frees
+// it (osmesa.c: osmesa_destroy_buffer is "unused for now"): about 200 bytes per context, in
+// libOSMesa, not ours to fix. Nothing of plasmaflow is suppressed.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+
 extern "C" const char* __ubsan_default_options() {
     return "halt_on_error=1:abort_on_error=1:print_stacktrace=1:suppressions=" PLASMAFLOW_UBSAN_SUPPRESSIONS;
 }

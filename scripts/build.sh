@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Configures and builds one flavour: `release` (default, into build/) or `asan` (Debug with
-# AddressSanitizer + UBSan, into build-asan/). Extra arguments go to CMake.
+# Configures and builds one flavour: `release` (default, into build/), `asan` (Debug with
+# AddressSanitizer + UBSan, into build-asan/) or `tsan` (ThreadSanitizer, only the test binary of
+# the executor, cache and render tests, into build-tsan/). Extra arguments go to CMake.
+# Uses ccache when it is installed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -9,8 +11,15 @@ shift || true
 case "$flavour" in
   release) dir=build; flags=(-DCMAKE_BUILD_TYPE=Release) ;;
   asan) dir=build-asan; flags=(-DCMAKE_BUILD_TYPE=Debug -DPLASMAFLOW_SANITIZE=ON -DPLASMAFLOW_BUILD_BENCH=OFF) ;;
-  *) echo "usage: scripts/build.sh [release|asan] [cmake args...]" >&2; exit 2 ;;
+  tsan) dir=build-tsan; target=plasmaflow_tsan_tests
+        # against a oneTBB built with TSan (scripts/tsan-tbb.sh says why)
+        tbb_dir=$(scripts/tsan-tbb.sh)
+        flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DPLASMAFLOW_TSAN=ON -DPLASMAFLOW_BUILD_BENCH=OFF -DTBB_DIR="$tbb_dir") ;;
+  *) echo "usage: scripts/build.sh [release|asan|tsan] [cmake args...]" >&2; exit 2 ;;
 esac
+if command -v ccache >/dev/null; then
+  flags+=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
 jobs="${PLASMAFLOW_JOBS:-$(nproc)}"
 cmake -S . -B "$dir" -G Ninja -DPLASMAFLOW_WERROR=ON "${flags[@]}" "$@" >/dev/null
-cmake --build "$dir" --parallel "$jobs"
+cmake --build "$dir" --parallel "$jobs" ${target:+--target "$target"}

@@ -1,16 +1,35 @@
 #!/usr/bin/env bash
 # Sets up, builds and runs the whole test suite with CTest: a Release build, then a Debug build
-# under AddressSanitizer + UBSan (skip the latter with PLASMAFLOW_SKIP_SANITIZE=1).
+# under AddressSanitizer + UBSan, then a ThreadSanitizer build of the executor, cache and render
+# tests (against a oneTBB built with TSan: scripts/tsan-tbb.sh). PLASMAFLOW_SKIP_SANITIZE=1 skips
+# both sanitizer stages for a quicker local loop. Each stage prints its time; a sanitizer report
+# fails its test (tests/CMakeLists.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
 jobs="${PLASMAFLOW_JOBS:-$(nproc)}"
+stage_start=$SECONDS
+stage() {  # prints how long the previous stage took, then names the next
+  echo "=== stage done in $((SECONDS - stage_start)) s; next: $1" >&2
+  stage_start=$SECONDS
+}
 
+stage "setup"
+scripts/setup.sh
+stage "release build"
 scripts/build.sh release
+stage "release tests"
 ctest --test-dir build --output-on-failure -j "$jobs"
 
 if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
+  stage "asan build"
   scripts/build.sh asan
-  ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  stage "asan tests"
+  # The CLI stress test runs the main graph 50 times per case in Release; a few suffice here.
+  PLASMAFLOW_STRESS_RUNS="${PLASMAFLOW_STRESS_RUNS:-3}" ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  stage "tsan build (oneTBB with TSan, then the executor, cache and render tests)"
+  scripts/build.sh tsan
+  stage "tsan tests"
+  ctest --test-dir build-tsan --output-on-failure -j "$jobs"
 fi
+stage "end"
 echo "all tests passed"
