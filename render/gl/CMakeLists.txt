@@ -23,7 +23,7 @@ file(GLOB render_gl_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(plasmaflow_render_gl STATIC ${render_gl_sources})
 target_include_directories(plasmaflow_render_gl PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_render_gl PUBLIC plasmaflow_render
-  PRIVATE plasmaflow_glad PkgConfig::OSMESA TBB::tbb plasmaflow_warnings)
+  PRIVATE plasmaflow_glad PkgConfig::OSMESA TBB::tbb ${CMAKE_DL_LIBS} plasmaflow_warnings)
 if(EGL_FOUND)
   target_link_libraries(plasmaflow_render_gl PRIVATE PkgConfig::EGL)
   target_compile_definitions(plasmaflow_render_gl PRIVATE PLASMAFLOW_HAVE_EGL=1)

@@ -17,6 +17,8 @@
 #ifdef PLASMAFLOW_HAVE_EGL
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
+#include <dlfcn.h>
+#include <link.h>
 #endif
 
 namespace pf::render::gl {
@@ -101,6 +103,22 @@ EGLDeviceEXT find_egl_device(bool allow_software) {
     return nullptr;
 }
 
+// Keeps Mesa's DRI drivers (e.g. swrast_dri.so, which EGL loads for the software device) loaded
+// after eglTerminate. Why: the driver keeps some allocations (LLVM/gallivm state made while
+// drawing) referenced only from its own globals; eglTerminate unloads it, orphaning them, and
+// LeakSanitizer then reports them as leaks of unknown origin. Pinned, they stay reachable, as
+// they were when the display was never terminated. The cost is a library that stays mapped.
+void pin_dri_drivers() {
+    dl_iterate_phdr(
+        [](dl_phdr_info* info, std::size_t, void*) {
+            const char* name = info->dlpi_name;
+            if (name != nullptr && std::strstr(name, "_dri.so") != nullptr)
+                dlopen(name, RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE);  // a reference never closed
+            return 0;
+        },
+        nullptr);
+}
+
 class EglContextImpl final : public Context {
 public:
     explicit EglContextImpl(EGLDeviceEXT device) : Context(Backend::EglDevice) {
@@ -143,6 +161,7 @@ public:
     ~EglContextImpl() override {
         eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(display_, context_);
+        pin_dri_drivers();
         eglTerminate(display_);
         eglReleaseThread();
     }
