@@ -15,8 +15,13 @@ sudo=""
 if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
 # Debian's source packages: a deb-src twin of the system's deb822 sources, once.
 if ! apt-get source --print-uris onetbb >/dev/null 2>&1; then
-  src=/etc/apt/sources.list.d/plasmaflow-deb-src.sources
-  sed 's/^Types: deb$/Types: deb-src/' /etc/apt/sources.list.d/debian.sources | $sudo tee "$src" >/dev/null
+  if [ -f /etc/apt/sources.list.d/debian.sources ]; then  # deb822, as on Debian 12 images
+    sed 's/^Types: deb$/Types: deb-src/' /etc/apt/sources.list.d/debian.sources |
+      $sudo tee /etc/apt/sources.list.d/plasmaflow-deb-src.sources >/dev/null
+  else  # the one-line format
+    grep -h '^deb ' /etc/apt/sources.list /etc/apt/sources.list.d/*.list 2>/dev/null | sed 's/^deb /deb-src /' |
+      $sudo tee /etc/apt/sources.list.d/plasmaflow-deb-src.list >/dev/null
+  fi
   $sudo apt-get update -qq >&2
 fi
 if ! command -v dpkg-source >/dev/null; then
