@@ -522,8 +522,8 @@ struct TextureLimits {
 // Classifies the field on the calling thread (TBB, in the caller's arena) and uploads it on the
 // render thread, slab by slab: slab k+1 is classified while slab k is copied into the texture,
 // through two small buffers (no field-sized temporary, whose page faults alone would cost as much
-// as the copy). Returns the new texture, pinned and complete.
-KeptTexture* classify_and_upload(gl::RenderThread& thread, const VolumeScene& scene, GLint max_3d_size,
+// as the copy). `pin` gets the new texture, complete.
+void classify_and_upload(gl::RenderThread& thread, const VolumeScene& scene, GLint max_3d_size,
                                  std::optional<PinnedTexture>& pin) {
     const ScalarField3D& f = *scene.field;
     const TransferFunction& tf = scene.transfer;
@@ -630,8 +630,7 @@ KeptTexture* classify_and_upload(gl::RenderThread& thread, const VolumeScene& sc
                 }
             }
         });
-        PendingUpload pending{upload(texels.data(), 0, td[0])};
-        pending.finish();
+        upload(texels.data(), 0, td[0]).get();  // texels outlive the job
     }
     const std::size_t budget = kept_texture_budget_bytes();
     thread.call([&](gl::Context& c, Slot& slot) {
@@ -656,7 +655,6 @@ KeptTexture* classify_and_upload(gl::RenderThread& thread, const VolumeScene& sc
         texture->complete = true;
         state.evict(budget, texture);
     });
-    return texture;
 }
 
 }  // namespace

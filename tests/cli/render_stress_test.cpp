@@ -76,8 +76,6 @@ TEST_P(MainGraphStress, EveryRunExitsCleanly) {
                                 (png ? "" : ", no wakefield.png") + "; the end of its output:\n" +
                                 text.substr(text.size() > 1500 ? text.size() - 1500 : 0);
             }
-            if (env.find("egl") != std::string::npos && text.find("no EGL device") != std::string::npos)
-                GTEST_SKIP() << "no EGL device here: " << text;
         }
         std::filesystem::remove_all(out);
         std::filesystem::remove(log);
