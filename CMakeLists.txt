@@ -18,6 +18,8 @@ find_package(PkgConfig REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of input files (provenance)
+find_package(PNG REQUIRED)
 # CGAL (header-only, with GMP/MPFR for exact fallbacks) for alpha shapes; TBB for Parallel_tag.
 find_package(CGAL REQUIRED)
 include(CGAL_TBB_support)

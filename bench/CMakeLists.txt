@@ -49,3 +49,7 @@ endif()
 # CPU ray caster alone on the full wakefield: time and error against a 2048-slice reference per slices/texture.
 add_executable(bench_raycast raycast.cpp)
 target_link_libraries(bench_raycast PRIVATE plasmaflow_nodes plasmaflow_render plasmaflow_core plasmaflow_warnings)
+
+# What provenance costs: ReadHDF5 of 155 MB with and without hashing the file (same run).
+add_executable(bench_provenance provenance_hash.cpp)
+target_link_libraries(bench_provenance PRIVATE plasmaflow_nodes plasmaflow_core HDF5::HDF5 plasmaflow_warnings)

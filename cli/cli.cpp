@@ -11,6 +11,8 @@
 
 #include "cli/node_docs.hpp"
 #include "cli/progress.hpp"
+#include "cli/provenance_cmd.hpp"
+#include "cli/run_graph.hpp"
 #include "cli/volume.hpp"
 #include "core/atomic_file.hpp"
 #include "core/executor.hpp"
@@ -18,6 +20,11 @@
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
 #include "nodes/support/openpmd.hpp"
+#include "nodes/support/software_versions.hpp"
+
+#include <oneapi/tbb/info.h>
+
+#include <chrono>
 
 namespace pf {
 
@@ -25,34 +32,27 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr int kOk = 0;
-constexpr int kNodeFailed = 1;
-constexpr int kBadInput = 2;
+constexpr int kOk = kExitOk;
+constexpr int kNodeFailed = kExitNodeFailed;
+constexpr int kBadInput = kExitBadInput;
 
 const char* kUsage =
     "usage:\n"
     "  plasmaflow run GRAPH.json [--set NODE.PARAM=VALUE ...] [--out DIR] [--report FILE]\n"
-    "                 [--threads N] [--output NODE ...] [--cache-mb MB] [--iterations A:B:S]\n"
+    "                 [--threads N] [--output NODE ...] [--cache-mb MB] [--iterations A:B:S] [--no-hash]\n"
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
     "  plasmaflow nodes [--markdown]\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
+    "  plasmaflow provenance FILE [--json] [--graph OUT.json]   (what made an output: graph, inputs, software)\n"
+    "  plasmaflow reproduce FILE [--out DIR] [--threads N]      (rerun it and compare with FILE)\n"
     "--iterations A:B:S runs the graph once per iteration A, A+S, ... <= B, setting select_by=iteration and\n"
     "  iteration=N on every openPMD reader (nodes with those parameters); outputs of iteration N go to\n"
     "  DIR/iteration_N/ (DIR from --out), a report to FILE with _iteration_N before its extension; the\n"
     "  cache is shared, so nodes that do not depend on the iteration run once\n"
     "  plasmaflow volume [FILE.h5] [-o OUT.png] [--dataset D] [--size WxH] ...   (see volume --help)\n"
-    "exit codes: 0 ok, 1 a node failed, 2 bad graph or bad command line\n";
-
-struct RunArgs {
-    std::string graph;
-    std::vector<std::string> sets;
-    std::string out_dir = "out";
-    std::string report;
-    std::vector<std::string> targets;
-    int threads = 0;
-    std::size_t cache_mb = 2048;
-    std::vector<std::int64_t> iterations;  // empty = one plain run
-};
+    "--no-hash: list the input files in the outputs' provenance without their SHA-256 (which is computed\n"
+    "  while the file is read, on a thread of its own)\n"
+    "exit codes: 0 ok, 1 a node failed (reproduce: the output differs), 2 bad graph or bad command line\n";
 
 // "A:B:S" (or "A:B", step 1, or "A") -> A, A+S, ... <= B.
 std::optional<std::vector<std::int64_t>> parse_iterations(const std::string& text) {
@@ -106,6 +106,8 @@ std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std
             auto v = value("--output");
             if (!v) return need("--output");
             r.targets.push_back(*v);
+        } else if (allow_run_options && s == "--no-hash") {
+            r.hash_inputs = false;
         } else if (allow_run_options && s == "--iterations") {
             auto v = value("--iterations");
             if (!v) return need("--iterations");
@@ -218,55 +220,6 @@ void print_summary(const RunResult& result, std::ostream& out) {
     }
 }
 
-int run_once(const RunArgs& r, const Graph* graph, const NodeRegistry& registry, std::ostream& out,
-             std::ostream& err, const std::atomic<bool>* cancel, OutputCache& cache) {
-    const auto g = graph;
-    const bool live = ::isatty(STDERR_FILENO) && &err == &std::cerr;
-    RunResult result;
-    {
-        TerminalProgress progress(err, live);
-        RunOptions opt;
-        opt.targets = r.targets;
-        opt.threads = r.threads;
-        opt.output_dir = fs::absolute(r.out_dir);
-        opt.cancel = cancel;
-        opt.observer = &progress;
-        opt.cache = &cache;
-        try {
-            result = Executor(registry).run(*g, opt);
-        } catch (const UserError& e) {
-            err << "error: " << r.graph << ": " << e.format() << "\n";
-            return kBadInput;
-        }
-    }
-    for (const auto& n : result.nodes)
-        if (!n.error.empty() && n.status != NodeStatus::Failed) err << "error: " << n.error << "\n";
-    if (!r.report.empty()) {
-        try {
-            const std::string text = run_report_json(result);
-            write_file_atomically(r.report, [&](const fs::path& tmp) {
-                std::ofstream f(tmp, std::ios::binary);
-                f << text;
-                if (!f) throw UserError(ErrorCode::WriteFailed, "cannot write the run report", {{}, {}, {}, tmp.string(), {}});
-            });
-        } catch (const UserError& e) {
-            err << "error: --report: " << e.format() << "\n";
-            return kBadInput;
-        }
-    }
-    print_summary(result, out);
-    char t[64];
-    std::snprintf(t, sizeof t, "%.2f s", result.wall_seconds);
-    if (result.ok()) {
-        out << "done in " << t << ": " << result.count(NodeStatus::Computed) << " computed, "
-            << result.count(NodeStatus::Cached) << " from cache; outputs in " << fs::absolute(r.out_dir).string() << "\n";
-        return kOk;
-    }
-    err << "failed after " << t << ": " << result.count(NodeStatus::Failed) << " failed, "
-        << result.count(NodeStatus::Skipped) << " skipped, " << result.count(NodeStatus::Cancelled) << " cancelled\n";
-    return kNodeFailed;
-}
-
 // Whether a node is an iteration-selecting reader: it has an integer `iteration` parameter and
 // a `select_by` enum offering "iteration" (the openPMD readers' convention; core knows no node).
 bool selects_iterations(const NodeDecl& d) {
@@ -286,7 +239,7 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
             return kBadInput;
         }
     OutputCache cache(r.cache_mb << 20);
-    if (r.iterations.empty()) return run_once(r, &*g, registry, out, err, cancel, cache);
+    if (r.iterations.empty()) return run_once(r, *g, registry, out, err, cancel, cache);
     std::vector<NodeInstance*> readers;
     for (auto& n : g->nodes)
         if (const NodeType* t = registry.find(n.type); t && selects_iterations(t->decl)) readers.push_back(&n);
@@ -303,6 +256,7 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
             node->params["iteration"] = n;
         }
         RunArgs one = r;
+        one.iteration = n;
         one.out_dir = (fs::path(r.out_dir) / ("iteration_" + std::to_string(n))).string();
         if (!r.report.empty()) {
             const fs::path rp(r.report);
@@ -311,7 +265,7 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
                              .string();
         }
         out << "iteration " << n << ":\n";
-        worst = std::max(worst, run_once(one, &*g, registry, out, err, cancel, cache));
+        worst = std::max(worst, run_once(one, *g, registry, out, err, cancel, cache));
     }
     return worst;
 }
@@ -331,6 +285,72 @@ int cmd_inspect(const std::vector<std::string>& args, std::ostream& out, std::os
 }
 
 }  // namespace
+
+RunProvenance make_run_provenance(const Graph& graph, const NodeRegistry& registry, const RunArgs& r) {
+    RunProvenance p;
+    p.graph_json = graph_to_json_text(graph_as_run(graph, registry));
+    p.graph_file = r.graph.empty() ? std::string() : fs::absolute(r.graph).lexically_normal().string();
+    p.command = r.command;
+    char host[256] = {};
+    if (::gethostname(host, sizeof host - 1) == 0) p.host = host;
+    p.threads = r.threads > 0 ? r.threads : tbb::info::default_concurrency();
+    p.start_time = iso8601_utc(std::chrono::system_clock::now());
+    p.iteration = r.iteration;
+    p.hash_inputs = r.hash_inputs;
+    p.software_json = software_versions_json;
+    return p;
+}
+
+int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry, std::ostream& out,
+             std::ostream& err, const std::atomic<bool>* cancel, OutputCache& cache) {
+    const Graph* g = &graph;
+    const RunProvenance provenance = make_run_provenance(graph, registry, r);
+    const bool live = ::isatty(STDERR_FILENO) && &err == &std::cerr;
+    RunResult result;
+    {
+        TerminalProgress progress(err, live);
+        RunOptions opt;
+        opt.targets = r.targets;
+        opt.threads = r.threads;
+        opt.output_dir = fs::absolute(r.out_dir);
+        opt.cancel = cancel;
+        opt.observer = &progress;
+        opt.cache = &cache;
+        opt.provenance = &provenance;
+        try {
+            result = Executor(registry).run(*g, opt);
+        } catch (const UserError& e) {
+            err << "error: " << r.graph << ": " << e.format() << "\n";
+            return kExitBadInput;
+        }
+    }
+    for (const auto& n : result.nodes)
+        if (!n.error.empty() && n.status != NodeStatus::Failed) err << "error: " << n.error << "\n";
+    if (!r.report.empty()) {
+        try {
+            const std::string text = run_report_json(result);
+            write_file_atomically(r.report, [&](const fs::path& tmp) {
+                std::ofstream f(tmp, std::ios::binary);
+                f << text;
+                if (!f) throw UserError(ErrorCode::WriteFailed, "cannot write the run report", {{}, {}, {}, tmp.string(), {}});
+            });
+        } catch (const UserError& e) {
+            err << "error: --report: " << e.format() << "\n";
+            return kExitBadInput;
+        }
+    }
+    print_summary(result, out);
+    char t[64];
+    std::snprintf(t, sizeof t, "%.2f s", result.wall_seconds);
+    if (result.ok()) {
+        out << "done in " << t << ": " << result.count(NodeStatus::Computed) << " computed, "
+            << result.count(NodeStatus::Cached) << " from cache; outputs in " << fs::absolute(r.out_dir).string() << "\n";
+        return kExitOk;
+    }
+    err << "failed after " << t << ": " << result.count(NodeStatus::Failed) << " failed, "
+        << result.count(NodeStatus::Skipped) << " skipped, " << result.count(NodeStatus::Cancelled) << " cancelled\n";
+    return kExitNodeFailed;
+}
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
             const std::atomic<bool>* cancel) {
@@ -355,6 +375,8 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         return kOk;
     }
     if (cmd == "inspect") return cmd_inspect(args, out, err);
+    if (cmd == "provenance") return cmd_provenance(args, registry, out, err);
+    if (cmd == "reproduce") return cmd_reproduce(args, registry, out, err, cancel);
     if (cmd == "volume") {
         const std::vector<std::string> rest(args.begin() + 1, args.end());
         if (!rest.empty() && (rest[0] == "-h" || rest[0] == "--help")) {
@@ -365,6 +387,8 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     }
     if (cmd == "run" || cmd == "validate") {
         RunArgs r;
+        r.command = args;
+        r.command.insert(r.command.begin(), "plasmaflow");
         if (auto e = parse_run_args(args, 1, r, cmd == "run")) {
             err << "error: " << cmd << ": " << *e << "\n" << kUsage;
             return kBadInput;

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "cli/progress.hpp"
+#include "cli/run_graph.hpp"
 #include "core/executor.hpp"
 #include "core/graph.hpp"
 #include "nodes/support/hdf5_file.hpp"
@@ -168,10 +169,16 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
     g.nodes = {read, NodeInstance{"render", "VolumeRender", r.render},
                NodeInstance{"write", "WritePNG", {{"file", png.string()}}}};
     g.links = {Link{{"read", "field"}, {"render", "field"}}, Link{{"render", "image"}, {"write", "image"}}};
+    RunArgs described;  // for the provenance record the PNG carries
+    described.command = args;
+    described.command.insert(described.command.begin(), {"plasmaflow", "volume"});
+    described.threads = r.threads;
+    const RunProvenance provenance = make_run_provenance(g, registry, described);
     RunResult result;
     {
         TerminalProgress progress(err, ::isatty(STDERR_FILENO) && &err == &std::cerr);
         RunOptions opt;
+        opt.provenance = &provenance;
         opt.targets = {"write"};
         opt.threads = r.threads;
         opt.output_dir = fs::current_path();

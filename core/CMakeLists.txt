@@ -1,6 +1,15 @@
 # The engine: data types, declarations, graph, JSON, validation, executor. Knows no concrete node.
 add_library(plasmaflow_core STATIC
   atomic_file.cpp cache.cpp data_types.cpp errors.cpp executor.cpp graph.cpp graph_json.cpp
-  node_decl.cpp node_type.cpp problems.cpp validate.cpp value.cpp unit_dimension.cpp)
+  node_decl.cpp node_type.cpp problems.cpp provenance.cpp sha256.cpp validate.cpp value.cpp unit_dimension.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 target_include_directories(plasmaflow_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(plasmaflow_core PUBLIC TBB::tbb PRIVATE nlohmann_json::nlohmann_json plasmaflow_warnings)
+target_link_libraries(plasmaflow_core PUBLIC TBB::tbb PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json plasmaflow_warnings)
+
+# The version and git commit, regenerated at every build (the file changes only with the commit).
+add_custom_target(plasmaflow_version_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -P ${PROJECT_SOURCE_DIR}/cmake/version_info.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+  COMMENT "" VERBATIM)
+add_dependencies(plasmaflow_core plasmaflow_version_info)

@@ -5,14 +5,21 @@ namespace pf {
 OutputCache::OutputCache(std::size_t budget_bytes) : budget_(budget_bytes) {}
 
 std::optional<ValueMap> OutputCache::find(const std::string& key) {
+    auto hit = find_with_files(key);
+    if (!hit) return std::nullopt;
+    return std::move(hit->outputs);
+}
+
+std::optional<OutputCache::Hit> OutputCache::find_with_files(const std::string& key) {
     std::lock_guard lock(mutex_);
     auto it = index_.find(key);
     if (it == index_.end()) return std::nullopt;
     lru_.splice(lru_.begin(), lru_, it->second);
-    return it->second->outputs;
+    return Hit{it->second->outputs, it->second->files};
 }
 
-void OutputCache::insert(const std::string& key, ValueMap outputs, std::size_t bytes) {
+void OutputCache::insert(const std::string& key, ValueMap outputs, std::size_t bytes,
+                         std::vector<InputFileRecord> files) {
     std::lock_guard lock(mutex_);
     if (auto it = index_.find(key); it != index_.end()) {
         used_ -= it->second->bytes;
@@ -27,7 +34,7 @@ void OutputCache::insert(const std::string& key, ValueMap outputs, std::size_t b
         lru_.pop_back();
         ++evictions_;
     }
-    lru_.push_front(Entry{key, std::move(outputs), bytes});
+    lru_.push_front(Entry{key, std::move(outputs), bytes, std::move(files)});
     index_[key] = lru_.begin();
     used_ += bytes;
 }

@@ -18,9 +18,18 @@ class OutputCache {
 public:
     explicit OutputCache(std::size_t budget_bytes = std::size_t{4} << 30);
 
+    // A cached result: the outputs and the input files they were read from (for provenance:
+    // an output served from the cache still names the files behind it).
+    struct Hit {
+        ValueMap outputs;
+        std::vector<InputFileRecord> files;
+    };
+
     std::optional<ValueMap> find(const std::string& key);
+    std::optional<Hit> find_with_files(const std::string& key);
     // Keeps `outputs` unless they alone exceed the budget; evicts least recently used entries.
-    void insert(const std::string& key, ValueMap outputs, std::size_t bytes);
+    void insert(const std::string& key, ValueMap outputs, std::size_t bytes,
+                std::vector<InputFileRecord> files = {});
     void clear();
 
     std::size_t budget() const { return budget_; }
@@ -33,6 +42,7 @@ private:
         std::string key;
         ValueMap outputs;
         std::size_t bytes;
+        std::vector<InputFileRecord> files;
     };
     mutable std::mutex mutex_;
     std::size_t budget_;

@@ -94,6 +94,7 @@ struct Slot {
     const NodeType* type = nullptr;
     std::vector<std::pair<const Link*, std::size_t>> inbound;  // link, upstream slot
     NodeRecord record;
+    std::vector<InputFileRecord> files;  // every input file its outputs depend on (for provenance)
 };
 
 class Run {
@@ -237,6 +238,8 @@ private:
             }
         }
         rec.cache_key = digest(key);
+        std::vector<InputFileRecord> upstream_files;
+        for (const auto& [link, up] : s.inbound) merge_input_files(upstream_files, slots_[up].files);
 
         if (options_.observer) options_.observer->node_started(rec.id);
         const auto t0 = std::chrono::steady_clock::now();
@@ -248,8 +251,11 @@ private:
         }
         OutputCache* cache = decl.cacheable ? options_.cache : nullptr;
         if (cache) {
-            if (auto hit = cache->find(key)) {
-                rec.outputs = std::move(*hit);
+            if (auto hit = cache->find_with_files(key)) {
+                rec.outputs = std::move(hit->outputs);
+                rec.files_read = std::move(hit->files);
+                s.files = std::move(upstream_files);
+                merge_input_files(s.files, rec.files_read);
                 rec.status = NodeStatus::Cached;
                 record_sizes(rec);
                 rec.wall_seconds = elapsed();
@@ -258,9 +264,14 @@ private:
         }
         NodeEvents events(rec.id, options_.observer, rec);
         ValueMap outputs;
+        InputFileHasher own_files(rec.id, options_.provenance && options_.provenance->hash_inputs, options_.cancel);
         try {
             ComputeContext ctx(decl, rec.id, inputs, params, outputs, options_.cancel, &events, graph_.base_dir,
                                options_.output_dir);
+            ctx.attach_provenance(options_.provenance, &upstream_files, &own_files);
+            // Hashing starts now, beside the node's own reading of the same files.
+            for (const auto& pd : decl.params)
+                if (pd.file_role == FileRole::Input) ctx.note_input_file(ctx.path(pd.key));
             s.type->compute(ctx);
             rec.status = NodeStatus::Computed;
         } catch (UserError& e) {
@@ -283,8 +294,11 @@ private:
         rec.wall_seconds = elapsed();
         if (rec.status == NodeStatus::Computed) {
             rec.outputs = std::move(outputs);
+            rec.files_read = own_files.finish();
+            s.files = std::move(upstream_files);
+            merge_input_files(s.files, rec.files_read);
             std::size_t bytes = record_sizes(rec);
-            if (cache) cache->insert(key, rec.outputs, bytes);
+            if (cache) cache->insert(key, rec.outputs, bytes, rec.files_read);
         }
         finish(s);
     }
@@ -341,6 +355,15 @@ std::string run_report_json(const RunResult& result) {
             outs[port] = std::move(o);
         }
         jn["outputs"] = std::move(outs);
+        if (!n.files_read.empty()) {
+            json files = json::array();
+            for (const auto& f : n.files_read) {
+                json jf = {{"path", f.path}, {"size", f.size}, {"mtime", f.mtime}};
+                if (!f.sha256.empty()) jf["sha256"] = f.sha256;
+                files.push_back(std::move(jf));
+            }
+            jn["files_read"] = std::move(files);
+        }
         if (!n.error.empty()) jn["error"] = n.error;
         if (!n.warnings.empty()) jn["warnings"] = n.warnings;
         nodes.push_back(std::move(jn));

@@ -28,6 +28,7 @@ struct NodeRecord {
     ValueMap outputs;
     std::map<std::string, std::size_t> output_bytes;
     std::string cache_key;  // hash of the node's key
+    std::vector<InputFileRecord> files_read;  // the files this node read (or read when cached)
 };
 
 struct RunResult {
@@ -56,6 +57,9 @@ struct RunOptions {
     const std::atomic<bool>* cancel = nullptr;
     RunObserver* observer = nullptr;
     OutputCache* cache = nullptr;      // nullptr = no caching
+    // The run's provenance, embedded by writers in their files; nullptr = none (and input files
+    // are listed in the report but not hashed).
+    const RunProvenance* provenance = nullptr;
 };
 
 class Executor {

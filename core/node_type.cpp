@@ -22,6 +22,25 @@ ComputeContext::ComputeContext(const NodeDecl& decl, std::string node_id, const 
       graph_dir_(std::move(graph_dir)),
       output_dir_(std::move(output_dir)) {}
 
+void ComputeContext::attach_provenance(const RunProvenance* run, const std::vector<InputFileRecord>* upstream_files,
+                                       InputFileHasher* own_files) {
+    run_provenance_ = run;
+    upstream_files_ = upstream_files;
+    own_files_ = own_files;
+}
+
+void ComputeContext::note_input_file(const std::filesystem::path& file) {
+    if (own_files_) own_files_->note(file);
+}
+
+std::string ComputeContext::provenance(const std::filesystem::path& written) const {
+    if (!run_provenance_) return {};
+    std::vector<InputFileRecord> files;
+    if (upstream_files_) files = *upstream_files_;
+    if (own_files_) merge_input_files(files, own_files_->finish());
+    return provenance_record(*run_provenance_, node_id_, decl_.type, written, output_dir_, files);
+}
+
 bool ComputeContext::has_input(std::string_view key) const {
     auto it = inputs_.find(key);
     return it != inputs_.end() && !is_empty(it->second);

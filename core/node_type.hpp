@@ -13,6 +13,7 @@
 
 #include "core/errors.hpp"
 #include "core/node_decl.hpp"
+#include "core/provenance.hpp"
 
 namespace pf {
 
@@ -71,6 +72,16 @@ public:
     }
     void warn(const std::string& message);
 
+    // Provenance. The executor attaches the run's record, the input files the node's inputs
+    // depend on and a hasher for the files the node reads itself; bare unit tests attach none.
+    void attach_provenance(const RunProvenance* run, const std::vector<InputFileRecord>* upstream_files,
+                           InputFileHasher* own_files);
+    // Readers: a file this node reads (the executor already notes regular files given by an
+    // input FilePath parameter; a node resolving a folder or pattern notes the file it opens).
+    void note_input_file(const std::filesystem::path& file);
+    // Writers: the record to embed in `written`; "" when the run carries no provenance.
+    std::string provenance(const std::filesystem::path& written) const;
+
     // A UserError naming this node, the port or parameter `key` and optionally a file.
     UserError error(ErrorCode code, std::string_view key, std::string message,
                     std::string file = {}, std::string hint = {}) const;
@@ -87,6 +98,9 @@ private:
     NodeObserver* observer_;
     std::filesystem::path graph_dir_;
     std::filesystem::path output_dir_;
+    const RunProvenance* run_provenance_ = nullptr;
+    const std::vector<InputFileRecord>* upstream_files_ = nullptr;
+    InputFileHasher* own_files_ = nullptr;
 };
 
 using ComputeFn = std::function<void(ComputeContext&)>;

@@ -39,7 +39,7 @@ target_link_libraries(plasmaflow_cgal PUBLIC plasmaflow_core PRIVATE CGAL::CGAL 
 add_library(plasmaflow_nodes STATIC ${node_sources} ${support_sources} ${generated})
 target_include_directories(plasmaflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core
-  PRIVATE plasmaflow_cgal HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json plasmaflow_warnings)
+  PRIVATE plasmaflow_cgal HDF5::HDF5 plasmaflow_fftw PNG::PNG nlohmann_json::nlohmann_json plasmaflow_warnings)
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render)
 if(TARGET plasmaflow_render_gl)
   target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render_gl)

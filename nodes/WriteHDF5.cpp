@@ -8,15 +8,27 @@
 // float64 dataset per attribute (attribute unit) and group attributes species, charge, mass;
 // histogram -> group with edges (float64), counts (uint64), attributes unit, below, above;
 // lines -> group with vertices (N x 3 float32, unit "m"), offsets (uint32, lines + 1: line l is
-// vertices [offsets[l], offsets[l+1])) and one float32 dataset per vertex scalar.
+// vertices [offsets[l], offsets[l+1])), one float32 dataset per vertex scalar and, when xdmf is
+// on, xdmf_topology (uint32: per line with vertices 2, its vertex count, its vertex indices; the
+// Mixed-topology connectivity XDMF needs for lines of different lengths).
+// XDMF: NAME.xdmf (XDMF 3) beside NAME.h5 describes fields, vector, lines and particles (not the
+// histogram) for ParaView/VisIt; it names the .h5 without folder, so the pair moves together.
+// Axis rule: XDMF readers make a stored array's fastest axis (our z) their X, and no description
+// of the data can change that without copying it, so viewer (X, Y, Z) = our (z, y, x) with true
+// coordinates in metres; line vertices, particle positions and vector components are listed
+// z, y, x too, so the whole scene shares that frame (also stated in the .xdmf's Information).
+// The run's provenance record: root attribute plasmaflow_provenance (support/provenance_io.hpp).
 // Knobs: file, a dataset/group name per input (empty = "/" + the data's name, or "/<input>" when
-// that is taken), compression (gzip level with shuffle, ~1 MiB chunks).
+// that is taken), compression (gzip level with shuffle, ~1 MiB chunks), xdmf.
 // Limits: replaces the whole file (no appending); not cached, runs every time.
 #include <algorithm>
+#include <fstream>
 
 #include "core/atomic_file.hpp"
 #include "core/node_type.hpp"
 #include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/provenance_io.hpp"
+#include "nodes/support/xdmf.hpp"
 
 namespace pf {
 namespace {
@@ -31,6 +43,7 @@ constexpr const char* kHistogram = "histogram";
 constexpr const char* kLines = "lines";
 constexpr const char* kFile = "file";
 constexpr const char* kCompression = "compression";
+constexpr const char* kXdmf = "xdmf";
 
 // The parameter naming each input's dataset: "<input>_name".
 std::string name_key(const char* input) { return std::string(input) + "_name"; }
@@ -54,6 +67,8 @@ NodeDecl declare() {
                                         std::string("dataset or group path for ") + input +
                                             "; empty = \"/\" + the data's own name (\"/" + input + "\" if taken)"));
     d.params.push_back(integer_param(kCompression, 0, 0, 9, "gzip level (with shuffle, ~1 MiB chunks); 0 = none"));
+    d.params.push_back(bool_param(kXdmf, true,
+                                  "writes NAME.xdmf beside the file, describing its fields for ParaView/VisIt's XDMF readers"));
     d.cacheable = false;
     return d;
 }
@@ -154,8 +169,20 @@ void write_histogram(hid_t file, const std::string& path, const Histogram& h, co
     h5::write_uint64_attribute(g, "above", h.above, fpath);
 }
 
+// XDMF's connectivity for the lines (xdmf::polyline_topology); the name is reserved for it.
+void write_xdmf_topology(hid_t group, const Polylines& l, const fs::path& fpath) {
+    if (l.vertex_scalars.contains(xdmf::kTopologyDataset))
+        throw h5::file_error(ErrorCode::BadInput,
+                             std::string("vertex scalar name '") + xdmf::kTopologyDataset + "' is taken by the XDMF description",
+                             fpath);
+    const std::vector<std::uint32_t> t = xdmf::polyline_topology(l.offsets);
+    h5::Dataset d = h5::create_dataset(group, xdmf::kTopologyDataset, H5T_STD_U32LE, {t.size()}, 0, fpath);
+    if (!t.empty()) h5::write_all(d, H5T_NATIVE_UINT32, t.data(), xdmf::kTopologyDataset, fpath);
+}
+
 // Checks the lines' consistency first (they are written while the file is being filled).
-void write_lines(hid_t file, const std::string& path, const Polylines& l, int compression, const fs::path& fpath) {
+void write_lines(hid_t file, const std::string& path, const Polylines& l, int compression, const fs::path& fpath,
+                 bool xdmf_topology) {
     const std::size_t n = l.vertices.size();
     if (l.offsets.empty() || l.offsets.front() != 0 || l.offsets.back() != n ||
         !std::is_sorted(l.offsets.begin(), l.offsets.end()))
@@ -179,6 +206,7 @@ void write_lines(hid_t file, const std::string& path, const Polylines& l, int co
         h5::Dataset d = h5::create_dataset(g, name, H5T_IEEE_F32LE, {n}, compression, fpath);
         if (n > 0) h5::write_all(d, H5T_NATIVE_FLOAT, values.data(), name, fpath);
     }
+    if (xdmf_topology) write_xdmf_topology(g, l, fpath);
 }
 
 // "/" + name with any '/' in the name replaced, or the fallback when the name is empty.
@@ -238,16 +266,62 @@ std::vector<Item> plan(const ComputeContext& ctx) {
     return items;
 }
 
+fs::path xdmf_path(const fs::path& h5_file) { return fs::path(h5_file).replace_extension(".xdmf"); }
+
+int sample_bytes(Precision p) { return p == Precision::Float32 ? 4 : 8; }
+
+// What the .xdmf describes: every item written, as written (histograms are left out there).
+xdmf::Contents xdmf_contents(const ComputeContext& ctx, const std::vector<Item>& items, const fs::path& h5_file) {
+    xdmf::Contents c;
+    c.h5_name = h5_file.filename().string();
+    for (const Item& it : items) {
+        if (auto s = ctx.optional_input<ScalarField3D>(it.input)) {
+            c.fields.push_back({it.path, s->grid(), sample_bytes(s->precision()), false});
+        } else if (auto v = ctx.optional_input<VectorField3D>(it.input)) {
+            c.fields.push_back({it.path, v->grid(), sample_bytes(v->precision()), true});
+        } else if (auto p = ctx.optional_input<Particles>(it.input)) {
+            xdmf::ParticlesGroup g{it.path, p->count(), {}};
+            for (const auto& [name, attr] : p->attributes) g.attributes.push_back(name);
+            c.particles.push_back(std::move(g));
+        } else if (auto l = ctx.optional_input<Polylines>(it.input)) {
+            xdmf::LinesGroup g{it.path, l->vertices.size(), xdmf::polyline_cells(l->offsets), {}};
+            for (const auto& [name, values] : l->vertex_scalars) g.vertex_scalars.push_back(name);
+            c.lines.push_back(std::move(g));
+        }
+    }
+    return c;
+}
+
+// After the .h5 is in place: a failure here leaves the new .h5 and any older .xdmf intact.
+void write_xdmf(const ComputeContext& ctx, const std::vector<Item>& items, const fs::path& h5_file) {
+    const fs::path file = xdmf_path(h5_file);
+    const std::string text = xdmf::document(xdmf_contents(ctx, items, h5_file));
+    h5::for_key(ctx, kXdmf, [&] {
+        write_file_atomically(file, [&](const fs::path& tmp) {
+            std::ofstream out(tmp, std::ios::binary);
+            out << text;
+            out.close();
+            if (!out) throw ctx.error(ErrorCode::WriteFailed, kXdmf, "cannot write the XDMF description", file.string());
+        });
+    });
+}
+
 void compute(ComputeContext& ctx) {
     h5::Silence silence;
     const std::vector<Item> items = plan(ctx);
     if (ctx.string(kFile).empty()) throw ctx.error(ErrorCode::BadParameter, kFile, "no file set");
     const fs::path dest = fs::absolute(ctx.path(kFile));
     const int level = static_cast<int>(ctx.integer(kCompression));
+    const bool xdmf = ctx.boolean(kXdmf);
+    if (xdmf && xdmf_path(dest) == dest)
+        throw ctx.error(ErrorCode::BadParameter, kFile, "the XDMF description NAME.xdmf would replace the file itself",
+                        dest.string(), "name the file NAME.h5, or set xdmf to false");
+    const std::string record = ctx.provenance(dest);
     ctx.progress(0.0);
     h5::for_key(ctx, kFile, [&] {
         write_file_atomically(dest, [&](const fs::path& tmp) {
             h5::File f = h5::create_file(tmp, dest);
+            kernels::write_hdf5_provenance(f, record, dest);
             for (std::size_t i = 0; i < items.size(); ++i) {
                 const Item& it = items[i];
                 h5::for_key(ctx, it.input, [&] {
@@ -260,13 +334,14 @@ void compute(ComputeContext& ctx) {
                     else if (auto h = ctx.optional_input<Histogram>(it.input))
                         kernels::write_histogram(f, it.path, *h, dest);
                     else if (auto l = ctx.optional_input<Polylines>(it.input))
-                        kernels::write_lines(f, it.path, *l, level, dest);
+                        kernels::write_lines(f, it.path, *l, level, dest, xdmf);
                 });
                 ctx.progress(0.95 * static_cast<double>(i + 1) / static_cast<double>(items.size()));
             }
             h5::close_written(f, dest);
         });
     });
+    if (xdmf) write_xdmf(ctx, items, dest);
     ctx.set_output(kFile, dest.string());
     ctx.progress(1.0);
 }

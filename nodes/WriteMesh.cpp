@@ -4,6 +4,7 @@
 // Layout (details in nodes/support/mesh_io.cpp): PLY vertex x y z [nx ny nz] + one float property
 // per vertex scalar, faces as uchar/uint lists; OBJ v, vn, f a//a (1-based); OFF or NOFF (normals).
 // Knobs: file (relative paths: in the output folder), format (auto = from the file's extension).
+// The run's provenance record goes in a header comment (all three formats).
 // Limits: OBJ and OFF cannot hold vertex scalars: they are dropped with one warning naming them.
 // The mesh is checked first (indices in range, normals/scalars one per vertex); the file is
 // written to a temporary file renamed over the destination only on success. Not cached.
@@ -59,7 +60,8 @@ void compute(ComputeContext& ctx) {
     }
     ctx.progress(0.0);
     kernels::with_key(ctx, kFile, [&] {
-        write_file_atomically(dest, [&](const fs::path& tmp) { kernels::write_mesh(tmp, *mesh, *format); });
+        const std::string record = ctx.provenance(dest);
+        write_file_atomically(dest, [&](const fs::path& tmp) { kernels::write_mesh(tmp, *mesh, *format, record); });
     });
     ctx.set_output(kFile, dest.string());
     ctx.progress(1.0);

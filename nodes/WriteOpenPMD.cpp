@@ -112,11 +112,13 @@ void compute(ComputeContext& ctx) {
         name.replace(t, 2, std::to_string(iteration));
         dest = dest.parent_path() / name;
     }
+    const std::string record = ctx.provenance(dest);
     ctx.progress(0.0);
     std::vector<std::string> warnings;
     h5::for_key(ctx, kFile, [&] {
         write_file_atomically(dest, [&](const fs::path& tmp) {
-            opmd::write_series_file(tmp, dest, pattern, static_cast<std::uint64_t>(iteration), time, records, warnings);
+            opmd::write_series_file(tmp, dest, pattern, static_cast<std::uint64_t>(iteration), time, records, warnings,
+                                    record);
         });
     });
     for (const auto& w : warnings) ctx.warn(w);

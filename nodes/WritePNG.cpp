@@ -1,5 +1,6 @@
 // WritePNG: writes an Image (RGBA8) as a PNG file with libpng. Why PNG: lossless, read by every
-// viewer and by the golden-image tests. The file is written to a temporary file in the
+// viewer and by the golden-image tests. The run's provenance record (graph, parameters, input
+// files with SHA-256, software) goes in an iTXt chunk: `plasmaflow provenance F.png` prints it. The file is written to a temporary file in the
 // destination's folder and renamed over it only on success (never a half-written PNG). Knobs: file
 // (relative paths: in the output folder). Not cached: it has an effect outside the graph.
 #include <filesystem>
@@ -7,6 +8,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/node_type.hpp"
+#include "nodes/support/provenance_io.hpp"
 #include "render/png_io.hpp"
 
 namespace pf {
@@ -42,8 +44,12 @@ void compute(ComputeContext& ctx) {
     const fs::path dest = fs::absolute(ctx.path(kFile));
     if (fs::is_directory(dest))
         throw ctx.error(ErrorCode::WriteFailed, kFile, "is a folder", dest.string(), "name a .png file");
+    // The graph, parameters and input files that made the picture travel inside it (iTXt).
+    std::vector<render::PngText> texts;
+    if (std::string record = ctx.provenance(dest); !record.empty())
+        texts.emplace_back(kernels::kPngProvenanceKeyword, std::move(record));
     try {
-        write_file_atomically(dest, [&](const fs::path& tmp) { render::write_png(tmp, *image); });
+        write_file_atomically(dest, [&](const fs::path& tmp) { render::write_png(tmp, *image, texts); });
     } catch (const UserError& e) {
         throw ctx.error(e.code(), kFile, e.message(), dest.string(), e.where().hint);
     } catch (const std::runtime_error& e) {

@@ -1,7 +1,6 @@
 # The rendering library shared by nodes and the viewer, so a headless run and the viewer draw the
 # same picture: camera, transfer functions, colormaps, the CPU ray caster, overlays.
 # render/gl/ (when present) adds the OpenGL slicing renderer as plasmaflow_render_gl.
-find_package(PNG REQUIRED)
 file(GLOB render_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(plasmaflow_render STATIC ${render_sources})
 target_include_directories(plasmaflow_render PUBLIC ${PROJECT_SOURCE_DIR})

@@ -9,7 +9,7 @@ packages=(
   libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
   libcgal-dev libgmp-dev libmpfr-dev
   libgtest-dev libbenchmark-dev
-  libpng-dev
+  libpng-dev libssl-dev
   libosmesa6-dev libegl-dev python3-glad
 )
 if [ "${1:-}" = "bench" ]; then

@@ -87,10 +87,26 @@ private:
     std::string buf_;
 };
 
-void write_ply(Output& o, const TriangleMesh& m) {
+constexpr std::string_view kProvenanceTag = "plasmaflow-provenance ";
+
+// One comment line holding the record; a record is one line by construction, but a newline in
+// it would end the comment and corrupt the file, so it is refused.
+void append_provenance(std::string& b, std::string_view comment, const std::string& provenance, const fs::path& path) {
+    if (provenance.empty()) return;
+    if (provenance.find_first_of("\r\n") != std::string::npos)
+        throw file_error(ErrorCode::Internal, "provenance record spans several lines", path);
+    b += comment;
+    b += kProvenanceTag;
+    b += provenance;
+    b += '\n';
+}
+
+void write_ply(Output& o, const TriangleMesh& m, const std::string& provenance, const fs::path& path) {
     const bool normals = !m.normals.empty();
     std::string& b = o.buffer();
-    b += "ply\nformat binary_little_endian 1.0\ncomment written by plasmaflow WriteMesh\nelement vertex ";
+    b += "ply\nformat binary_little_endian 1.0\ncomment written by plasmaflow WriteMesh\n";
+    append_provenance(b, "comment ", provenance, path);
+    b += "element vertex ";
     append_uint(b, m.vertices.size());
     b += "\nproperty float x\nproperty float y\nproperty float z\n";
     if (normals) b += "property float nx\nproperty float ny\nproperty float nz\n";
@@ -120,7 +136,7 @@ void append_triple(std::string& b, const char* prefix, const std::array<float, 3
     }
 }
 
-void write_obj(Output& o, const TriangleMesh& m) {
+void write_obj(Output& o, const TriangleMesh& m, const std::string& provenance, const fs::path& path) {
     const bool normals = !m.normals.empty();
     std::string& b = o.buffer();
     b += "# written by plasmaflow WriteMesh: ";
@@ -128,6 +144,7 @@ void write_obj(Output& o, const TriangleMesh& m) {
     b += " vertices, ";
     append_uint(b, m.triangles.size());
     b += " triangles\n";
+    append_provenance(b, "# ", provenance, path);
     for (const auto& v : m.vertices) {
         append_triple(b, "v", v);
         b += '\n';
@@ -153,10 +170,11 @@ void write_obj(Output& o, const TriangleMesh& m) {
     }
 }
 
-void write_off(Output& o, const TriangleMesh& m) {
+void write_off(Output& o, const TriangleMesh& m, const std::string& provenance, const fs::path& path) {
     const bool normals = !m.normals.empty();
     std::string& b = o.buffer();
     b += normals ? "NOFF\n" : "OFF\n";
+    append_provenance(b, "# ", provenance, path);
     append_uint(b, m.vertices.size());
     b += ' ';
     append_uint(b, m.triangles.size());
@@ -725,15 +743,42 @@ std::vector<std::string> dropped_scalars(const TriangleMesh& m, MeshFormat forma
     return names;
 }
 
-void write_mesh(const fs::path& path, const TriangleMesh& mesh, MeshFormat format) {
+void write_mesh(const fs::path& path, const TriangleMesh& mesh, MeshFormat format, const std::string& provenance) {
     if (std::string p = mesh_problem(mesh, format); !p.empty()) throw file_error(ErrorCode::BadInput, p, path);
     Output out(path);
     switch (format) {
-        case MeshFormat::Ply: write_ply(out, mesh); break;
-        case MeshFormat::Obj: write_obj(out, mesh); break;
-        case MeshFormat::Off: write_off(out, mesh); break;
+        case MeshFormat::Ply: write_ply(out, mesh, provenance, path); break;
+        case MeshFormat::Obj: write_obj(out, mesh, provenance, path); break;
+        case MeshFormat::Off: write_off(out, mesh, provenance, path); break;
     }
     out.close();
+}
+
+std::string read_mesh_provenance(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw file_error(ErrorCode::FileNotFound, "cannot open the file", path);
+    std::string line;
+    bool ply = false;
+    // The record sits in the first lines: PLY's header, or the comments before OBJ/OFF data.
+    for (int n = 0; n < 64 && std::getline(in, line); ++n) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        if (n == 0 && line == "ply") {
+            ply = true;
+            continue;
+        }
+        std::string_view v(line);
+        if (ply) {
+            if (v == "end_header") break;
+            if (v.starts_with("comment ")) v.remove_prefix(8);
+        } else {
+            if (n == 0 && (v == "OFF" || v == "NOFF")) continue;
+            if (!v.starts_with("#")) break;
+            v.remove_prefix(1);
+            while (v.starts_with(" ")) v.remove_prefix(1);
+        }
+        if (v.starts_with(kProvenanceTag)) return std::string(v.substr(kProvenanceTag.size()));
+    }
+    return {};
 }
 
 TriangleMesh read_mesh(const fs::path& path, std::uint64_t max_bytes) {

@@ -33,7 +33,13 @@ std::vector<std::string> dropped_scalars(const TriangleMesh& mesh, MeshFormat fo
 
 // Writes `mesh` to `path` (the file itself, not atomically: callers wrap it in
 // write_file_atomically). Throws BadInput when mesh_problem() is not empty, WriteFailed on I/O errors.
-void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, MeshFormat format);
+// A non-empty `provenance` (one line of text: provenance.hpp's record) goes in a header comment,
+// "comment plasmaflow-provenance ..." in PLY, "# plasmaflow-provenance ..." in OBJ and OFF.
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, MeshFormat format,
+                const std::string& provenance = {});
+// The provenance comment of a mesh file written by write_mesh; "" when it has none. Reads only
+// the header (PLY) or the leading comment lines (OBJ, OFF).
+std::string read_mesh_provenance(const std::filesystem::path& path);
 
 // Reads a mesh; the format comes from the file's first bytes ("ply", "OFF"/"NOFF") or else its
 // extension (.obj). Polygons are split into triangle fans. Throws FileNotFound, BadFile

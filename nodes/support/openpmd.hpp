@@ -179,9 +179,10 @@ struct WriteRecord {
 };
 // Writes one iteration as an openPMD 1.1.0 file to `path` (errors name `shown`); groupBased, or
 // fileBased when `file_pattern` (the name with %T) is given. Records without a dimension get
-// unitDimension zero and a warning.
+// unitDimension zero and a warning. A non-empty `provenance` record becomes the root attribute
+// plasmaflow_provenance (an extra attribute: the file stays valid openPMD).
 void write_series_file(const fs::path& path, const fs::path& shown, const std::string& file_pattern,
                        std::uint64_t iteration, double time_s, const std::vector<WriteRecord>& records,
-                       std::vector<std::string>& warnings);
+                       std::vector<std::string>& warnings, const std::string& provenance = {});
 
 }  // namespace pf::opmd

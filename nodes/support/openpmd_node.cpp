@@ -54,6 +54,8 @@ Selected open_selected(ComputeContext& ctx) {
     s.iteration = &for_key(ctx, key, [&]() -> const Iteration& {
         return select_iteration(s.series, by, ctx.integer(kIteration), ctx.integer(kIterationIndex), ctx.number(kTime));
     });
+    // A folder or a pattern resolves to the files of this iteration: those are the inputs.
+    for (const auto& loc : s.iteration->locations) ctx.note_input_file(loc.file);
     return s;
 }
 

@@ -5,7 +5,9 @@
 #include <ctime>
 
 #include "nodes/support/hdf5_file.hpp"
+#include "core/version.hpp"
 #include "nodes/support/openpmd.hpp"
+#include "nodes/support/provenance_io.hpp"
 
 namespace pf::opmd {
 
@@ -55,7 +57,7 @@ void write_samples(hid_t loc, const std::string& path, const Grid3& g, const Sam
 
 void write_series_file(const fs::path& path, const fs::path& shown, const std::string& file_pattern,
                        std::uint64_t iteration, double time_s, const std::vector<WriteRecord>& records,
-                       std::vector<std::string>& warnings) {
+                       std::vector<std::string>& warnings, const std::string& provenance) {
     h5::Silence silence;
     h5::File f = h5::create_file(path, shown);
     h5::write_fixed_string_attribute(f, "openPMD", "1.1.0", shown);
@@ -66,7 +68,8 @@ void write_series_file(const fs::path& path, const fs::path& shown, const std::s
     h5::write_fixed_string_attribute(f, "iterationEncoding", file_based ? "fileBased" : "groupBased", shown);
     h5::write_fixed_string_attribute(f, "iterationFormat", file_based ? file_pattern : "/data/%T/", shown);
     h5::write_fixed_string_attribute(f, "software", "plasmaflow", shown);
-    h5::write_fixed_string_attribute(f, "softwareVersion", "0.1", shown);
+    h5::write_fixed_string_attribute(f, "softwareVersion", plasmaflow_version(), shown);
+    kernels::write_hdf5_provenance(f, provenance, shown);
     h5::write_fixed_string_attribute(f, "date", now_text(), shown);
     const std::string it = "/data/" + std::to_string(iteration);
     h5::PropList lcpl(H5Pcreate(H5P_LINK_CREATE));

@@ -158,4 +158,10 @@ std::future<void> RenderThread::post(Job job) {
 
 const std::string& RenderThread::description() const { return impl_->description; }
 
+std::string RenderThread::running_description() {
+    Impl& impl = *the_thread().impl_;
+    std::lock_guard lock(impl.mutex);
+    return impl.running && !impl.stopping ? impl.description : std::string();
+}
+
 }  // namespace pf::render::gl

@@ -69,6 +69,9 @@ public:
     }
 
     const std::string& description() const;  // the context's backend, renderer and GL version
+    // The description when the thread runs, "" when it does not; starts nothing (provenance asks
+    // which renderer drew, if any did).
+    static std::string running_description();
 
     struct Impl;
 

@@ -106,6 +106,15 @@ void register_test_nodes(NodeRegistry& r, Probe& probe, std::atomic<bool>* cance
                count(*p, ctx);
                ctx.set_output("out", static_cast<double>(std::filesystem::file_size(ctx.path("file"))));
            }});
+    NodeDecl stamp = decl("Stamp", {optional_port("in", ValueType::Number, "anything upstream")},
+                          {port("record", ValueType::String, "the provenance record for `file`")},
+                          {path_param("file", "stamp.txt", FileRole::Output, "file it would write")});
+    stamp.cacheable = false;  // as every writer
+    r.add({std::move(stamp),
+           [p](ComputeContext& ctx) {
+               count(*p, ctx);
+               ctx.set_output("record", ctx.provenance(ctx.path("file")));
+           }});
 }
 
 }  // namespace pf::test

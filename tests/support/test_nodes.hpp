@@ -41,6 +41,7 @@ struct Probe {
 //   Field    (param n)     -> out ScalarField3D n x n x n of value
 //   FieldSum (field)       -> out = sum of samples
 //   ReadText (param file: input path) -> out = file size in bytes
+//   Stamp    (in optional; param file: output path) -> record = ctx.provenance(file), as a writer embeds
 void register_test_nodes(NodeRegistry& registry, Probe& probe, std::atomic<bool>* cancel_flag = nullptr);
 
 }  // namespace pf::test
