@@ -13,6 +13,10 @@ option(PLASMAFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSan
 option(PLASMAFLOW_WERROR "Treat warnings in plasmaflow's own code as errors" OFF)
 option(PLASMAFLOW_BUILD_TESTS "Build the test suite" ON)
 option(PLASMAFLOW_BUILD_BENCH "Build the benchmarks" ON)
+option(PLASMAFLOW_BUILD_PYTHON "Build the Python module (python/, pybind11) when pybind11 is installed" ON)
+# The Python module links every static library into one shared object, so all of them are
+# position independent (on x86-64 this costs nothing measurable in our kernels).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_package(PkgConfig REQUIRED)
 find_package(TBB REQUIRED)
@@ -53,13 +57,19 @@ if(PLASMAFLOW_SANITIZE)
   target_link_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
+if(PLASMAFLOW_BUILD_TESTS)
+  enable_testing()  # before python/, which registers its pytest files
+endif()
 add_subdirectory(core)
 add_subdirectory(render)
 add_subdirectory(nodes)
 add_subdirectory(cli)
+# Not in sanitizer builds: an instrumented module cannot load into an uninstrumented interpreter.
+if(PLASMAFLOW_BUILD_PYTHON AND NOT PLASMAFLOW_SANITIZE AND NOT PLASMAFLOW_TSAN)
+  add_subdirectory(python)
+endif()
 
 if(PLASMAFLOW_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(PLASMAFLOW_BUILD_BENCH)

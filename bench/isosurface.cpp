@@ -93,7 +93,7 @@ void write_npy(const std::filesystem::path& path, const ScalarField3D& f) {
     const char le[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
     out.write(le, 2);
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
-    const auto& v = std::get<std::vector<float>>(f.samples());
+    const auto& v = std::get<SampleArray<float>>(f.samples());
     out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(float)));
 }
 

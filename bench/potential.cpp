@@ -134,7 +134,7 @@ int run_case(const Case& c) {
 // Timed on `targets` target points; the caller scales to all of them.
 double naive_seconds_per_target(const Dims3& d, std::size_t targets) {
     const ScalarField3D rho = gaussian(d, Precision::Float64);
-    const auto& q = std::get<std::vector<double>>(rho.samples());
+    const auto& q = std::get<SampleArray<double>>(rho.samples());
     const Grid3& g = rho.grid();
     const double self = poisson::self_average_inv_r(g.spacing);
     const double vol = g.spacing[0] * g.spacing[1] * g.spacing[2];

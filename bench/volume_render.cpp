@@ -154,7 +154,7 @@ void write_exchange(const std::filesystem::path& dir, const ScalarField3D& field
     const Grid3& g = field.grid();
     {
         std::vector<float> vtk_order(g.size());
-        const auto& v = std::get<std::vector<float>>(field.samples());
+        const auto& v = std::get<SampleArray<float>>(field.samples());
         for (std::size_t i = 0; i < g.dims[0]; ++i)
             for (std::size_t j = 0; j < g.dims[1]; ++j)
                 for (std::size_t k = 0; k < g.dims[2]; ++k)

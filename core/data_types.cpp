@@ -15,7 +15,7 @@ std::size_t buffer_bytes(const SampleBuffer& b) {
     return std::visit([](const auto& v) { return v.size() * sizeof(v[0]); }, b);
 }
 Precision buffer_precision(const SampleBuffer& b) {
-    return std::holds_alternative<std::vector<float>>(b) ? Precision::Float32 : Precision::Float64;
+    return std::holds_alternative<SampleArray<float>>(b) ? Precision::Float32 : Precision::Float64;
 }
 }  // namespace
 

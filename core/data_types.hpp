@@ -15,6 +15,7 @@
 #include <variant>
 #include <vector>
 
+#include "core/sample_array.hpp"
 #include "core/unit_dimension.hpp"
 
 namespace pf {
@@ -47,8 +48,9 @@ struct FieldMetadata {
     std::map<std::string, std::string> attributes;
 };
 
-// Sample storage in float32 or float64; visit() gives the typed vector.
-using SampleBuffer = std::variant<std::vector<float>, std::vector<double>>;
+// Sample storage in float32 or float64 (core/sample_array.hpp: owned, or a view of memory such as
+// a numpy array's); visit() gives the typed array.
+using SampleBuffer = std::variant<SampleArray<float>, SampleArray<double>>;
 
 class ScalarField3D {
 public:

@@ -281,6 +281,8 @@ private:
             }
             rec.status = e.code() == ErrorCode::Cancelled ? NodeStatus::Cancelled : NodeStatus::Failed;
             rec.error = e.format();
+            rec.error_code = e.code();
+            rec.error_where = e.where();
         } catch (const Cancelled&) {
             rec.status = NodeStatus::Cancelled;
             rec.error = "node '" + rec.id + "' (" + rec.type + "): cancelled";

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,10 @@ struct NodeRecord {
     NodeStatus status = NodeStatus::Skipped;
     double wall_seconds = 0.0;
     std::string error;  // one line, naming the node (and the failed upstream node for Skipped)
+    // For a failure the node raised itself: its code and where (port or parameter, file), so
+    // that callers (the Python module) can report them as structured data.
+    std::optional<ErrorCode> error_code;
+    ErrorContext error_where;
     std::vector<std::string> warnings;
     ValueMap outputs;
     std::map<std::string, std::size_t> output_bytes;

@@ -66,7 +66,7 @@ Grid3 downsampled_grid(const Grid3& g, Dims3& k, bool average) {
 
 // Mean of the block [lo, hi) (per axis); over its finite samples only when ignore_nonfinite.
 template <class T>
-double block_mean(const std::vector<T>& src, const Grid3& g, const Dims3& lo, const Dims3& hi, bool ignore_nonfinite) {
+double block_mean(const SampleArray<T>& src, const Grid3& g, const Dims3& lo, const Dims3& hi, bool ignore_nonfinite) {
     double sum = 0, cnt = 0;
     for (std::size_t i = lo[0]; i < hi[0]; ++i)
         for (std::size_t j = lo[1]; j < hi[1]; ++j)
@@ -83,7 +83,7 @@ double block_mean(const std::vector<T>& src, const Grid3& g, const Dims3& lo, co
 }
 
 template <class T>
-std::vector<T> downsample(const std::vector<T>& src, const Grid3& g, const Grid3& out, const Dims3& k, bool average,
+std::vector<T> downsample(const SampleArray<T>& src, const Grid3& g, const Grid3& out, const Dims3& k, bool average,
                           bool ignore_nonfinite, const std::function<bool()>& cancelled) {
     std::vector<T> dst(out.size());
     tbb::parallel_for(tbb::blocked_range2d<std::size_t>(0, out.dims[0], 0, out.dims[1]), [&](const auto& r) {

@@ -154,7 +154,7 @@ void gradient_block(const T* f, const Grid3& g, const std::array<GradientAxis, 3
 // grad f (sign +1) or -grad f (sign -1) of `src` on grid g. Runs the slabs in `chunks` parallel
 // passes; between passes, on the calling thread, calls between(fraction done), which may throw.
 template <class T, class Between>
-std::array<std::vector<T>, 3> gradient(const std::vector<T>& src, const Grid3& g, int order, double sign,
+std::array<std::vector<T>, 3> gradient(const SampleArray<T>& src, const Grid3& g, int order, double sign,
                                        std::size_t chunks, const Between& between) {
     between(0.0);
     std::array<GradientAxis, 3> st;

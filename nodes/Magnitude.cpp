@@ -58,7 +58,7 @@ inline float vector_norm(float x, float y, float z) {
 
 // |v| per sample, in `chunks` parallel passes; between(fraction done) runs on the calling thread.
 template <class T, class Between>
-std::vector<T> vector_magnitude(const std::vector<T>& x, const std::vector<T>& y, const std::vector<T>& z,
+std::vector<T> vector_magnitude(const SampleArray<T>& x, const SampleArray<T>& y, const SampleArray<T>& z,
                          std::size_t chunks, const Between& between) {
     between(0.0);
     const std::size_t n = x.size();

@@ -81,7 +81,7 @@ using Shape = std::vector<hsize_t>;
 
 hid_t file_type(Precision p) { return p == Precision::Float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE; }
 hid_t memory_type(const SampleBuffer& b) {
-    return std::holds_alternative<std::vector<float>>(b) ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE;
+    return std::holds_alternative<SampleArray<float>>(b) ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE;
 }
 const void* data_of(const SampleBuffer& b) {
     return std::visit([](const auto& v) -> const void* { return v.data(); }, b);

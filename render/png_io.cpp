@@ -27,9 +27,15 @@ void on_png_error(png_structp png, png_const_charp msg) {
 
 void on_png_warning(png_structp, png_const_charp) {}
 
+void append_to_string(png_structp png, png_bytep data, png_size_t n) {
+    static_cast<std::string*>(png_get_io_ptr(png))->append(reinterpret_cast<const char*>(data), n);
+}
+void no_flush(png_structp) {}
+
 // Plain C in one frame: setjmp/longjmp must not skip a C++ destructor, so nothing with one is
 // created after the setjmp. Returns false with err.message set on failure.
-bool write_rgba(std::FILE* f, const Image& image, png_text* texts, int n_texts, PngError& err) {
+// Into `f`, or into `memory` when it is given.
+bool write_rgba(std::FILE* f, std::string* memory, const Image& image, png_text* texts, int n_texts, PngError& err) {
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, on_png_error, on_png_warning);
     if (!png) return false;
     png_infop info = png_create_info_struct(png);
@@ -41,7 +47,10 @@ bool write_rgba(std::FILE* f, const Image& image, png_text* texts, int n_texts, 
         png_destroy_write_struct(&png, &info);
         return false;
     }
-    png_init_io(png, f);
+    if (memory)
+        png_set_write_fn(png, memory, append_to_string, no_flush);
+    else
+        png_init_io(png, f);
     png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
                  PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (n_texts > 0) png_set_text(png, info, texts, n_texts);
@@ -82,10 +91,16 @@ bool read_texts(std::FILE* f, std::vector<PngText>& out, PngError& err) {
 
 }  // namespace
 
-void write_png(const std::filesystem::path& path, const Image& image, const std::vector<PngText>& texts) {
+namespace {
+
+void check_image(const Image& image) {
     if (image.width == 0 || image.height == 0 || image.rgba.size() != image.width * image.height * 4)
         throw std::runtime_error("invalid image: " + std::to_string(image.width) + " x " + std::to_string(image.height) +
                                  " with " + std::to_string(image.rgba.size()) + " bytes");
+}
+
+// libpng's text records over `texts` (which must outlive them).
+std::vector<png_text> text_chunks(const std::vector<PngText>& texts) {
     std::vector<png_text> chunks(texts.size());
     for (std::size_t i = 0; i < texts.size(); ++i) {
         if (texts[i].first.empty() || texts[i].first.size() > 79)
@@ -99,10 +114,28 @@ void write_png(const std::filesystem::path& path, const Image& image, const std:
         t.lang = const_cast<char*>("");
         t.lang_key = const_cast<char*>("");
     }
+    return chunks;
+}
+
+}  // namespace
+
+std::string encode_png(const Image& image, const std::vector<PngText>& texts) {
+    check_image(image);
+    std::vector<png_text> chunks = text_chunks(texts);
+    std::string bytes;
+    PngError err;
+    if (!write_rgba(nullptr, &bytes, image, chunks.data(), static_cast<int>(chunks.size()), err))
+        throw std::runtime_error(std::string("cannot encode PNG: ") + err.message);
+    return bytes;
+}
+
+void write_png(const std::filesystem::path& path, const Image& image, const std::vector<PngText>& texts) {
+    check_image(image);
+    std::vector<png_text> chunks = text_chunks(texts);
     std::FILE* f = std::fopen(path.c_str(), "wb");
     if (!f) throw std::runtime_error("cannot write PNG: cannot open " + path.string() + ": " + std::strerror(errno));
     PngError err;
-    const bool ok = write_rgba(f, image, chunks.data(), static_cast<int>(chunks.size()), err);
+    const bool ok = write_rgba(f, nullptr, image, chunks.data(), static_cast<int>(chunks.size()), err);
     const bool closed = std::fclose(f) == 0;
     if (!ok) throw std::runtime_error(std::string("cannot write PNG: ") + err.message);
     if (!closed) throw std::runtime_error("cannot write PNG: " + path.string() + ": " + std::strerror(errno));

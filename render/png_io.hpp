@@ -18,6 +18,8 @@ using PngText = std::pair<std::string, std::string>;
 // Writes `path` (not atomically: callers wrap it in write_file_atomically). Throws
 // std::runtime_error with libpng's message on failure.
 void write_png(const std::filesystem::path& path, const Image& image, const std::vector<PngText>& texts = {});
+// The same PNG file as bytes in memory (Jupyter's _repr_png_).
+std::string encode_png(const Image& image, const std::vector<PngText>& texts = {});
 // The text chunks (tEXt, zTXt, iTXt) before the image data. Throws std::runtime_error when the
 // file is not a readable PNG.
 std::vector<PngText> read_png_texts(const std::filesystem::path& path);

@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libbenchmark-dev
   libpng-dev libssl-dev
   libosmesa6-dev libegl-dev python3-glad
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 if [ "${1:-}" = "bench" ]; then
   packages+=(python3-scipy python3-numpy python3-skimage python3-vtk9 paraview python3-paraview xvfb xauth)

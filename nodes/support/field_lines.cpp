@@ -58,7 +58,7 @@ template <class T>
 class Sampler {
 public:
     explicit Sampler(const VectorField3D& f) : g_(f.grid()) {
-        for (int c = 0; c < 3; ++c) c_[c] = std::get<std::vector<T>>(f.component(c)).data();
+        for (int c = 0; c < 3; ++c) c_[c] = std::get<SampleArray<T>>(f.component(c)).data();
         field_line_box(g_, lo_, hi_);
         const std::size_t stride[3] = {g_.dims[1] * g_.dims[2], g_.dims[2], 1};
         for (std::size_t a = 0; a < 3; ++a) {
@@ -390,7 +390,7 @@ Polylines trace(const VectorField3D& f, const std::vector<Vec3>& seeds, const Fi
 template <class T>
 double max_magnitude(const VectorField3D& f) {
     const T* c[3];
-    for (int a = 0; a < 3; ++a) c[a] = std::get<std::vector<T>>(f.component(a)).data();
+    for (int a = 0; a < 3; ++a) c[a] = std::get<SampleArray<T>>(f.component(a)).data();
     return tbb::parallel_reduce(
         tbb::blocked_range<std::size_t>(0, f.size(), 1 << 16), 0.0,
         [&](const auto& r, double m) {
@@ -407,7 +407,7 @@ double max_magnitude(const VectorField3D& f) {
 template <class T>
 std::vector<Vec3> random_seeds(const VectorField3D& f, std::size_t count, std::uint64_t seed) {
     const T* c[3];
-    for (int a = 0; a < 3; ++a) c[a] = std::get<std::vector<T>>(f.component(a)).data();
+    for (int a = 0; a < 3; ++a) c[a] = std::get<SampleArray<T>>(f.component(a)).data();
     const auto weight = [&](std::size_t i) {
         const double x = c[0][i], y = c[1][i], z = c[2][i];
         const double v = std::sqrt(x * x + y * y + z * z);

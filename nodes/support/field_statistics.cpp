@@ -299,7 +299,7 @@ std::unique_ptr<T, decltype(&std::free)> scratch(std::size_t n) {
 }
 
 template <class T>
-FieldStats field_statistics(const std::vector<T>& src, const StatsOptions& opt, const Phases& ph) {
+FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, const Phases& ph) {
     FieldStats st;
     const std::size_t n = src.size();
     std::vector<ChunkScan> cs((n + kChunk - 1) / kChunk);

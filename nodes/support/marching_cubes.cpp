@@ -19,7 +19,7 @@ namespace {
 // ---- data range and automatic iso-value ----
 
 template <class T>
-FieldRange range_of(const std::vector<T>& v) {
+FieldRange range_of(const SampleArray<T>& v) {
     auto join = [](FieldRange a, const FieldRange& b) {
         if (b.finite) {
             a.min = a.finite ? std::min(a.min, b.min) : b.min;
@@ -53,7 +53,7 @@ constexpr std::size_t kBins = 4096;
 
 // Counts of |v| in kBins bins over [0, max_abs]: [0, kBins) negative values, [kBins, 2 kBins) the others.
 template <class T>
-std::vector<std::uint64_t> abs_histogram(const std::vector<T>& v, double max_abs) {
+std::vector<std::uint64_t> abs_histogram(const SampleArray<T>& v, double max_abs) {
     using Hist = std::vector<std::uint64_t>;
     const double scale = static_cast<double>(kBins) / max_abs;
     return tbb::parallel_reduce(
@@ -175,7 +175,7 @@ struct Scratch {
 template <class T, class C>
 class Extractor {
 public:
-    Extractor(const std::vector<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const std::vector<C>* color)
+    Extractor(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color)
         : f_(f), g_(g), opt_(opt), color_(color), s_(opt.stride), n_(isosurface_dims(g.dims, opt.stride)) {
         sx_ = g.dims[1] * g.dims[2];
         sy_ = g.dims[2];
@@ -379,17 +379,17 @@ private:
         out.scalar.push_back(static_cast<float>(color_ ? color_at(x) : opt_.iso));
     }
 
-    const std::vector<T>& f_;
+    const SampleArray<T>& f_;
     const Grid3& g_;
     const IsosurfaceOptions& opt_;
-    const std::vector<C>* color_;
+    const SampleArray<C>* color_;
     std::size_t s_;
     Dims3 n_;
     std::size_t sx_ = 0, sy_ = 0;
 };
 
 template <class T, class C>
-TriangleMesh extract(const std::vector<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const std::vector<C>* color,
+TriangleMesh extract(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color,
                      const IsosurfacePhases& ph, IsosurfaceStats& stats) {
     TriangleMesh mesh;
     const Extractor<T, C> ex(f, g, opt, color);
@@ -505,7 +505,7 @@ TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, co
                         IsosurfaceStats& stats) {
     stats = {};
     return f.visit([&](const auto& v) {
-        if (!opt.color) return extract(v, f.grid(), opt, static_cast<const std::vector<float>*>(nullptr), phases, stats);
+        if (!opt.color) return extract(v, f.grid(), opt, static_cast<const SampleArray<float>*>(nullptr), phases, stats);
         return opt.color->visit([&](const auto& c) { return extract(v, f.grid(), opt, &c, phases, stats); });
     });
 }

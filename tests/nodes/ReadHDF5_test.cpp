@@ -19,7 +19,7 @@ auto ramp(Vec3 spacing = {0.5, 1, 2}, Vec3 origin = {1, 2, 3}) {
 }
 
 std::shared_ptr<const ScalarField3D> as_float32(const ScalarField3D& f) {
-    const auto& d = std::get<std::vector<double>>(f.samples());
+    const auto& d = std::get<SampleArray<double>>(f.samples());
     std::vector<float> v(d.begin(), d.end());
     return std::make_shared<const ScalarField3D>(f.grid(), std::move(v), f.name(), f.unit());
 }

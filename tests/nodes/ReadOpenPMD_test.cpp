@@ -356,12 +356,12 @@ TEST(WriteOpenPMD, RoundTripIsExact) {
     auto f = back.get<ScalarField3D>("field");
     EXPECT_EQ(f->grid(), rho->grid());
     EXPECT_EQ(f->precision(), Precision::Float32);
-    EXPECT_EQ(std::get<std::vector<float>>(f->samples()), std::get<std::vector<float>>(rho->samples()));
+    EXPECT_EQ(std::get<SampleArray<float>>(f->samples()), std::get<SampleArray<float>>(rho->samples()));
     EXPECT_EQ(*f->dimension(), dimension::charge_density());
     EXPECT_EQ(std::get<std::int64_t>(back.outputs.at("iteration")), 42);
     EXPECT_EQ(back.number("time"), 1e-13);
     auto v = read_mesh(p, {{"record", std::string("E")}}).get<VectorField3D>("vector");
-    for (int a = 0; a < 3; ++a) EXPECT_EQ(std::get<std::vector<double>>(v->component(a)), std::get<std::vector<double>>(e->component(a)));
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(std::get<SampleArray<double>>(v->component(a)), std::get<SampleArray<double>>(e->component(a)));
     EXPECT_EQ(*v->dimension(), dimension::electric_field());
     // fileBased name
     run_node("WriteOpenPMD", {{"field", std::shared_ptr<const ScalarField3D>(rho)}},

@@ -180,8 +180,8 @@ TEST(SyntheticWakefield, Float32IsFloat64Rounded) {
     auto f = wake().get<ScalarField3D>("rho");
     auto d = wake({{"precision", std::string("float64")}}).get<ScalarField3D>("rho");
     ASSERT_EQ(d->precision(), Precision::Float64);
-    const auto& fv = std::get<std::vector<float>>(f->samples());
-    const auto& dv = std::get<std::vector<double>>(d->samples());
+    const auto& fv = std::get<SampleArray<float>>(f->samples());
+    const auto& dv = std::get<SampleArray<double>>(d->samples());
     ASSERT_EQ(fv.size(), dv.size());
     std::size_t bad = 0;
     for (std::size_t i = 0; i < fv.size(); ++i) bad += fv[i] != static_cast<float>(dv[i]);

@@ -103,7 +103,7 @@ TEST(WriteHDF5, WritesTheDocumentedLayout) {
     EXPECT_TRUE(type_is(phi, H5T_IEEE_F32LE));
     std::vector<float> v(24);
     H5Dread(phi, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    EXPECT_EQ(v, std::get<std::vector<float>>(field32("phi")->samples()));
+    EXPECT_EQ(v, std::get<SampleArray<float>>(field32("phi")->samples()));
 
     h5::Dataset e = h5::open_dataset(f, "/E", file);
     EXPECT_EQ(h5::shape_of(e), (std::vector<hsize_t>{3, 2, 2, 3}));
@@ -140,7 +140,7 @@ TEST(WriteHDF5, RelativePathsGoToTheOutputFolderAndWritersAreNotCached) {
     auto run = run_node("WriteHDF5", {{"field", field("rho")}}, {{"file", std::string("sub/out.h5")}}, {}, dir.path());
     EXPECT_TRUE(fs::exists(dir / "sub/out.h5"));
     EXPECT_EQ(std::get<std::string>(run.outputs.at("file")), fs::absolute(dir / "sub/out.h5").string());
-    EXPECT_EQ(folder(dir / "sub"), (std::vector<std::string>{"out.h5"}));
+    EXPECT_EQ(folder(dir / "sub"), (std::vector<std::string>{"out.h5", "out.xdmf"}));
     EXPECT_FALSE(registry().find("WriteHDF5")->decl.cacheable);
 }
 
@@ -180,11 +180,11 @@ TEST(WriteHDF5, AFailedWriteLeavesTheExistingFileAndNoTemporary) {
     EXPECT_NE(text.find("input 'particles'"), std::string::npos) << text;
     EXPECT_NE(text.find("'px'"), std::string::npos) << text;
     EXPECT_EQ(file_text(file), before);
-    EXPECT_EQ(folder(dir.path()), (std::vector<std::string>{"keep.h5"}));
+    EXPECT_EQ(folder(dir.path()), (std::vector<std::string>{"keep.h5", "keep.xdmf"}));
     // A successful write replaces it.
     run_node("WriteHDF5", {{"field", field("new")}}, {{"file", file.string()}});
     EXPECT_NE(file_text(file), before);
-    EXPECT_EQ(folder(dir.path()), (std::vector<std::string>{"keep.h5"}));
+    EXPECT_EQ(folder(dir.path()), (std::vector<std::string>{"keep.h5", "keep.xdmf"}));
 }
 
 TEST(WriteHDF5, AnHDF5FailureMidWriteIsOneLineAndLeavesNothingBehind) {
