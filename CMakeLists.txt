@@ -15,8 +15,15 @@ option(PLASMAFLOW_BUILD_TESTS "Build the test suite" ON)
 option(PLASMAFLOW_BUILD_BENCH "Build the benchmarks" ON)
 option(PLASMAFLOW_BUILD_PYTHON "Build the Python module (python/, pybind11) when pybind11 is installed" ON)
 # The Python module links every static library into one shared object, so all of them are
-# position independent (on x86-64 this costs nothing measurable in our kernels).
-set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# position independent. -fno-semantic-interposition keeps GCC inlining and calling our own
+# functions directly, as without -fPIC (with plain -fPIC the executor's per-node overhead doubled:
+# bench_engine, 8.7 -> 16.4 us); nothing of ours is meant to be interposed.
+if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE AND PLASMAFLOW_BUILD_PYTHON AND NOT PLASMAFLOW_SANITIZE
+   AND NOT PLASMAFLOW_TSAN)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+add_compile_options($<$<COMPILE_LANG_AND_ID:CXX,GNU>:-fno-semantic-interposition>
+                    $<$<COMPILE_LANG_AND_ID:C,GNU>:-fno-semantic-interposition>)
 
 find_package(PkgConfig REQUIRED)
 find_package(TBB REQUIRED)

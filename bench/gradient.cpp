@@ -40,14 +40,7 @@ using namespace pf;
 
 constexpr std::size_t kNx = 241, kNy = 401, kNz = 401;
 
-const NodeRegistry& registry() {
-    static const NodeRegistry r = [] {
-        NodeRegistry reg;
-        register_all_nodes(reg);
-        return reg;
-    }();
-    return r;
-}
+const NodeRegistry& registry() { return built_in_registry(); }
 
 // sin(0.05 i) cos(0.03 j) + 1e-3 (k - nz/2)^2, the same field as numpy_gradient.py.
 const std::shared_ptr<const ScalarField3D>& field() {

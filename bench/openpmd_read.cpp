@@ -25,14 +25,7 @@ namespace {
 using namespace pf;
 namespace fs = std::filesystem;
 
-const NodeRegistry& registry() {
-    static const NodeRegistry r = [] {
-        NodeRegistry reg;
-        register_all_nodes(reg);
-        return reg;
-    }();
-    return r;
-}
+const NodeRegistry& registry() { return built_in_registry(); }
 
 double run_best(const std::string& type, const std::map<std::string, Value>& params) {
     const NodeType* t = registry().find(type);

@@ -8,6 +8,7 @@
 #include <optional>
 #include <ostream>
 
+#include "cli/progress.hpp"
 #include "cli/run_graph.hpp"
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
@@ -58,18 +59,6 @@ std::string str(const json& j, const char* key) {
     return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
 }
 
-std::string bytes_text(double b) {
-    const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
-    int u = 0;
-    while (b >= 1024.0 && u < 4) {
-        b /= 1024.0;
-        ++u;
-    }
-    char buf[32];
-    std::snprintf(buf, sizeof buf, u == 0 ? "%.0f %s" : "%.1f %s", b, units[u]);
-    return buf;
-}
-
 // The parameters a graph sets to other values than their declared defaults, as "node.param = v".
 std::vector<std::string> non_default_params(const Graph& g, const NodeRegistry& registry) {
     std::vector<std::string> out;
@@ -115,7 +104,7 @@ void print_record(const json& r, const std::string& file, const NodeRegistry& re
     for (std::size_t i = 0; i < inputs.size(); ++i) {
         const json& f = inputs[i];
         out << (i == 0 ? "  inputs       " : "               ") << str(f, "path") << "\n";
-        out << "                 " << bytes_text(f.value("size", 0.0)) << ", modified " << str(f, "mtime")
+        out << "                 " << human_bytes(f.value("size", std::size_t{0})) << ", modified " << str(f, "mtime")
             << ", read by '" << str(f, "node") << "'\n";
         out << "                 sha256 " << (f.contains("sha256") && f["sha256"].is_string() ? str(f, "sha256")
                                                                                               : std::string("not computed (--no-hash)"))

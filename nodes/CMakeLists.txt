@@ -26,6 +26,15 @@ ${calls}}
 
 std::size_t built_in_node_count() { return ${node_count}; }
 
+const NodeRegistry& built_in_registry() {
+    static const NodeRegistry registry = [] {
+        NodeRegistry r;
+        register_all_nodes(r);
+        return r;
+    }();
+    return registry;
+}
+
 }  // namespace pf
 ")
 

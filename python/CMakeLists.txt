@@ -26,7 +26,9 @@ set_target_properties(_plasmaflow PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${package_
 add_custom_command(TARGET _plasmaflow POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/plasmaflow/__init__.py ${package_dir}/__init__.py)
 
-execute_process(COMMAND ${Python_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('purelib', vars={'base': ''}).lstrip('/'))"
+# lib/python3.X/site-packages under the prefix (the posix_prefix scheme: with --prefix ~/.local
+# that is the user's site folder, found without PYTHONPATH).
+execute_process(COMMAND ${Python_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('purelib', 'posix_prefix', vars={'base': '', 'platbase': ''}).lstrip('/'))"
                 OUTPUT_VARIABLE site OUTPUT_STRIP_TRAILING_WHITESPACE)
 set(PLASMAFLOW_PYTHON_INSTALL_DIR ${site} CACHE PATH "Where `cmake --install` puts the Python package (relative to the prefix)")
 install(TARGETS _plasmaflow LIBRARY DESTINATION ${PLASMAFLOW_PYTHON_INSTALL_DIR}/plasmaflow)
@@ -38,6 +40,10 @@ if(PLASMAFLOW_BUILD_TESTS)
     message(STATUS "plasmaflow: Python tests not registered (needs python3-numpy and python3-pytest)")
   else()
     file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
+    # The package imports from an install prefix too (nothing from the build tree on the path).
+    set(prefix ${CMAKE_CURRENT_BINARY_DIR}/install-test)
+    add_test(NAME python.installed_package_imports
+      COMMAND sh -c "rm -rf '${prefix}' && '${CMAKE_COMMAND}' --install '${PROJECT_BINARY_DIR}' --prefix '${prefix}' >/dev/null && cd / && PYTHONPATH='${prefix}/${PLASMAFLOW_PYTHON_INSTALL_DIR}' '${Python_EXECUTABLE}' -c 'import plasmaflow as pf; assert pf.__file__.startswith(\"${prefix}\"), pf.__file__; assert len(pf.nodes()) >= 23; print(pf.__file__)'")
     foreach(t IN LISTS python_tests)
       get_filename_component(name ${t} NAME_WE)
       add_test(NAME python.${name} COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t})

@@ -17,15 +17,7 @@
 
 namespace pf::python {
 
-const NodeRegistry& registry() {
-    // Built once, then only read: every node type of this build.
-    static const NodeRegistry r = [] {
-        NodeRegistry reg;
-        register_all_nodes(reg);
-        return reg;
-    }();
-    return r;
-}
+const NodeRegistry& registry() { return built_in_registry(); }
 
 namespace {
 

@@ -6,10 +6,12 @@ include(GoogleTest)
 set(sanitizer_report "ERROR: AddressSanitizer;ERROR: LeakSanitizer;WARNING: ThreadSanitizer;SUMMARY: UndefinedBehaviorSanitizer")
 
 if(PLASMAFLOW_TSAN)
-  # The ThreadSanitizer flavour tests what runs on several threads: the executor and its cache,
+  # The ThreadSanitizer flavour tests what runs on several threads: the executor and its cache (and
+  # the input-file hashing threads of provenance),
   # the ray caster, the GL render thread and the VolumeRender node (scripts/build.sh tsan).
   file(GLOB tsan_sources CONFIGURE_DEPENDS
     ${CMAKE_CURRENT_SOURCE_DIR}/core/executor_test.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/core/provenance_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/render_gl/*.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/nodes/VolumeRender_test.cpp

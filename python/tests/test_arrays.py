@@ -142,3 +142,24 @@ def test_particles_and_meshes_as_inputs(tmp_path):
     written = pf.compute("WriteMesh", mesh=mesh, file=str(tmp_path / "m.ply"))["file"]
     back = pf.compute("ReadMesh", file=written)["mesh"]
     assert np.array_equal(back.triangles, mesh.triangles) and np.array_equal(back.vertices, mesh.vertices)
+
+
+def test_the_gil_is_released_while_a_node_computes():
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    rho = pf.Field(smooth_field((32, 32, 32)), spacing=(1e-7,) * 3, unit="C/m^3")
+    t.start()
+    t0 = time.monotonic()
+    pf.compute("PotentialFromDensity", density=rho, method="direct")  # ~0.5 s of C++
+    elapsed = time.monotonic() - t0
+    stop.set()
+    t.join()
+    assert elapsed > 0.1
+    assert len(ticks) > 0.3 * elapsed / 0.001 * 0.2  # the other thread kept running

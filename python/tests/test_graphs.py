@@ -162,3 +162,20 @@ def test_ctrl_c_cancels_a_run_and_raises_keyboard_interrupt(tmp_path):
     out, _ = p.communicate(timeout=60)
     assert p.returncode == 7, out
     assert "interrupted after" in out
+
+
+def test_the_readmes_example_runs(density_file, tmp_path, monkeypatch):
+    import os
+    import re
+    readme = open(os.path.join(os.path.dirname(graph("x")), "..", "README.md")).read()
+    section = readme[readme.index("## Python and Jupyter"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    rho = pf.compute("ReadHDF5", file=str(density_file), dataset="/rho")["field"]
+    np.save(tmp_path / "rho.npy", np.asarray(rho))
+    monkeypatch.chdir(tmp_path)
+    code = code.replace('"graphs/efield.json"', repr(graph("efield.json"))).replace('"rho.h5"', repr(str(density_file)))
+    out = {}
+    exec(compile(code, "README.md", "exec"), out)
+    assert isinstance(out["E"], pf.VectorField) and out["E"].shape == (24, 32, 32)
+    assert len(out["mesh"].triangles) > 0
+    assert out["V"].shape == (24, 32, 32)

@@ -9,14 +9,7 @@
 
 namespace pf::test {
 
-const NodeRegistry& registry() {
-    static const NodeRegistry r = [] {
-        NodeRegistry reg;
-        register_all_nodes(reg);
-        return reg;
-    }();
-    return r;
-}
+const NodeRegistry& registry() { return built_in_registry(); }
 
 double NodeRun::number(const std::string& port) const {
     auto it = outputs.find(port);
