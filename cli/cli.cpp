@@ -2,7 +2,10 @@
 
 #include <unistd.h>
 
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -52,7 +55,8 @@ const char* kUsage =
     "  plasmaflow volume [FILE.h5] [-o OUT.png] [--dataset D] [--size WxH] ...   (see volume --help)\n"
     "--no-hash: list the input files in the outputs' provenance without their SHA-256 (which is computed\n"
     "  while the file is read, on a thread of its own)\n"
-    "exit codes: 0 ok, 1 a node failed (reproduce: the output differs), 2 bad graph or bad command line\n";
+    "exit codes: 0 ok, 1 a node failed (reproduce: the output differs), 2 bad graph or bad command line,\n"
+    "  130 cancelled (Ctrl-C, SIGTERM)\n";
 
 // "A:B:S" (or "A:B", step 1, or "A") -> A, A+S, ... <= B.
 std::optional<std::vector<std::int64_t>> parse_iterations(const std::string& text) {
@@ -140,6 +144,14 @@ std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std
     return std::nullopt;
 }
 
+// Whether `text` is a number too large (or too small, as 1e-999 is not) for a double.
+bool out_of_double_range(const std::string& text) {
+    errno = 0;
+    char* end = nullptr;
+    const double d = std::strtod(text.c_str(), &end);
+    return end != text.c_str() && *end == '\0' && errno == ERANGE && std::isinf(d);
+}
+
 // Applies `--set node.param=value`. A value for a path parameter typed on the command line is
 // relative to the current folder, so it is made absolute here (graph-file paths stay relative).
 Problems apply_sets(Graph& g, const NodeRegistry& registry, const std::vector<std::string>& sets) {
@@ -178,6 +190,12 @@ Problems apply_sets(Graph& g, const NodeRegistry& registry, const std::vector<st
             }
         } else {
             v = parse_param_literal(text);
+            if (std::holds_alternative<std::string>(v) && out_of_double_range(text)) {
+                problems.push_back(Problem{n->id, pd->key, {},
+                                           "--set '" + s + "': " + text +
+                                               " is out of the range of a double (about 1.8e308)"});
+                continue;
+            }
         }
         n->params[pd->key] = v;
     }
@@ -238,6 +256,12 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
             err << "error: --output '" << t << "': no node '" << t << "' in " << r.graph << "\n";
             return kBadInput;
         }
+    // A report that cannot be written is found now, not after the whole run.
+    if (!r.report.empty() && fs::is_directory(r.report)) {
+        err << "error: --report " << r.report << ": is a folder; name a file (e.g. " << (fs::path(r.report) / "report.json").string()
+            << ")\n";
+        return kBadInput;
+    }
     OutputCache cache(r.cache_mb << 20);
     if (r.iterations.empty()) return run_once(r, *g, registry, out, err, cancel, cache);
     std::vector<NodeInstance*> readers;
@@ -346,6 +370,12 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
         out << "done in " << t << ": " << result.count(NodeStatus::Computed) << " computed, "
             << result.count(NodeStatus::Cached) << " from cache; outputs in " << fs::absolute(r.out_dir).string() << "\n";
         return kExitOk;
+    }
+    if (result.count(NodeStatus::Failed) == 0 && result.count(NodeStatus::Cancelled) > 0) {
+        // Not a failure: the user stopped it (Ctrl-C, SIGTERM). 130 as shells report SIGINT.
+        err << "cancelled after " << t << ": " << result.count(NodeStatus::Cancelled) << " node(s) cancelled, "
+            << result.count(NodeStatus::Computed) + result.count(NodeStatus::Cached) << " finished\n";
+        return kExitCancelled;
     }
     err << "failed after " << t << ": " << result.count(NodeStatus::Failed) << " failed, "
         << result.count(NodeStatus::Skipped) << " skipped, " << result.count(NodeStatus::Cancelled) << " cancelled\n";

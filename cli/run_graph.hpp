@@ -19,6 +19,7 @@ namespace pf {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitNodeFailed = 1;
 inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitCancelled = 130;  // as a shell reports a process ended by SIGINT
 
 struct RunArgs {
     std::string graph;                 // the graph file ("" = built by the command, e.g. volume)

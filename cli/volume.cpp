@@ -114,6 +114,7 @@ std::optional<std::string> parse(const std::vector<std::string>& a, VolumeArgs& 
 
 // The dataset to read: the one named, else the file's only or largest 3D dataset.
 std::optional<std::string> choose_dataset(const VolumeArgs& r, std::ostream& out, std::ostream& err) {
+    h5::Silence silence;  // one line of ours instead of HDF5's error stack
     try {
         h5::File f = h5::open_file(r.file);
         const auto found = h5::list_datasets(f, 3);
@@ -193,7 +194,8 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
     }
     if (!result.ok()) {
         for (const auto& n : result.nodes)
-            if (!n.error.empty() && n.status != NodeStatus::Skipped) err << "error: " << n.error << "\n";
+            // A failed node's error is printed by the progress log already.
+            if (!n.error.empty() && n.status == NodeStatus::Cancelled) err << "error: " << n.error << "\n";
         return kNodeFailed;
     }
     if (const NodeRecord* rec = result.find("render")) {

@@ -200,9 +200,22 @@ LoadResult graph_from_json_text(const std::string& text, const std::filesystem::
     result.graph.base_dir = base_dir;
     json root;
     try {
-        root = json::parse(text);
-    } catch (const json::parse_error& e) {
+        // Deeper nesting than any graph needs is refused while parsing: nlohmann's serialiser is
+        // recursive, so a 100,000-deep "metadata" would overflow the stack when saved or embedded.
+        root = json::parse(text, [](int depth, json::parse_event_t, json&) {
+            if (depth > kMaxGraphJsonDepth)
+                throw std::length_error("JSON nested deeper than " + std::to_string(kMaxGraphJsonDepth) + " levels");
+            return true;
+        });
+    } catch (const json::out_of_range& e) {  // 1e999: no double holds it
+        result.problems.push_back(Problem{{}, {}, "", std::string("a number in the file is out of the range of a "
+                                                                  "double (about 1.8e308): ") + e.what()});
+        return result;
+    } catch (const json::exception& e) {
         result.problems.push_back(Problem{{}, {}, "", std::string("malformed JSON: ") + e.what()});
+        return result;
+    } catch (const std::length_error& e) {
+        result.problems.push_back(Problem{{}, {}, "", e.what()});
         return result;
     }
     Loader(result.problems).load(root, result.graph);
@@ -266,9 +279,13 @@ void save_graph_file(const Graph& graph, const std::filesystem::path& file) {
 
 Value parse_param_literal(const std::string& text) {
     try {
-        json j = json::parse(text);
+        json j = json::parse(text, [](int depth, json::parse_event_t, json&) {
+            if (depth > kMaxGraphJsonDepth) throw std::length_error("too deep");
+            return true;
+        });
         if (auto v = value_from_json(j)) return *v;
-    } catch (const json::parse_error&) {
+    } catch (const json::exception&) {  // not JSON, or a number out of range: kept as text
+    } catch (const std::length_error&) {
     }
     return Value{text};
 }

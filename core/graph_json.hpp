@@ -22,6 +22,9 @@ struct LoadResult {
     bool ok() const { return problems.empty(); }
 };
 
+// The deepest nesting a graph file may have (objects and arrays); deeper files are refused.
+inline constexpr int kMaxGraphJsonDepth = 256;
+
 LoadResult graph_from_json_text(const std::string& text, const std::filesystem::path& base_dir);
 LoadResult load_graph_file(const std::filesystem::path& file);
 

@@ -85,7 +85,10 @@ template <class T>
 void check_finite_output(const std::vector<T>& v) {
     for (const T x : v)
         if (!std::isfinite(x))
-            throw NotRepresentable("the potential exceeds the float32 range; use precision float64");
+            throw NotRepresentable(std::is_same_v<T, float>
+                                       ? "the potential exceeds the float32 range; use precision float64"
+                                       : "the potential exceeds the float64 range (about 1.8e308): the density "
+                                         "is too large for any floating-point result");
 }
 
 // Reads rho scaled by 2^-e into T, non-finite as zero.

@@ -86,6 +86,15 @@ TEST(Cli, BadCommandLinesExitWithTwo) {
     EXPECT_EQ(range.code, 2);
     EXPECT_NE(range.err.find("node 'stats', 'high_percentile'"), std::string::npos) << range.err;
     EXPECT_EQ(cli({"run", g, "--output", "ghost"}).code, 2);
+    // A number no double holds: one clear line and exit 2, in --set and in the graph file.
+    CliResult huge = cli({"run", g, "--set", "stats.high_percentile=1e999"});
+    EXPECT_EQ(huge.code, 2);
+    EXPECT_NE(huge.err.find("1e999 is out of the range of a double"), std::string::npos) << huge.err;
+    write(dir / "huge.json", R"({"format": "plasmaflow-graph", "version": 1,
+        "nodes": [{"id": "w", "type": "SyntheticWakefield", "params": {"density": -1e999}}], "links": []})");
+    CliResult in_file = cli({"validate", (dir / "huge.json").string()});
+    EXPECT_EQ(in_file.code, 2);
+    EXPECT_NE(in_file.err.find("out of the range of a double"), std::string::npos) << in_file.err;
 }
 
 TEST(Cli, ValidateListsEveryProblemOneLineEach) {
@@ -221,6 +230,63 @@ TEST(Cli, ShippedGraphsValidate) {
         CliResult r = cli({"validate", e.path().string()});
         EXPECT_EQ(r.code, 0) << e.path() << ": " << r.err;
     }
+}
+
+}  // namespace
+}  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Cli, ACancelledRunExits130AndSaysSo) {
+    TempDir dir;
+    write(dir / "g.json", kSmallGraph);
+    std::atomic<bool> cancel{true};  // as if Ctrl-C came before the first node
+    std::ostringstream out, err;
+    const int code = run_cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string()}, out, err, &cancel);
+    EXPECT_EQ(code, 130) << err.str();
+    EXPECT_NE(err.str().find("cancelled after"), std::string::npos) << err.str();
+    EXPECT_EQ(err.str().find("failed after"), std::string::npos) << err.str();
+}
+
+TEST(Cli, AReportPathThatIsAFolderIsRefusedBeforeTheRun) {
+    TempDir dir;
+    write(dir / "g.json", kSmallGraph);
+    std::filesystem::create_directories(dir / "rep");
+    const CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string(), "--report",
+                             (dir / "rep").string()});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out")) << "nothing ran";
+}
+
+// Runs the CLI as a process, stderr into a file: what HDF5's own error printer writes to the
+// process's stderr is seen too.
+std::string cli_stderr(const std::string& args, const std::filesystem::path& log) {
+    const std::string cmd = std::string(PLASMAFLOW_CLI_EXE) + " " + args + " > /dev/null 2> '" + log.string() + "'";
+    EXPECT_NE(std::system(cmd.c_str()), 0);
+    std::ifstream f(log);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+TEST(Cli, VolumeErrorsAreOneLineEach) {
+    TempDir dir;
+    const fs::path file = dir / "f.h5";
+    run_node("WriteHDF5", {{"field", make_field({4, 5, 6}, [](auto i, auto, auto) { return double(i); })}},
+             {{"file", file.string()}, {"xdmf", false}});
+    const std::string missing =
+        cli_stderr("volume '" + file.string() + "' --dataset /nope -o '" + (dir / "x.png").string() + "'", dir / "a.log");
+    EXPECT_EQ(missing.find("HDF5-DIAG"), std::string::npos) << missing;
+    EXPECT_NE(missing.find("/nope"), std::string::npos) << missing;
+    write(dir / "afile", "x");
+    const std::string twice = cli_stderr(
+        "volume '" + file.string() + "' --size 16x16 --slices 8 -o '" + (dir / "afile" / "i.png").string() + "'",
+        dir / "b.log");
+    const auto first = twice.find("error: node 'write'");
+    ASSERT_NE(first, std::string::npos) << twice;
+    EXPECT_EQ(twice.find("error: node 'write'", first + 1), std::string::npos) << "printed twice:\n" << twice;
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "tests/support/node_harness.hpp"
@@ -130,3 +131,39 @@ TEST(GraphJson, CommandLineLiterals) {
 
 }  // namespace
 }  // namespace pf::test
+
+namespace pf {
+namespace {
+
+TEST(GraphJson, ANumberTooLargeForADoubleIsAProblemNotACrash) {
+    const LoadResult r = graph_from_json_text(
+        R"({"format": "plasmaflow-graph", "version": 1, "nodes": [{"id": "a", "type": "T", "params": {"v": 1e999}}],
+            "links": []})",
+        {});
+    ASSERT_EQ(r.problems.size(), 1u);
+    EXPECT_NE(r.problems[0].message.find("out of the range of a double"), std::string::npos) << r.problems[0].message;
+    // On the command line the literal stays text, which validation then refuses by type.
+    EXPECT_TRUE(std::holds_alternative<std::string>(parse_param_literal("1e999")));
+    EXPECT_EQ(std::get<double>(parse_param_literal("1e300")), 1e300);
+}
+
+TEST(GraphJson, NestingDeeperThanTheLimitIsRefusedWhileParsing) {
+    // 100,000 levels in "metadata": the serialiser (recursive) would overflow the stack on save.
+    const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+    const LoadResult r = graph_from_json_text(
+        R"({"format": "plasmaflow-graph", "version": 1, "nodes": [], "links": [], "metadata": {"x": )" + deep + "}}",
+        {});
+    ASSERT_EQ(r.problems.size(), 1u);
+    EXPECT_NE(r.problems[0].message.find("nested deeper than 256 levels"), std::string::npos) << r.problems[0].message;
+    // 200 levels are fine, and survive a save.
+    const std::string ok = std::string(200, '[') + std::string(200, ']');
+    const LoadResult fine = graph_from_json_text(
+        R"({"format": "plasmaflow-graph", "version": 1, "nodes": [], "links": [], "metadata": {"x": )" + ok + "}}", {});
+    EXPECT_TRUE(fine.ok());
+    const std::string saved = graph_to_json_text(fine.graph);
+    EXPECT_EQ(std::count(saved.begin(), saved.end(), '['), 200 + 2);  // + "nodes" and "links"
+    EXPECT_TRUE(std::holds_alternative<std::string>(parse_param_literal(deep)));
+}
+
+}  // namespace
+}  // namespace pf
