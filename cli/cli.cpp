@@ -43,6 +43,7 @@ const char* kUsage =
     "usage:\n"
     "  plasmaflow run GRAPH.json [--set NODE.PARAM=VALUE ...] [--out DIR] [--report FILE]\n"
     "                 [--threads N] [--output NODE ...] [--cache-mb MB] [--iterations A:B:S] [--no-hash]\n"
+    "                 [--allow-writes-anywhere]\n"
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
     "  plasmaflow nodes [--markdown]\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
@@ -53,6 +54,8 @@ const char* kUsage =
     "  DIR/iteration_N/ (DIR from --out), a report to FILE with _iteration_N before its extension; the\n"
     "  cache is shared, so nodes that do not depend on the iteration run once\n"
     "  plasmaflow volume [FILE.h5] [-o OUT.png] [--dataset D] [--size WxH] ...   (see volume --help)\n"
+    "writers write only inside --out (absolute paths, .. and symlinks leaving it are refused, exit 2);\n"
+    "  --allow-writes-anywhere lifts that\n"
     "--no-hash: list the input files in the outputs' provenance without their SHA-256 (which is computed\n"
     "  while the file is read, on a thread of its own)\n"
     "exit codes: 0 ok, 1 a node failed (reproduce: the output differs), 2 bad graph or bad command line,\n"
@@ -112,6 +115,8 @@ std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std
             r.targets.push_back(*v);
         } else if (allow_run_options && s == "--no-hash") {
             r.hash_inputs = false;
+        } else if (allow_run_options && s == "--allow-writes-anywhere") {
+            r.writes_anywhere = true;
         } else if (allow_run_options && s == "--iterations") {
             auto v = value("--iterations");
             if (!v) return need("--iterations");
@@ -256,6 +261,15 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
             err << "error: --output '" << t << "': no node '" << t << "' in " << r.graph << "\n";
             return kBadInput;
         }
+    // Writers stay inside --out: every offending parameter is named before anything runs.
+    if (!r.writes_anywhere) {
+        Problems outside =
+            check_output_paths(*g, registry, r.out_dir, g->ancestors_of(r.targets.empty() ? g->sinks() : r.targets));
+        if (!outside.empty()) {
+            print_problems(err, r.graph, outside);
+            return kBadInput;
+        }
+    }
     // A report that cannot be written is found now, not after the whole run.
     if (!r.report.empty() && fs::is_directory(r.report)) {
         err << "error: --report " << r.report << ": is a folder; name a file (e.g. " << (fs::path(r.report) / "report.json").string()
@@ -341,6 +355,7 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
         opt.observer = &progress;
         opt.cache = &cache;
         opt.provenance = &provenance;
+        opt.writes_anywhere = r.writes_anywhere;
         try {
             result = Executor(registry).run(*g, opt);
         } catch (const UserError& e) {

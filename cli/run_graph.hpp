@@ -31,6 +31,7 @@ struct RunArgs {
     std::size_t cache_mb = 2048;
     std::vector<std::int64_t> iterations;  // empty = one plain run
     bool hash_inputs = true;               // --no-hash: list input files without their SHA-256
+    bool writes_anywhere = false;          // --allow-writes-anywhere: writers may leave --out
     std::vector<std::string> command;      // the command line, for the provenance record
     std::optional<std::int64_t> iteration; // the iteration of this run (--iterations)
 };

@@ -168,7 +168,7 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
     }
     const fs::path png = fs::absolute(r.out);
     g.nodes = {read, NodeInstance{"render", "VolumeRender", r.render},
-               NodeInstance{"write", "WritePNG", {{"file", png.string()}}}};
+               NodeInstance{"write", "WritePNG", {{"file", png.filename().string()}}}};
     g.links = {Link{{"read", "field"}, {"render", "field"}}, Link{{"render", "image"}, {"write", "image"}}};
     RunArgs described;  // for the provenance record the PNG carries
     described.command = args;
@@ -182,7 +182,7 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
         opt.provenance = &provenance;
         opt.targets = {"write"};
         opt.threads = r.threads;
-        opt.output_dir = fs::current_path();
+        opt.output_dir = png.parent_path();  // -o names the one file this command writes
         opt.cancel = cancel;
         opt.observer = &progress;
         try {

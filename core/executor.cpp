@@ -332,7 +332,16 @@ RunResult Executor::run(const Graph& graph, const RunOptions& options) const {
     std::vector<std::string> targets = options.targets.empty() ? graph.sinks() : options.targets;
     for (const auto& t : targets)
         if (!graph.find(t)) throw UserError(ErrorCode::BadGraph, "requested output node '" + t + "' is not in the graph");
-    return Run(graph, registry_, options).execute(graph.ancestors_of(targets));
+    const std::vector<std::string> needed = graph.ancestors_of(targets);
+    if (!options.writes_anywhere && !options.output_dir.empty()) {
+        Problems outside = check_output_paths(graph, registry_, options.output_dir, needed);
+        if (!outside.empty())
+            throw UserError(ErrorCode::BadGraph, outside.front().format() +
+                                                     (outside.size() > 1 ? " (and " + std::to_string(outside.size() - 1) +
+                                                                               " more)"
+                                                                         : ""));
+    }
+    return Run(graph, registry_, options).execute(needed);
 }
 
 std::string run_report_json(const RunResult& result) {

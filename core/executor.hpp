@@ -65,6 +65,9 @@ struct RunOptions {
     // The run's provenance, embedded by writers in their files; nullptr = none (and input files
     // are listed in the report but not hashed).
     const RunProvenance* provenance = nullptr;
+    // Writers write only inside output_dir (check_output_paths, before anything runs); true lifts
+    // that (`--allow-writes-anywhere`). No check when output_dir is empty.
+    bool writes_anywhere = false;
 };
 
 class Executor {

@@ -83,10 +83,13 @@ std::filesystem::path ComputeContext::path(std::string_view key) const {
     const std::string& text = string(key);
     if (text.empty()) return {};
     std::filesystem::path p(text);
-    if (p.is_absolute()) return p;
     const ParamDecl* d = decl_.find_param(key);
     const bool output = d && d->file_role == FileRole::Output;
+    if (p.is_absolute()) return output ? p.lexically_normal() : p;
     const std::filesystem::path& base = output ? output_dir_ : graph_dir_;
+    // An output path is normalised ("a/b/../c.h5" -> "a/c.h5"): it names the file the run reports
+    // and checks against the output folder, and no folder "a/b" is made on the way.
+    if (output) return (base.empty() ? p : base / p).lexically_normal();
     return base.empty() ? p : base / p;
 }
 

@@ -93,6 +93,35 @@ Value literal_param_value(const NodeInstance& node, const ParamDecl& decl) {
     return v ? *v : Value{};
 }
 
+Problems check_output_paths(const Graph& graph, const NodeRegistry& registry, const std::filesystem::path& output_dir,
+                            const std::vector<std::string>& only) {
+    const std::set<std::string> checked(only.begin(), only.end());
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path root = fs::weakly_canonical(fs::absolute(output_dir), ec);
+    Problems problems;
+    for (std::size_t i = 0; i < graph.nodes.size(); ++i) {
+        const NodeInstance& n = graph.nodes[i];
+        const NodeType* t = registry.find(n.type);
+        if (!t || (!checked.empty() && !checked.count(n.id))) continue;
+        for (const auto& pd : t->decl.params) {
+            if (pd.file_role != FileRole::Output) continue;
+            const Value v = literal_param_value(n, pd);
+            const auto* text = std::get_if<std::string>(&v);
+            if (!text || text->empty()) continue;
+            // weakly_canonical resolves the symlinks of the existing part and normalises the rest.
+            const fs::path target = fs::weakly_canonical(root / fs::path(*text), ec);
+            const fs::path rel = target.lexically_relative(root);
+            if (!ec && !rel.empty() && *rel.begin() != ".." && rel != ".") continue;
+            problems.push_back(Problem{n.id, pd.key, "/nodes/" + std::to_string(i) + "/params/" + pd.key,
+                                       "writes '" + *text + "', which resolves to " + target.string() +
+                                           ", outside the output folder " + root.string() +
+                                           " (writers write only inside --out; --allow-writes-anywhere lifts this)"});
+        }
+    }
+    return problems;
+}
+
 Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
     Problems problems;
     auto add = [&](std::string node, std::string key, std::string ptr, std::string msg) {

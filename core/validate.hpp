@@ -17,6 +17,14 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry);
 // Empty Value when it is unset and has no default.
 Value literal_param_value(const NodeInstance& node, const ParamDecl& decl);
 
+// Writers write only inside the run's output folder: every output-path parameter (FileRole::Output)
+// must stay inside `output_dir` after normalisation, following symlinks of the parts that exist
+// (an absolute path, "..", or a link that points out is refused). One problem per offending
+// parameter, naming the node, the parameter and the path it resolves to.
+// `only`: when not empty, the node ids to check (the nodes a run needs).
+Problems check_output_paths(const Graph& graph, const NodeRegistry& registry, const std::filesystem::path& output_dir,
+                            const std::vector<std::string>& only = {});
+
 // Checks one plain value against a parameter declaration; empty string when fine.
 std::string check_param_value(const ParamDecl& decl, const Value& v);
 

@@ -42,6 +42,7 @@ constexpr const char* kParticles = "particles";
 constexpr const char* kHistogram = "histogram";
 constexpr const char* kLines = "lines";
 constexpr const char* kFile = "file";
+constexpr const char* kXdmfFile = "xdmf_file";
 constexpr const char* kCompression = "compression";
 constexpr const char* kXdmf = "xdmf";
 
@@ -60,7 +61,8 @@ NodeDecl declare() {
                 optional_port(kParticles, ValueType::Particles, "particles, written as a group of 1D datasets"),
                 optional_port(kHistogram, ValueType::Histogram, "a histogram, written as a group (edges, counts)"),
                 optional_port(kLines, ValueType::Polylines, "polylines (e.g. field lines), written as a group")};
-    d.outputs = {port(kFile, ValueType::String, "absolute path of the file written")};
+    d.outputs = {port(kFile, ValueType::String, "absolute path of the file written"),
+                 port(kXdmfFile, ValueType::String, "absolute path of the XDMF description written (\"\" when xdmf is off)")};
     d.params = {path_param(kFile, "fields.h5", FileRole::Output, "file to write (relative paths: in the output folder)")};
     for (const char* input : {kField, kField2, kVector, kParticles, kHistogram, kLines})
         d.params.push_back(string_param(name_key(input), "",
@@ -343,6 +345,7 @@ void compute(ComputeContext& ctx) {
     });
     if (xdmf) write_xdmf(ctx, items, dest);
     ctx.set_output(kFile, dest.string());
+    ctx.set_output(kXdmfFile, xdmf ? xdmf_path(dest).string() : std::string());
     ctx.progress(1.0);
 }
 

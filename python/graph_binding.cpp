@@ -225,7 +225,6 @@ PyResult PyGraph::run(const std::optional<std::vector<std::string>>& outputs, st
                       const std::optional<std::string>& out_dir, const py::object& progress,
                       std::shared_ptr<CancelToken> cancel) {
     if (!cancel) cancel = std::make_shared<CancelToken>();
-    cancel->flag = false;
     RunProvenance prov;
     prov.graph_json = graph_to_json_text(graph_as_run(graph_, registry()));
     prov.graph_file = file_;
@@ -334,7 +333,6 @@ py::dict compute(const std::string& type, const py::dict& arguments, std::option
         params[pd.key] = *coerce_plain(pd.default_value, pd.type);
     }
     if (!cancel) cancel = std::make_shared<CancelToken>();
-    cancel->flag = false;
     EventQueue events(type);
     ValueMap outputs;
     const int n = threads.value_or(tbb::info::default_concurrency());

@@ -17,7 +17,8 @@ namespace pf::python {
 
 const NodeRegistry& registry();
 
-// Cancels a run from another Python thread (`token.cancel()`); Ctrl-C uses the same flag.
+// Cancels a run from another Python thread (`token.cancel()`); Ctrl-C uses the same flag. Once
+// cancelled it stays so: every run given it stops (one token per run to cancel one run).
 struct CancelToken {
     std::atomic<bool> flag{false};
     void cancel() { flag = true; }

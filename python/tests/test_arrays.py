@@ -145,21 +145,22 @@ def test_particles_and_meshes_as_inputs(tmp_path):
 
 
 def test_the_gil_is_released_while_a_node_computes():
+    # A Python thread counts while the node runs, and stops the node after 20 counts. Were the
+    # GIL held during the compute, the thread could not count, and the direct sum (minutes)
+    # would run to the test's timeout.
+    token = pf.CancelToken()
     ticks = []
-    stop = threading.Event()
 
     def count():
-        while not stop.is_set():
+        while len(ticks) < 20:
             ticks.append(1)
             time.sleep(0.001)
+        token.cancel()
 
+    rho = pf.Field(smooth_field((48, 48, 48)), spacing=(1e-7,) * 3, unit="C/m^3")
     t = threading.Thread(target=count)
-    rho = pf.Field(smooth_field((32, 32, 32)), spacing=(1e-7,) * 3, unit="C/m^3")
     t.start()
-    t0 = time.monotonic()
-    pf.compute("PotentialFromDensity", density=rho, method="direct")  # ~0.5 s of C++
-    elapsed = time.monotonic() - t0
-    stop.set()
+    with pytest.raises(pf.Cancelled):
+        pf.compute("PotentialFromDensity", density=rho, method="direct", cancel=token)
     t.join()
-    assert elapsed > 0.1
-    assert len(ticks) > 0.3 * elapsed / 0.001 * 0.2  # the other thread kept running
+    assert len(ticks) == 20

@@ -179,3 +179,16 @@ def test_the_readmes_example_runs(density_file, tmp_path, monkeypatch):
     assert isinstance(out["E"], pf.VectorField) and out["E"].shape == (24, 32, 32)
     assert len(out["mesh"].triangles) > 0
     assert out["V"].shape == (24, 32, 32)
+
+
+def test_writers_stay_inside_the_output_folder(tmp_path):
+    g = pf.Graph()
+    g.add("SyntheticWakefield", "wake", {"dims": [12, 12, 12]})
+    g.add("WriteHDF5", "write", {"file": str(tmp_path / "elsewhere.h5")})
+    g.connect("wake.rho", "write.field")
+    with pytest.raises(pf.Error, match="outside the output folder"):
+        g.run(out_dir=tmp_path / "out", progress=False)
+    assert not (tmp_path / "elsewhere.h5").exists()
+    g.set("write.file", "inside.h5")
+    g.run(out_dir=tmp_path / "out", progress=False)
+    assert (tmp_path / "out" / "inside.h5").exists()

@@ -291,3 +291,47 @@ TEST(Cli, VolumeErrorsAreOneLineEach) {
 
 }  // namespace
 }  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+TEST(Cli, WritersWriteOnlyInsideTheOutputFolder) {
+    TempDir dir;
+    write(dir / "g.json", kSmallGraph);
+    const std::string g = (dir / "g.json").string(), out = (dir / "out").string();
+    fs::create_directories(dir / "elsewhere");
+    write(dir / "elsewhere" / "victim.txt", "keep me");
+    const auto refused = [&](const std::string& file) {
+        SCOPED_TRACE(file);
+        const CliResult r = cli({"run", g, "--out", out, "--set", "write.file=" + file});
+        EXPECT_EQ(r.code, 2) << r.out;
+        EXPECT_NE(r.err.find("node 'write', 'file' (/nodes/3/params/file)"), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find("outside the output folder"), std::string::npos) << r.err;
+        EXPECT_EQ(r.out.find("done in"), std::string::npos) << "nothing may run";
+    };
+    refused("../elsewhere/victim.txt");                        // .. after normalisation
+    refused((dir / "elsewhere" / "victim.txt").string());      // absolute
+    refused("sub/../../elsewhere/victim.txt");
+    fs::create_directories(dir / "out");
+    fs::create_directory_symlink(dir / "elsewhere", dir / "out" / "link");
+    refused("link/victim.txt");                                // a symlink that points out
+    std::ifstream victim(dir / "elsewhere" / "victim.txt");
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(victim), {}), "keep me");
+    // Inside, also through folders that do not exist yet: fine. The summary names every file.
+    const CliResult ok = cli({"run", g, "--out", out, "--set", "write.file=a/b/../c.h5"});
+    EXPECT_EQ(ok.code, 0) << ok.err;
+    EXPECT_TRUE(fs::exists(dir / "out" / "a" / "c.h5"));
+    EXPECT_NE(ok.out.find("write.file = " + (dir / "out" / "a" / "c.h5").string()), std::string::npos) << ok.out;
+    EXPECT_NE(ok.out.find("write.xdmf_file = " + (dir / "out" / "a" / "c.xdmf").string()), std::string::npos) << ok.out;
+    // --allow-writes-anywhere lifts the rule; the validate command is unaffected.
+    const CliResult anywhere = cli({"run", g, "--out", out, "--allow-writes-anywhere", "--set",
+                                    "write.file=" + (dir / "elsewhere" / "new.h5").string()});
+    EXPECT_EQ(anywhere.code, 0) << anywhere.err;
+    EXPECT_TRUE(fs::exists(dir / "elsewhere" / "new.h5"));
+    // A writer that does not run is not checked.
+    const CliResult other = cli({"run", g, "--out", out, "--output", "stats", "--set", "write.file=/tmp/x.h5"});
+    EXPECT_EQ(other.code, 0) << other.err;
+}
+
+}  // namespace
+}  // namespace pf::test
