@@ -10,6 +10,9 @@
 #include <new>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string_view>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "core/validate.hpp"
 
@@ -103,11 +106,14 @@ public:
         : graph_(graph), registry_(registry), options_(options) {}
 
     RunResult execute(const std::vector<std::string>& needed) {
-        std::map<std::string, std::size_t, std::less<>> index;
+        std::unordered_map<std::string_view, std::size_t> index;
+        std::unordered_map<std::string_view, const NodeInstance*> by_id;  // lookups in O(1)
+        by_id.reserve(graph_.nodes.size());
+        for (const auto& n : graph_.nodes) by_id.emplace(n.id, &n);
         slots_.resize(needed.size());
         for (std::size_t i = 0; i < needed.size(); ++i) {
             index[needed[i]] = i;
-            slots_[i].instance = graph_.find(needed[i]);
+            slots_[i].instance = by_id.at(needed[i]);
             slots_[i].type = registry_.find(slots_[i].instance->type);
             slots_[i].record.id = needed[i];
             slots_[i].record.type = slots_[i].instance->type;
@@ -330,8 +336,11 @@ RunResult Executor::run(const Graph& graph, const RunOptions& options) const {
         throw UserError(ErrorCode::BadGraph, "invalid graph: " + problems.front().format() + more);
     }
     std::vector<std::string> targets = options.targets.empty() ? graph.sinks() : options.targets;
+    std::unordered_set<std::string_view> ids;
+    ids.reserve(graph.nodes.size());
+    for (const auto& n : graph.nodes) ids.insert(n.id);
     for (const auto& t : targets)
-        if (!graph.find(t)) throw UserError(ErrorCode::BadGraph, "requested output node '" + t + "' is not in the graph");
+        if (!ids.count(t)) throw UserError(ErrorCode::BadGraph, "requested output node '" + t + "' is not in the graph");
     const std::vector<std::string> needed = graph.ancestors_of(targets);
     if (!options.writes_anywhere && !options.output_dir.empty()) {
         Problems outside = check_output_paths(graph, registry_, options.output_dir, needed);

@@ -5,6 +5,8 @@
 #include <functional>
 #include <map>
 #include <set>
+#include <string_view>
+#include <unordered_map>
 
 namespace pf {
 
@@ -128,6 +130,12 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
         problems.push_back(Problem{std::move(node), std::move(key), std::move(ptr), std::move(msg)});
     };
 
+    // Node ids -> position, for lookups in constant time (a graph may have a million nodes).
+    std::unordered_map<std::string_view, std::size_t> position;
+    position.reserve(graph.nodes.size());
+    for (std::size_t i = 0; i < graph.nodes.size(); ++i) position.emplace(graph.nodes[i].id, i);
+    const auto exists = [&](const std::string& id) { return position.count(id) > 0; };
+
     // Nodes, their types and parameter values.
     std::map<std::string, const NodeDecl*, std::less<>> decls;
     std::set<std::string, std::less<>> seen;
@@ -170,7 +178,7 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
         if (it == inferred.end()) {
             std::map<std::string, UnitDimension> dims;
             try {
-                dims = d.output_dimensions(literal_params(*graph.find(node), d), graph.base_dir);
+                dims = d.output_dimensions(literal_params(graph.nodes[position.at(node)], d), graph.base_dir);
             } catch (...) {  // a hook must not throw; if it does, the dimension stays unknown
             }
             it = inferred.emplace(node, std::move(dims)).first;
@@ -188,8 +196,8 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
         const std::string text = l.from.node + "." + l.from.key + " -> " + l.to.node + "." + l.to.key;
         auto from = decls.find(l.from.node);
         auto to = decls.find(l.to.node);
-        if (!graph.find(l.from.node)) add(l.from.node, {}, ptr + "/from", "link " + text + ": no node '" + l.from.node + "'");
-        if (!graph.find(l.to.node)) add(l.to.node, {}, ptr + "/to", "link " + text + ": no node '" + l.to.node + "'");
+        if (!exists(l.from.node)) add(l.from.node, {}, ptr + "/from", "link " + text + ": no node '" + l.from.node + "'");
+        if (!exists(l.to.node)) add(l.to.node, {}, ptr + "/to", "link " + text + ": no node '" + l.to.node + "'");
         if (from == decls.end() || to == decls.end()) continue;
         const PortDecl* out = from->second->find_output(l.from.key);
         if (!out) {
@@ -242,19 +250,45 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
     }
 
     // Cycles: depth-first search; each back edge closes a cycle, reported once with its nodes.
+    // Iterative (an explicit stack of (node, next successor)): a chain of a million nodes must not
+    // overflow the call stack.
     enum class Mark { White, Grey, Black };
-    std::map<std::string, Mark, std::less<>> mark;
-    std::vector<std::string> path;
+    std::unordered_map<std::string_view, Mark> mark;
+    mark.reserve(graph.nodes.size());
+    std::vector<std::string_view> path;
     std::set<std::set<std::string>> reported;
-    std::function<void(const std::string&)> visit = [&](const std::string& id) {
-        mark[id] = Mark::Grey;
-        path.push_back(id);
-        for (const auto& next : successors[id]) {
-            Mark m = mark[next];
+    static const std::vector<std::string> kNone;
+    const auto next_of = [&](std::string_view id) -> const std::vector<std::string>& {
+        auto it = successors.find(id);
+        return it == successors.end() ? kNone : it->second;
+    };
+    struct Frame {
+        std::string_view id;
+        std::size_t next = 0;
+    };
+    std::vector<Frame> stack;
+    for (const auto& n : graph.nodes) {
+        if (mark[n.id] != Mark::White) continue;
+        stack.push_back({n.id});
+        mark[n.id] = Mark::Grey;
+        path.push_back(n.id);
+        while (!stack.empty()) {
+            Frame& f = stack.back();
+            const auto& succ = next_of(f.id);
+            if (f.next == succ.size()) {
+                mark[f.id] = Mark::Black;
+                path.pop_back();
+                stack.pop_back();
+                continue;
+            }
+            const std::string& next = succ[f.next++];
+            const Mark m = mark[next];
             if (m == Mark::White) {
-                visit(next);
+                mark[next] = Mark::Grey;
+                path.push_back(next);
+                stack.push_back({next});
             } else if (m == Mark::Grey) {
-                auto start = std::find(path.begin(), path.end(), next);
+                auto start = std::find(path.begin(), path.end(), std::string_view(next));
                 std::vector<std::string> cycle(start, path.end());
                 std::set<std::string> key(cycle.begin(), cycle.end());
                 if (reported.insert(key).second) {
@@ -264,11 +298,7 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
                 }
             }
         }
-        path.pop_back();
-        mark[id] = Mark::Black;
-    };
-    for (const auto& n : graph.nodes)
-        if (mark[n.id] == Mark::White) visit(n.id);
+    }
 
     return problems;
 }

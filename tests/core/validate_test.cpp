@@ -138,3 +138,38 @@ TEST(DeclarationCheck, CatchesInconsistentDeclarations) {
 
 }  // namespace
 }  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+// A chain src -> n1 -> n2 -> ... of Add nodes, built in memory (a file of this size takes long to
+// write and parse; the JSON loader has its own tests).
+Graph chain(std::size_t n, bool close_the_loop) {
+    Graph g;
+    g.nodes.reserve(n + 1);
+    g.links.reserve(2 * n + 1);
+    g.nodes.push_back({"src", "Number", {}});
+    for (std::size_t i = 1; i <= n; ++i) {
+        g.nodes.push_back({"n" + std::to_string(i), "Add", {}});
+        const std::string prev = i == 1 ? "src" : "n" + std::to_string(i - 1);
+        g.links.push_back({{prev, "out"}, {g.nodes.back().id, "a"}});
+        g.links.push_back({{"src", "out"}, {g.nodes.back().id, "b"}});
+    }
+    if (close_the_loop) g.links.back() = Link{{"n" + std::to_string(n), "out"}, {"n1", "b"}};
+    return g;
+}
+
+TEST_F(ValidateTest, AChainOfHundredsOfThousandsOfNodesValidatesWithoutRecursion) {
+    // 100,000 levels: a recursive depth-first search (a few hundred bytes a frame) overflows an
+    // 8 MiB stack.
+    const Graph g = chain(100000, false);
+    const Problems ps = validate_graph(g, registry);
+    EXPECT_TRUE(ps.empty()) << ps.front().format();
+    // And a cycle through all of them is still found, once.
+    const Problems cyc = validate_graph(chain(100000, true), registry);
+    ASSERT_EQ(cyc.size(), 2u) << all(cyc);  // the cycle, and n1.b's second link
+    EXPECT_TRUE(has(cyc, "n1", "cycle: n1 -> n2 -> n3")) << cyc[0].message.substr(0, 200);
+}
+
+}  // namespace
+}  // namespace pf::test
