@@ -276,6 +276,9 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
             << ")\n";
         return kBadInput;
     }
+    // Temporaries a killed earlier run left behind (SIGKILL mid-write) would stay forever.
+    for (const auto& stale : remove_stale_temporaries(r.out_dir))
+        err << "removed " << stale.string() << ": a temporary file of a process that no longer runs\n";
     OutputCache cache(r.cache_mb << 20);
     if (r.iterations.empty()) return run_once(r, *g, registry, out, err, cancel, cache);
     std::vector<NodeInstance*> readers;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <vector>
 
 namespace pf {
 
@@ -12,5 +13,10 @@ namespace pf {
 // the folder cannot be made or the rename fails.
 void write_file_atomically(const std::filesystem::path& destination,
                            const std::function<void(const std::filesystem::path&)>& write);
+
+// Removes the temporary files ("NAME.tmp-PID-N") that processes no longer running left in
+// `folder` and below (a writer killed mid-write, SIGKILL, cannot clean up). Temporaries of live
+// processes stay. Returns the files removed; symlinks are not followed; errors are ignored.
+std::vector<std::filesystem::path> remove_stale_temporaries(const std::filesystem::path& folder);
 
 }  // namespace pf

@@ -87,6 +87,11 @@ bool plan_hyperslab(const Dims3& shape, const Int3& offset, const Int3& count, c
         const auto o = static_cast<std::size_t>(offset[a]);
         const auto s = static_cast<std::size_t>(stride[a]);
         const std::string axis = " on axis " + std::to_string(a) + " (" + "xyz"[a] + ")";
+        if (n == 0) {  // nothing to read, whatever the offset: the dataset is to blame
+            bad_key = kDataset;
+            why = "the dataset is empty (shape " + shape_text + "): no samples" + axis;
+            return false;
+        }
         if (o >= n) {
             bad_key = kOffset;
             why = "offset " + std::to_string(o) + axis + " is outside the dataset's shape " + shape_text;
@@ -305,7 +310,7 @@ void compute(ComputeContext& ctx) {
     kernels::Hyperslab slab;
     std::string bad_key, why;
     if (!kernels::plan_hyperslab(dims, ctx.int3(kOffset), ctx.int3(kCount), ctx.int3(kStride), slab, bad_key, why))
-        throw ctx.error(ErrorCode::BadParameter, bad_key, path + ": " + why, file);
+        throw ctx.error(bad_key == kDataset ? ErrorCode::BadFile : ErrorCode::BadParameter, bad_key, path + ": " + why, file);
     check_memory(ctx, slab, precision, path, file);
     Vec3 spacing, origin;
     sampling(ctx, ds, fpath, path, spacing, origin);

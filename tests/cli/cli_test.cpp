@@ -1,5 +1,8 @@
 #include "cli/cli.hpp"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -331,6 +334,33 @@ TEST(Cli, WritersWriteOnlyInsideTheOutputFolder) {
     // A writer that does not run is not checked.
     const CliResult other = cli({"run", g, "--out", out, "--output", "stats", "--set", "write.file=/tmp/x.h5"});
     EXPECT_EQ(other.code, 0) << other.err;
+}
+
+}  // namespace
+}  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+TEST(Cli, StaleTemporariesOfDeadProcessesAreRemovedAtStart) {
+    TempDir dir;
+    write(dir / "g.json", kSmallGraph);
+    // A pid that surely no longer runs: a child that has exited and been reaped.
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    ASSERT_GT(child, 0);
+    ::waitpid(child, nullptr, 0);
+    fs::create_directories(dir / "out" / "sub");
+    const fs::path dead = dir / "out" / "sub" / ("big.h5.tmp-" + std::to_string(child) + "-3");
+    const fs::path alive = dir / "out" / ("mine.h5.tmp-" + std::to_string(::getppid()) + "-0");
+    const fs::path other = dir / "out" / "notes.tmp-draft";
+    for (const auto& p : {dead, alive, other}) write(p, "x");
+    const CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_FALSE(fs::exists(dead));
+    EXPECT_NE(r.err.find("removed " + dead.string()), std::string::npos) << r.err;
+    EXPECT_TRUE(fs::exists(alive)) << "a live process's temporary stays";
+    EXPECT_TRUE(fs::exists(other)) << "not one of ours";
 }
 
 }  // namespace

@@ -286,3 +286,25 @@ TEST(ReadHDF5, WithoutAFileReadsTheBuiltInWakefield) {
 
 }  // namespace
 }  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+TEST(ReadHDF5, AnEmptyDatasetIsBlamedOnTheDatasetNotTheOffset) {
+    TempDir dir;
+    const std::filesystem::path file = dir / "empty.h5";
+    {
+        h5::Silence silence;
+        h5::File f = h5::create_file(file);
+        { h5::Dataset d = h5::create_dataset(f, "/rho", H5T_IEEE_F32LE, {0, 4, 4}, 0, file); }
+        h5::close_written(f, file);
+    }
+    const std::string text = error_of([&] { run_node("ReadHDF5", {}, {{"file", file.string()}, {"dataset", std::string("/rho")}}); },
+                                      ErrorCode::BadFile);
+    expect_names(text, "dataset", file);
+    EXPECT_NE(text.find("the dataset is empty (shape 0 x 4 x 4)"), std::string::npos) << text;
+    EXPECT_EQ(text.find("offset"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace pf::test
