@@ -25,9 +25,7 @@
 #include "nodes/support/openpmd.hpp"
 #include "nodes/support/software_versions.hpp"
 
-#include <oneapi/tbb/info.h>
 
-#include <chrono>
 
 namespace pf {
 
@@ -328,14 +326,9 @@ int cmd_inspect(const std::vector<std::string>& args, std::ostream& out, std::os
 }  // namespace
 
 RunProvenance make_run_provenance(const Graph& graph, const NodeRegistry& registry, const RunArgs& r) {
-    RunProvenance p;
-    p.graph_json = graph_to_json_text(graph_as_run(graph, registry));
-    p.graph_file = r.graph.empty() ? std::string() : fs::absolute(r.graph).lexically_normal().string();
-    p.command = r.command;
-    char host[256] = {};
-    if (::gethostname(host, sizeof host - 1) == 0) p.host = host;
-    p.threads = r.threads > 0 ? r.threads : tbb::info::default_concurrency();
-    p.start_time = iso8601_utc(std::chrono::system_clock::now());
+    RunProvenance p = describe_run(graph, registry,
+                                   r.graph.empty() ? std::string() : fs::absolute(r.graph).lexically_normal().string(),
+                                   r.command, r.threads);
     p.iteration = r.iteration;
     p.hash_inputs = r.hash_inputs;
     p.software_json = software_versions_json;

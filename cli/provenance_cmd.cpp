@@ -28,6 +28,10 @@ using json = nlohmann::json;
 
 // The record of `file`, parsed; prints the error and returns nullopt when there is none.
 std::optional<json> load_record(const std::string& file, std::ostream& err, const char* cmd) {
+    if (file.empty()) {
+        err << "error: " << cmd << " needs a FILE (a PNG, HDF5, PLY, OBJ or OFF file plasmaflow wrote)\n";
+        return std::nullopt;
+    }
     std::string text;
     try {
         text = kernels::read_provenance(file);
@@ -53,6 +57,9 @@ std::optional<json> load_record(const std::string& file, std::ostream& err, cons
     }
     return r;
 }
+
+// The record's graph, loaded (its input paths are absolute: graph_as_run).
+LoadResult embedded_graph(const json& record) { return graph_from_json_text(record["graph"].dump(), fs::current_path()); }
 
 std::string str(const json& j, const char* key) {
     auto it = j.find(key);
@@ -94,7 +101,7 @@ void print_record(const json& r, const std::string& file, const NodeRegistry& re
         out << "  command      " << cmd << "\n";
     }
     if (!str(r, "graph_file").empty()) out << "  graph file   " << str(r, "graph_file") << "\n";
-    LoadResult g = graph_from_json_text(r["graph"].dump(), fs::current_path());
+    LoadResult g = embedded_graph(r);
     out << "  graph        " << g.graph.nodes.size() << " nodes, " << g.graph.links.size() << " links";
     const auto params = non_default_params(g.graph, registry);
     out << (params.empty() ? ", every parameter at its default\n" : "; parameters not at their defaults:\n");
@@ -140,15 +147,11 @@ int cmd_provenance(const std::vector<std::string>& args, const NodeRegistry& reg
             return kExitBadInput;
         }
     }
-    if (file.empty()) {
-        err << "error: provenance needs a FILE (a PNG, HDF5, PLY, OBJ or OFF file plasmaflow wrote)\n";
-        return kExitBadInput;
-    }
     auto r = load_record(file, err, "provenance");
     if (!r) return kExitBadInput;
     if (!graph_out.empty()) {
         // The embedded graph as a graph file: edit it, or run it with `plasmaflow run`.
-        LoadResult g = graph_from_json_text((*r)["graph"].dump(), fs::current_path());
+        LoadResult g = embedded_graph(*r);
         try {
             save_graph_file(g.graph, graph_out);
         } catch (const UserError& e) {
@@ -193,10 +196,6 @@ int cmd_reproduce(const std::vector<std::string>& args, const NodeRegistry& regi
             return kExitBadInput;
         }
     }
-    if (file.empty()) {
-        err << "error: reproduce needs a FILE (a PNG, HDF5, PLY, OBJ or OFF file plasmaflow wrote)\n";
-        return kExitBadInput;
-    }
     auto r = load_record(file, err, "reproduce");
     if (!r) return kExitBadInput;
     const json by = r->value("written_by", json::object());
@@ -233,7 +232,7 @@ int cmd_reproduce(const std::vector<std::string>& args, const NodeRegistry& regi
         }
     }
 
-    LoadResult loaded = graph_from_json_text((*r)["graph"].dump(), fs::current_path());
+    LoadResult loaded = embedded_graph(*r);
     Problems problems = loaded.problems;
     NodeInstance* w = loaded.graph.find(writer);
     if (!w) problems.push_back(Problem{writer, {}, {}, "the record names writer node '" + writer + "', not in its graph"});

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <ctime>
+#include <oneapi/tbb/info.h>
 #include <nlohmann/json.hpp>
 
 #include "core/graph.hpp"
@@ -42,7 +43,7 @@ InputFileHasher::InputFileHasher(std::string node, bool hash, const std::atomic<
     : node_(std::move(node)), hash_(hash), cancel_(cancel) {}
 
 InputFileHasher::~InputFileHasher() {
-    abandoned_->store(true);
+    if (abandoned_) abandoned_->store(true);
     for (auto& p : pending_)
         if (p.hash.valid()) p.hash.wait();
 }
@@ -61,6 +62,7 @@ void InputFileHasher::note(const fs::path& file) {
     p.record.mtime = iso8601(st.st_mtim.tv_sec, st.st_mtim.tv_nsec);
     p.record.node = node_;
     if (hash_) {
+        if (!abandoned_) abandoned_ = std::make_shared<std::atomic<bool>>(false);
         // A thread of its own, not a TBB task: the node may occupy every worker of its arena,
         // and the hash must run beside it, not after it.
         p.hash = std::async(std::launch::async, [path, cancel = cancel_, abandoned = abandoned_] {
@@ -111,6 +113,19 @@ Graph graph_as_run(const Graph& graph, const NodeRegistry& registry) {
         }
     }
     return g;
+}
+
+RunProvenance describe_run(const Graph& graph, const NodeRegistry& registry, std::string graph_file,
+                           std::vector<std::string> command, int threads) {
+    RunProvenance p;
+    p.graph_json = graph_to_json_text(graph_as_run(graph, registry));
+    p.graph_file = std::move(graph_file);
+    p.command = std::move(command);
+    char host[256] = {};
+    if (::gethostname(host, sizeof host - 1) == 0) p.host = host;
+    p.threads = threads > 0 ? threads : tbb::info::default_concurrency();
+    p.start_time = iso8601_utc(std::chrono::system_clock::now());
+    return p;
 }
 
 std::string provenance_record(const RunProvenance& run, const std::string& node_id, const std::string& node_type,

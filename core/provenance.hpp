@@ -83,7 +83,8 @@ private:
     std::string node_;
     bool hash_;
     const std::atomic<bool>* cancel_;
-    std::shared_ptr<std::atomic<bool>> abandoned_ = std::make_shared<std::atomic<bool>>(false);
+    // Made with the first hash: most nodes read no file, and the executor makes one hasher per node.
+    std::shared_ptr<std::atomic<bool>> abandoned_;
     std::mutex mutex_;
     std::vector<Pending> pending_;
 };
@@ -95,6 +96,12 @@ void merge_input_files(std::vector<InputFileRecord>& into, const std::vector<Inp
 // version with other defaults reproduces the same thing) and relative input paths made absolute
 // (resolved from the graph's folder, as the executor does), so the graph runs from anywhere.
 Graph graph_as_run(const Graph& graph, const NodeRegistry& registry);
+
+// A run's provenance as far as the engine knows it: graph_as_run, the graph file, the command,
+// this host, the threads (0 = TBB's default concurrency) and now as the start. The caller adds
+// what only it knows (software_json, iteration, hash_inputs).
+RunProvenance describe_run(const Graph& graph, const NodeRegistry& registry, std::string graph_file,
+                           std::vector<std::string> command, int threads);
 
 // The record a writer embeds (see above); `written` is the file it writes.
 std::string provenance_record(const RunProvenance& run, const std::string& node_id, const std::string& node_type,

@@ -225,14 +225,7 @@ PyResult PyGraph::run(const std::optional<std::vector<std::string>>& outputs, st
                       const std::optional<std::string>& out_dir, const py::object& progress,
                       std::shared_ptr<CancelToken> cancel) {
     if (!cancel) cancel = std::make_shared<CancelToken>();
-    RunProvenance prov;
-    prov.graph_json = graph_to_json_text(graph_as_run(graph_, registry()));
-    prov.graph_file = file_;
-    prov.command = python_command();
-    char host[256] = {};
-    if (::gethostname(host, sizeof host - 1) == 0) prov.host = host;
-    prov.threads = threads.value_or(tbb::info::default_concurrency());
-    prov.start_time = iso8601_utc(std::chrono::system_clock::now());
+    RunProvenance prov = describe_run(graph_, registry(), file_, python_command(), threads.value_or(0));
     prov.software_json = software_versions_json;
     EventQueue events;
     RunOptions opt;
