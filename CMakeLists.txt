@@ -58,8 +58,8 @@ if(PLASMAFLOW_TSAN)
   target_link_options(plasmaflow_warnings INTERFACE -fsanitize=thread)
 endif()
 if(PLASMAFLOW_SANITIZE)
-  # Recoverable UBSan checks so that tests/ubsan.supp can silence TBB's header false positive;
-  # halt_on_error=1 (set where the tests run) still stops at the first real report.
+  # halt_on_error=1 (cli/sanitizer_options.cpp) stops at the first report; core/CMakeLists.txt
+  # says why the executor alone is built without UBSan's vptr check.
   target_compile_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined)
 endif()

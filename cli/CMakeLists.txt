@@ -11,7 +11,6 @@ if(PLASMAFLOW_SANITIZE OR PLASMAFLOW_TSAN)
   target_compile_definitions(plasmaflow_sanitizer_options_obj PRIVATE
     $<$<BOOL:${PLASMAFLOW_SANITIZE}>:PLASMAFLOW_ASAN>
     $<$<BOOL:${PLASMAFLOW_TSAN}>:PLASMAFLOW_TSAN>
-    PLASMAFLOW_UBSAN_SUPPRESSIONS="${PROJECT_SOURCE_DIR}/tests/ubsan.supp"
     PLASMAFLOW_TSAN_SUPPRESSIONS="${PROJECT_SOURCE_DIR}/tests/tsan.supp")
   target_link_libraries(plasmaflow_sanitizer_options_obj PRIVATE plasmaflow_warnings)
   target_sources(plasmaflow_sanitizer_options INTERFACE $<TARGET_OBJECTS:plasmaflow_sanitizer_options_obj>)

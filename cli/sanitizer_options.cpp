@@ -1,7 +1,7 @@
 // Sanitizer settings built into every executable of a sanitizer build (the CLI and the tests), so
 // they hold however the program is started: any report stops the process with a non-zero exit
 // (abort, which also ends a process whose main thread is already exiting when a worker reports),
-// and only the suppressions in tests/ (each one explained there) apply.
+// and only the suppressions written here and in tests/tsan.supp (each one explained) apply.
 #if defined(PLASMAFLOW_ASAN)
 extern "C" const char* __asan_default_options() { return "detect_leaks=1:halt_on_error=1:abort_on_error=1"; }
 
@@ -11,7 +11,7 @@ extern "C" const char* __asan_default_options() { return "detect_leaks=1:halt_on
 extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
 
 extern "C" const char* __ubsan_default_options() {
-    return "halt_on_error=1:abort_on_error=1:print_stacktrace=1:suppressions=" PLASMAFLOW_UBSAN_SUPPRESSIONS;
+    return "halt_on_error=1:abort_on_error=1:print_stacktrace=1";
 }
 #endif
 

@@ -13,3 +13,12 @@ add_custom_target(plasmaflow_version_info
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   COMMENT "" VERBATIM)
 add_dependencies(plasmaflow_core plasmaflow_version_info)
+
+if(PLASMAFLOW_SANITIZE)
+  # oneTBB 2021.8 releases a flow-graph task by running the base destructor and then casting `this`
+  # to the derived task type (_flow_graph_impl.h, destruct_and_deallocate), which UBSan's vptr
+  # check reports. A suppression by type name still let the report through under load (CI, two
+  # cores, about one run in twenty), so the one file that instantiates TBB's flow-graph templates is
+  # built without the vptr check; every other check, and vptr everywhere else, stays on.
+  set_source_files_properties(executor.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=vptr)
+endif()
