@@ -258,6 +258,8 @@ void compute(ComputeContext& ctx) {
     }
     const bool overlays = ctx.boolean(kOverlays);
     scene.overlays = {overlays, overlays, overlays, kernels::value_label(*field), fit_visible, fit_lo, fit_hi};
+    // Room for the axes' labels and the colour bar: pan, and step back unless a distance is set.
+    if (overlays) render::fit_camera_to_overlays(scene, !(view.distance_m > 0.0));
     ctx.progress(0.3);
     ctx.check_cancelled();
 

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "render/bitmap_font.hpp"
 
@@ -77,7 +78,17 @@ struct Style {
     int scale = 1;
 };
 
-void draw_box_and_axes(Canvas& cv, const VolumeScene& s, const Style& st) {
+Style style_for(const VolumeScene& scene) {
+    Style st;
+    const bool dark = luminance(scene.background) < 0.5;
+    st.ink = dark ? Rgba{0.92f, 0.92f, 0.92f, 1.0f} : Rgba{0.08f, 0.08f, 0.08f, 1.0f};
+    st.halo = dark ? Rgba{0.0f, 0.0f, 0.0f, 0.8f} : Rgba{1.0f, 1.0f, 1.0f, 0.8f};
+    st.faint = {st.ink[0], st.ink[1], st.ink[2], 0.45f};
+    st.scale = std::max(1, static_cast<int>(scene.height / 400));
+    return st;
+}
+
+void layout_box_and_axes(const VolumeScene& s, int scale, OverlayLayout& out) {
     Vec3 lo, hi;
     field_box(s.field->grid(), lo, hi);
     if (s.overlays.custom_box) lo = s.overlays.box_min, hi = s.overlays.box_max;
@@ -88,7 +99,7 @@ void draw_box_and_axes(Canvas& cv, const VolumeScene& s, const Style& st) {
             for (int a = 0; a < 3; ++a) {
                 if (c & (1 << a)) continue;
                 const auto p = project(corner(c)), q = project(corner(c | (1 << a)));
-                if (p && q) cv.line(p->x, p->y, q->x, q->y, st.faint);
+                if (p && q) out.lines.push_back({p->x, p->y, q->x, q->y, true});
             }
     }
     if (!s.overlays.axes) return;
@@ -103,15 +114,17 @@ void draw_box_and_axes(Canvas& cv, const VolumeScene& s, const Style& st) {
     }
     const auto centre2 = project(lerp3(lo, hi, 0.5));
     const char* names[3] = {"x", "y", "z"};
+    const long glyph_h = kGlyphHeight * scale;
     for (int a = 0; a < 3; ++a) {
+        const auto ax = static_cast<std::size_t>(a);
         const Vec3 from = corner(origin), to = corner(origin ^ (1 << a));
-        const double length = std::abs(hi[static_cast<std::size_t>(a)] - lo[static_cast<std::size_t>(a)]);
+        const double length = std::abs(hi[ax] - lo[ax]);
         const auto p = project(from), q = project(to);
         if (!p || !q || !(length > 0.0)) continue;
-        cv.line(p->x, p->y, q->x, q->y, st.ink);
+        out.lines.push_back({p->x, p->y, q->x, q->y, false});
         const double sx = q->x - p->x, sy = q->y - p->y;
         const double slen = std::hypot(sx, sy);
-        if (slen < 20.0 * st.scale) continue;  // seen end-on: no room for ticks
+        if (slen < 20.0 * scale) continue;  // seen end-on: no room for ticks
         // Ticks point away from the box centre on screen.
         double nx = -sy / slen, ny = sx / slen;
         if (centre2) {
@@ -119,43 +132,153 @@ void draw_box_and_axes(Canvas& cv, const VolumeScene& s, const Style& st) {
             if (nx * mx + ny * my < 0) nx = -nx, ny = -ny;
         }
         const SiUnit unit = si_length_unit(length);
-        const double amin = lo[static_cast<std::size_t>(a)], amax = hi[static_cast<std::size_t>(a)];
-        const double step = nice_step(length / unit.factor, std::max(2, std::min(5, static_cast<int>(slen / (40.0 * st.scale))))) * unit.factor;
-        const double tick = 4.0 * st.scale;
+        const double step = nice_step(length / unit.factor, std::max(2, std::min(5, static_cast<int>(slen / (40.0 * scale))))) * unit.factor;
+        const double tick = 4.0 * scale;
         long widest = 0;
-        for (double v = std::ceil(amin / step - 1e-9) * step; v <= amax + step * 1e-9; v += step) {
-            const double f = (v - from[static_cast<std::size_t>(a)]) / (to[static_cast<std::size_t>(a)] - from[static_cast<std::size_t>(a)]);
+        for (double v = std::ceil(lo[ax] / step - 1e-9) * step; v <= hi[ax] + step * 1e-9; v += step) {
+            const double f = (v - from[ax]) / (to[ax] - from[ax]);
             const double x = p->x + f * sx, y = p->y + f * sy;
-            cv.line(x, y, x + nx * tick, y + ny * tick, st.ink);
+            out.lines.push_back({x, y, x + nx * tick, y + ny * tick, false});
             const std::string label = short_number(std::abs(v / step) < 1e-9 ? 0.0 : v / unit.factor);
-            const long w = text_width(label, st.scale), h = kGlyphHeight * st.scale;
+            const long w = text_width(label, scale);
             widest = std::max(widest, w);
-            const double lx = x + nx * (tick + 3 * st.scale + 0.5 * w), ly = y + ny * (tick + 3 * st.scale + 0.5 * h);
-            cv.text(label, std::lround(lx - 0.5 * w), std::lround(ly - 0.5 * h), st.scale, st.ink, st.halo);
+            const double lx = x + nx * (tick + 3 * scale + 0.5 * w), ly = y + ny * (tick + 3 * scale + 0.5 * glyph_h);
+            const OverlayText t{label, std::lround(lx - 0.5 * w), std::lround(ly - 0.5 * glyph_h)};
+            // Two axes meet at the origin corner: a tick label over another label is left out.
+            const PixelRect r = text_rect(t, scale);
+            const bool clashes = std::any_of(out.texts.begin(), out.texts.end(), [&](const OverlayText& o) {
+                const PixelRect other = text_rect(o, scale);
+                return r.x0 < other.x1 && other.x0 < r.x1 && r.y0 < other.y1 && other.y0 < r.y1;
+            });
+            if (!clashes) out.texts.push_back(t);
         }
         const std::string name = std::string(names[a]) + " [" + unit.name + "]";
         // Beyond the tick labels: their extent along the normal is at most their width or height.
-        const double extent = std::abs(nx) * static_cast<double>(widest) + std::abs(ny) * kGlyphHeight * st.scale;
-        const long w = text_width(name, st.scale);
-        const double off = tick + 8.0 * st.scale + extent + 0.5 * (std::abs(nx) * w + std::abs(ny) * kGlyphHeight * st.scale);
+        const double extent = std::abs(nx) * static_cast<double>(widest) + std::abs(ny) * glyph_h;
+        const long w = text_width(name, scale);
+        const double off = tick + 8.0 * scale + extent + 0.5 * (std::abs(nx) * w + std::abs(ny) * glyph_h);
         const double lx = p->x + 0.5 * sx + nx * off, ly = p->y + 0.5 * sy + ny * off;
-        cv.text(name, std::lround(lx - 0.5 * w), std::lround(ly - 0.5 * kGlyphHeight * st.scale), st.scale, st.ink, st.halo);
+        out.texts.push_back({name, std::lround(lx - 0.5 * w), std::lround(ly - 0.5 * glyph_h)});
     }
 }
 
-void draw_scene_colour_bar(Image& img, const VolumeScene& s, const Style& st) {
+std::string colour_bar_title(const TransferFunction& tf, const std::string& title) {
+    std::string text = title;
+    if (tf.scale == Scale::Log) text += " (log)";
+    if (tf.scale == Scale::Symlog) text += " (symlog)";
+    return text;
+}
+
+// Where draw_colour_bar puts the title: centred over the bar, kept inside the image.
+long colour_bar_title_x(long image_width, long x0, long bar_w, long title_w) {
+    return std::clamp(x0 + bar_w / 2 - title_w / 2, 2L, std::max(2L, image_width - title_w - 2));
+}
+
+void layout_colour_bar(const VolumeScene& s, int scale, OverlayLayout& out) {
     const TransferFunction& tf = s.transfer;
     if (tf.lut.empty()) return;
     const long h = static_cast<long>(s.height), w = static_cast<long>(s.width);
-    const long bar_h = std::max<long>(h / 2, 16), bar_w = std::max<long>(10 * st.scale, w / 60);
+    const long bar_h = std::max<long>(h / 2, 16), bar_w = std::max<long>(10 * scale, w / 60);
     long label_w = 0;
-    for (double t : {0.0, 0.5, 1.0}) label_w = std::max(label_w, text_width(short_number(tf.denormalized(t)), st.scale));
-    const long x0 = w - bar_w - label_w - 10 * st.scale, y0 = (h - bar_h) / 2;
+    for (double t : {0.0, 0.5, 1.0}) label_w = std::max(label_w, text_width(short_number(tf.denormalized(t)), scale));
+    const long x0 = w - bar_w - label_w - 10 * scale, y0 = (h - bar_h) / 2;
     if (x0 < 0) return;
-    draw_colour_bar(img, tf, s.overlays.value_label, s.background, x0, y0, bar_w, bar_h, TextStyle{st.ink, st.halo, st.scale}, true);
+    out.colour_bar = true;
+    out.bar_x = x0, out.bar_y = y0, out.bar_w = bar_w, out.bar_h = bar_h;
+    const long lh = kGlyphHeight * scale;
+    const std::string title = colour_bar_title(tf, s.overlays.value_label);
+    const long tw = text_width(title, scale);
+    const long tx = title.empty() ? x0 : colour_bar_title_x(w, x0, bar_w, tw);
+    // Everything of the bar: the bar, its labels to the right, the title above, their halos.
+    out.bar_region = {std::min(x0, tx) - 1, y0 - (title.empty() ? lh / 2 : lh + 6 * scale) - 1,
+                      std::max(x0 + bar_w + 5 * scale + label_w, tx + tw) + 1, y0 + bar_h + lh / 2 + 2};
 }
 
 }  // namespace
+
+PixelRect text_rect(const OverlayText& t, int scale) {
+    return {t.x - 1, t.y - 1, t.x + text_width(t.text, scale) + 1, t.y + kGlyphHeight * scale + 1};
+}
+
+OverlayLayout layout_overlays(const VolumeScene& scene) {
+    OverlayLayout out;
+    out.scale = std::max(1, static_cast<int>(scene.height / 400));
+    if (!scene.field) return out;
+    if (scene.overlays.bounding_box || scene.overlays.axes) layout_box_and_axes(scene, out.scale, out);
+    if (scene.overlays.colour_bar) layout_colour_bar(scene, out.scale, out);
+    return out;
+}
+
+std::optional<PixelRect> box_and_axes_extent(const OverlayLayout& layout) {
+    if (layout.lines.empty() && layout.texts.empty()) return std::nullopt;
+    PixelRect r{std::numeric_limits<long>::max(), std::numeric_limits<long>::max(), std::numeric_limits<long>::min(),
+                std::numeric_limits<long>::min()};
+    auto grow = [&](long x0, long y0, long x1, long y1) {
+        r.x0 = std::min(r.x0, x0), r.y0 = std::min(r.y0, y0), r.x1 = std::max(r.x1, x1), r.y1 = std::max(r.y1, y1);
+    };
+    for (const auto& l : layout.lines) {
+        if (!(std::abs(l.x0) < 1e6 && std::abs(l.y0) < 1e6 && std::abs(l.x1) < 1e6 && std::abs(l.y1) < 1e6)) continue;
+        // A 1 px anti-aliased line touches the pixels either side of its centre.
+        grow(static_cast<long>(std::floor(std::min(l.x0, l.x1) - 1.0)), static_cast<long>(std::floor(std::min(l.y0, l.y1) - 1.0)),
+             static_cast<long>(std::ceil(std::max(l.x0, l.x1) + 1.0)), static_cast<long>(std::ceil(std::max(l.y0, l.y1) + 1.0)));
+    }
+    for (const auto& t : layout.texts) {
+        const PixelRect tr = text_rect(t, layout.scale);
+        grow(tr.x0, tr.y0, tr.x1, tr.y1);
+    }
+    return r;
+}
+
+PixelRect overlay_free_area(const VolumeScene& scene, const OverlayLayout& layout) {
+    const long m = 2 + layout.scale;
+    const long w = static_cast<long>(scene.width), h = static_cast<long>(scene.height);
+    const long right = layout.colour_bar ? layout.bar_region.x0 - 4 * layout.scale : w - m;
+    return {m, m, std::max(m + 1, right), h - m};
+}
+
+bool fit_camera_to_overlays(VolumeScene& scene, bool may_zoom) {
+    if (!scene.field) return true;
+    // A thumbnail keeps its full-size volume: there the labels would take most of the picture.
+    if (scene.width < 160 || scene.height < 120) return false;
+    const double fov = scene.camera.fov_y_deg * 3.14159265358979323846 / 180.0;
+    auto distance_of = [](const Camera& c) {
+        return std::sqrt((c.target[0] - c.eye[0]) * (c.target[0] - c.eye[0]) + (c.target[1] - c.eye[1]) * (c.target[1] - c.eye[1]) +
+                         (c.target[2] - c.eye[2]) * (c.target[2] - c.eye[2]));
+    };
+    // Stepping back further would leave a thumbnail (labels as large as the image): stop there.
+    const double farthest = 1.6 * distance_of(scene.camera);
+    for (int iteration = 0; iteration < 60; ++iteration) {
+        const OverlayLayout layout = layout_overlays(scene);
+        const auto used = box_and_axes_extent(layout);
+        if (!used) return true;
+        const PixelRect free = overlay_free_area(scene, layout);
+        if (used->x0 >= free.x0 && used->y0 >= free.y0 && used->x1 <= free.x1 && used->y1 <= free.y1) return true;
+        Camera& cam = scene.camera;
+        const CameraFrame frame = camera_frame(cam);
+        double dist = distance_of(cam);
+        const double uw = static_cast<double>(used->x1 - used->x0), uh = static_cast<double>(used->y1 - used->y0);
+        const double fw = static_cast<double>(free.x1 - free.x0), fh = static_cast<double>(free.y1 - free.y0);
+        if (may_zoom && (uw > fw || uh > fh) && dist < farthest) {
+            // The box shrinks as 1/distance, the labels keep their size: step out a little at a time.
+            const double grow = std::clamp(std::max(uw / fw, uh / fh), 1.02, 1.5);
+            const double moved = std::min(dist * (grow - 1.0), farthest - dist);
+            for (std::size_t a = 0; a < 3; ++a) cam.eye[a] -= frame.forward[a] * moved;
+            cam.near_m = std::max(cam.near_m + moved, (dist + moved) * 1e-3);
+            cam.far_m += moved;
+            dist += moved;
+        }
+        // Pan so the overlays' extent is centred in the free area (pixels -> metres at the target).
+        const double metres_per_pixel = 2.0 * dist * std::tan(0.5 * fov) / static_cast<double>(scene.height);
+        const double dx = 0.5 * (free.x0 + free.x1) - 0.5 * (used->x0 + used->x1);
+        const double dy = 0.5 * (free.y0 + free.y1) - 0.5 * (used->y0 + used->y1);
+        for (std::size_t a = 0; a < 3; ++a) {
+            const double shift = -dx * metres_per_pixel * frame.right[a] + dy * metres_per_pixel * frame.up[a];
+            cam.eye[a] += shift;
+            cam.target[a] += shift;
+        }
+    }
+    return false;
+}
 
 SiUnit si_length_unit(double scale_m) {
     struct P {
@@ -204,14 +327,20 @@ std::string short_number(double v) {
 void draw_overlays(Image& image, const VolumeScene& scene) {
     if (image.width == 0 || image.height == 0) return;
     Canvas cv{image};
-    Style st;
-    const bool dark = luminance(scene.background) < 0.5;
-    st.ink = dark ? Rgba{0.92f, 0.92f, 0.92f, 1.0f} : Rgba{0.08f, 0.08f, 0.08f, 1.0f};
-    st.halo = dark ? Rgba{0.0f, 0.0f, 0.0f, 0.8f} : Rgba{1.0f, 1.0f, 1.0f, 0.8f};
-    st.faint = {st.ink[0], st.ink[1], st.ink[2], 0.45f};
-    st.scale = std::max(1, static_cast<int>(image.height / 400));
-    if (scene.field && (scene.overlays.bounding_box || scene.overlays.axes)) draw_box_and_axes(cv, scene, st);
-    if (scene.overlays.colour_bar && scene.field) draw_scene_colour_bar(image, scene, st);
+    const Style st = style_for(scene);
+    const OverlayLayout layout = layout_overlays(scene);
+    for (const auto& l : layout.lines) cv.line(l.x0, l.y0, l.x1, l.y1, l.faint ? st.faint : st.ink);
+    const long w = static_cast<long>(image.width), h = static_cast<long>(image.height);
+    for (const auto& t : layout.texts) {
+        // Last resort when fit_camera_to_overlays could not make room (a fixed distance, a tiny
+        // image): a label moved inside the image reads, a clipped one does not.
+        const long tw = text_width(t.text, layout.scale), th = kGlyphHeight * layout.scale;
+        const long x = std::clamp(t.x, 2L, std::max(2L, w - tw - 2)), y = std::clamp(t.y, 2L, std::max(2L, h - th - 2));
+        cv.text(t.text, x, y, layout.scale, st.ink, st.halo);
+    }
+    if (layout.colour_bar)
+        draw_colour_bar(image, scene.transfer, scene.overlays.value_label, scene.background, layout.bar_x, layout.bar_y,
+                        layout.bar_w, layout.bar_h, TextStyle{st.ink, st.halo, st.scale}, true);
 }
 
 }  // namespace pf::render
@@ -266,13 +395,9 @@ long draw_colour_bar(Image& img, const TransferFunction& tf, const std::string& 
         cv.text(label, x0 + bar_w + 5 * st.scale, ys[i] - lh / 2, st.scale, st.ink, st.halo);
         used = std::max(used, bar_w + 5 * st.scale + text_width(label, st.scale));
     }
-    std::string text = title;
-    if (tf.scale == Scale::Log) text += " (log)";
-    if (tf.scale == Scale::Symlog) text += " (symlog)";
+    const std::string text = colour_bar_title(tf, title);
     if (!text.empty()) {
-        const long w = static_cast<long>(img.width);
-        const long tw = text_width(text, st.scale);
-        const long tx = std::clamp(x0 + bar_w / 2 - tw / 2, 2L, std::max(2L, w - tw - 2));
+        const long tx = colour_bar_title_x(static_cast<long>(img.width), x0, bar_w, text_width(text, st.scale));
         cv.text(text, tx, y0 - lh - 6 * st.scale, st.scale, st.ink, st.halo);
     }
     return used;

@@ -7,7 +7,9 @@
 // image height, with a dark/light halo so it reads over the volume. Lines are 1 px, anti-aliased.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "core/data_types.hpp"
 #include "render/scene.hpp"
@@ -16,6 +18,41 @@ namespace pf::render {
 
 // Draws what scene.overlays asks for; the box is the field's (nothing box-related without a field).
 void draw_overlays(Image& image, const VolumeScene& scene);
+
+// Where the overlays go, in pixels (x right, y down): what draw_overlays draws, so that the camera
+// can make room for them before rendering and tests can check that nothing clips or overlaps.
+struct PixelRect {
+    long x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // [x0, x1) x [y0, y1)
+};
+struct OverlayLine {
+    double x0, y0, x1, y1;
+    bool faint;  // box edges (faint) or axes and ticks
+};
+struct OverlayText {
+    std::string text;
+    long x, y;  // top left
+};
+struct OverlayLayout {
+    int scale = 1;  // font pixels per glyph pixel
+    std::vector<OverlayLine> lines;  // box, axes, ticks
+    std::vector<OverlayText> texts;  // tick labels, axis names
+    bool colour_bar = false;
+    long bar_x = 0, bar_y = 0, bar_w = 0, bar_h = 0;
+    PixelRect bar_region;  // the bar with its labels and title, halos included
+};
+OverlayLayout layout_overlays(const VolumeScene& scene);
+PixelRect text_rect(const OverlayText& text, int scale);  // halo included
+// The pixels the box, axes and their labels touch; nullopt when there are none.
+std::optional<PixelRect> box_and_axes_extent(const OverlayLayout& layout);
+// The part of the image the box and axes may use: inside a small margin, left of the colour bar.
+PixelRect overlay_free_area(const VolumeScene& scene, const OverlayLayout& layout);
+// Pans the camera (and, with may_zoom, steps it back) until the box, axes and labels lie in the
+// free area: no label clipped at the border, none over the colour bar, for any box aspect and
+// view. Call before rendering. It steps back at most to 1.6 times the distance it started from
+// (beyond that the box would be a thumbnail); false when that or 60 steps did not make room
+// (a fixed distance; images under 160 x 120 are not refitted): draw_overlays then moves the
+// labels inside the image.
+bool fit_camera_to_overlays(VolumeScene& scene, bool may_zoom);
 
 // 2D drawing primitives the overlays use, for other image makers (the Slice node).
 struct TextStyle {

@@ -8,17 +8,12 @@
 
 #include "nodes/support/openpmd.hpp"
 #include "tests/support/node_harness.hpp"
+#include "tests/support/real_data.hpp"
 
 namespace pf::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path real(const std::string& rel) { return fs::path(PLASMAFLOW_SHARED_DIR) / "data/real" / rel; }
-
-#define REQUIRE_FILE(p)                                                                                  \
-    if (!fs::exists(p)) GTEST_SKIP() << "real data file " << (p) << " is absent (PLASMAFLOW_SHARED_DIR=" \
-                                     << PLASMAFLOW_SHARED_DIR << "); skipped"
 
 std::pair<double, double> range(const ScalarField3D& f) {
     double lo = INFINITY, hi = -INFINITY;
