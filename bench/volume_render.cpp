@@ -15,9 +15,11 @@
 // data, render/transfer_function_defaults.hpp, with the node's opacity curve and reference length;
 // the camera fits the visible region, kernels::visible_region).
 //
-// Run: build/bench/bench_volume_render [--quick] [--no-external] [--side-by-side] [--png DIR]
+// Run: build/bench/bench_volume_render [--quick] [--no-external] [--side-by-side] [--compositing] [--png DIR]
 //   --quick: 512 x 512 only, f32 and u8, and no external tools; --side-by-side: only the 800 x 800
-//   comparison with ParaView and VTK; --png: write the images (needs PIL).
+//   comparison with ParaView and VTK; --compositing: only the slices x compositing table (point,
+//   jittered, pre-integrated; raw and 3 x 3-smoothed error), the one the slices default comes
+//   from; --png: write the images (needs PIL).
 #include <unistd.h>
 
 #include <chrono>
@@ -110,7 +112,40 @@ render::VolumeScene make_scene(const Vec3& fit_lo, const Vec3& fit_hi, const std
     s.precision = p;
     s.camera = render::orbit_camera(fit_lo, fit_hi, render::OrbitView{azimuth, kElevation, 0.0}, 1.0);
     s.background = {0.0f, 0.0f, 0.0f, 1.0f};
+    s.compositing = render::Compositing::Point;  // the reference's; rows that measure another set it
     return s;
+}
+
+const char* name(render::Compositing c) {
+    return c == render::Compositing::Point ? "point" : c == render::Compositing::Jittered ? "jittered" : "preintegrated";
+}
+
+// Slices x compositing at 512 x 512, f16 (the node's default texture), GL slicing and the ray caster
+// at the node's default slice count; error raw and after a 3 x 3 box filter (the dither of
+// jittered sampling is pixel-scale noise; rings and bias survive the filter).
+void compositing_table(const Vec3& fit_lo, const Vec3& fit_hi, const std::shared_ptr<const ScalarField3D>& field,
+                       const render::TransferFunction& tf) {
+    const std::size_t size = 512;
+    const Image reference =
+        render::render_slicing(make_scene(fit_lo, fit_hi, field, tf, size, kReferenceSlices, TexturePrecision::F32, kAzimuth));
+    std::printf("\n| method | compositing | slices | first image, cold (s) | RMSE | max | RMSE, 3x3 smoothed | max, smoothed |\n");
+    std::printf("|---|---|---|---|---|---|---|---|\n");
+    for (int slices : {32, 48, 64, 96, 128, 256})
+        for (auto c : {render::Compositing::Point, render::Compositing::Jittered, render::Compositing::Preintegrated})
+            for (bool gl : {true, false}) {
+                if (!gl && slices != 64) continue;
+                auto scene = make_scene(fit_lo, fit_hi, field, tf, size, slices, TexturePrecision::F16, kAzimuth);
+                scene.compositing = c;
+                render::drop_kept_textures();
+                const auto t0 = Clock::now();
+                const Image img = gl ? render::render_slicing(scene) : render::render_raycast(scene);
+                const double cold = since(t0);
+                const Diff raw = diff(img, reference);
+                const Diff smooth = render::smoothed_image_difference(img, reference);
+                std::printf("| %s | %s | %d | %.3f | %.2f | %d | %.2f | %d |\n", gl ? "slicing" : "raycast", name(c), slices,
+                            cold, raw.rms, raw.max, smooth.rms, smooth.max);
+                std::fflush(stdout);
+            }
 }
 
 // Parses "key": number pairs from the one-line JSON the Python scripts print.
@@ -215,15 +250,16 @@ void print_rows(const std::vector<Row>& rows) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    bool quick = false, external = true, table = true;
+    bool quick = false, external = true, table = true, compositing_only = false;
     std::string png_dir;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--quick")) quick = true, external = false;
         else if (!std::strcmp(argv[i], "--no-external")) external = false;
         else if (!std::strcmp(argv[i], "--side-by-side")) table = false;
+        else if (!std::strcmp(argv[i], "--compositing")) compositing_only = true;
         else if (!std::strcmp(argv[i], "--png") && i + 1 < argc) png_dir = argv[++i];
         else {
-            std::fprintf(stderr, "usage: %s [--quick] [--no-external] [--side-by-side] [--png DIR]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--quick] [--no-external] [--side-by-side] [--compositing] [--png DIR]\n", argv[0]);
             return 2;
         }
     }
@@ -265,6 +301,10 @@ int main(int argc, char** argv) {
                 fit_lo[1] * 1e6, fit_hi[1] * 1e6, fit_lo[2] * 1e6, fit_hi[2] * 1e6, kOrbitStep,
                 tf.opacity_reference_length_m * 1e6);
 
+    if (compositing_only) {
+        compositing_table(fit_lo, fit_hi, field, tf);
+        return 0;
+    }
     const std::vector<std::size_t> sizes = quick ? std::vector<std::size_t>{512} : std::vector<std::size_t>{512, 1024};
     const std::vector<int> slice_counts{64, 128, 256, 512};
     const std::vector<TexturePrecision> precisions =

@@ -18,7 +18,8 @@
 // Camera: orbit around the visible region (fit = visible: the samples whose opacity exceeds 2% of
 // the table's peak, so a bubble in a large box of faint plasma fills the picture), or the field's box.
 // Knobs: width/height, camera (azimuth/elevation/distance/up_axis/fit), slices (speed vs accuracy:
-// the sampling step is diagonal / slices), precision (u8/f16/f32 texture), colour parameters
+// the sampling step is diagonal / slices), compositing (pre-integrated slabs, point or jittered
+// samples: render/scene.hpp), precision (u8/f16/f32 texture), colour parameters
 // shared with Slice, background, overlays (box, axes with SI ticks, colour bar).
 #include <algorithm>
 #include <cmath>
@@ -54,6 +55,7 @@ constexpr const char* kUpAxis = "up_axis";
 constexpr const char* kFit = "fit";
 constexpr const char* kSlices = "slices";
 constexpr const char* kPrecision = "precision";
+constexpr const char* kCompositing = "compositing";
 constexpr const char* kOpacityScale = "opacity_scale";
 constexpr const char* kOpacityExponent = "opacity_exponent";
 constexpr const char* kOpacityLength = "opacity_length";
@@ -96,8 +98,15 @@ NodeDecl declare() {
         enum_param(kFit, "visible", {"visible", "box"},
                    "what distance 0 fits in the view (and the box overlay outlines): visible = the region whose "
                    "opacity exceeds 2% of the table's peak (e.g. the bubble, not the empty plasma around it), box = the whole field"),
-        integer_param(kSlices, 128, 1, 8192,
+        // 64: with jittered sampling the fewest slices within RMSE 1.0 (8-bit, after a 3 x 3 box
+        // filter) of the 2048-slice reference on the wakefield (bench_volume_render --compositing).
+        integer_param(kSlices, 64, 1, 8192,
                       "sampling planes across the box diagonal (step = diagonal / slices): the speed/accuracy knob"),
+        enum_param(kCompositing, "jittered", {"jittered", "point", "preintegrated"},
+                   "how the ray is sampled between planes: jittered = each pixel's planes moved by its own fraction of "
+                   "a step (no wood-grain rings on thin sheaths, a fine dither instead), point = at the planes only "
+                   "(rings when a sheath is thinner than the step), preintegrated = each slab through a pre-integrated "
+                   "table (best for sharp colour/opacity bands, biased for sheaths thinner than the step)"),
         enum_param(kPrecision, "f16", {"u8", "f16", "f32"},
                    "texture precision of the normalised field (u8 is fastest; fields with NaN use at least f16)"),
         number_param(kOpacityScale, 0.6, 0.0, 1e6, "", "multiplies the table's alpha (clamped to 1)"),
@@ -242,6 +251,10 @@ void compute(ComputeContext& ctx) {
     scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
     scene.slices = static_cast<int>(ctx.integer(kSlices));
     scene.precision = precision_of(ctx.string(kPrecision));
+    const std::string& compositing = ctx.string(kCompositing);
+    scene.compositing = compositing == "point"           ? render::Compositing::Point
+                        : compositing == "preintegrated" ? render::Compositing::Preintegrated
+                                                         : render::Compositing::Jittered;
     const Vec3 bg = ctx.vec3(kBackground);
     scene.background = {static_cast<float>(bg[0]), static_cast<float>(bg[1]), static_cast<float>(bg[2]), 1.0f};
     if (auto m = ctx.optional_input<TriangleMesh>(kMeshes)) {

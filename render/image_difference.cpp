@@ -33,4 +33,30 @@ ImageDifference image_difference(const Image& a, const Image& b, int far_thresho
     return d;
 }
 
+namespace {
+
+Image box3(const Image& img) {
+    Image out = img;
+    const long w = static_cast<long>(img.width), h = static_cast<long>(img.height);
+    for (long y = 0; y < h; ++y)
+        for (long x = 0; x < w; ++x)
+            for (std::size_t c = 0; c < 4; ++c) {
+                int sum = 0;
+                for (long dy = -1; dy <= 1; ++dy)
+                    for (long dx = -1; dx <= 1; ++dx) {
+                        const long xx = std::clamp(x + dx, 0L, w - 1), yy = std::clamp(y + dy, 0L, h - 1);
+                        sum += img.rgba[(static_cast<std::size_t>(yy * w + xx)) * 4 + c];
+                    }
+                out.rgba[static_cast<std::size_t>(y * w + x) * 4 + c] = static_cast<std::uint8_t>((sum + 4) / 9);
+            }
+    return out;
+}
+
+}  // namespace
+
+ImageDifference smoothed_image_difference(const Image& a, const Image& b, int far_threshold) {
+    if (a.width != b.width || a.height != b.height || a.rgba.size() != b.rgba.size()) return image_difference(a, b);
+    return image_difference(box3(a), box3(b), far_threshold);
+}
+
 }  // namespace pf::render

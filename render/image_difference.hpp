@@ -15,4 +15,9 @@ struct ImageDifference {
 // Throws std::invalid_argument when the sizes differ (the images are not comparable).
 ImageDifference image_difference(const Image& a, const Image& b, int far_threshold = 24);
 
+// The same after a 3 x 3 box filter of both images (edges clamped): what the eye sees at 100 %,
+// where the per-pixel dither of jittered sampling averages out but rings and bias stay. The figure
+// the slice-count default is chosen by, next to the raw one.
+ImageDifference smoothed_image_difference(const Image& a, const Image& b, int far_threshold = 24);
+
 }  // namespace pf::render

@@ -160,9 +160,17 @@ struct Frame {
     SliceStack stack;
 };
 
+// How the samples along a ray are classified (render/scene.hpp, "Slab classification").
+struct Sampling {
+    Compositing mode = Compositing::Preintegrated;
+    const PreintegratedTable* slabs = nullptr;  // preintegrated
+    float path_over_reference = 0.0f;           // preintegrated: L / reference length of this tile
+    float jitter = 0.0f;                        // jittered: this pixel's offset in [0, 1)
+};
+
 template <class T>
 Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const Frame& fr, const Camera& cam,
-          const Vec3& dir, float surface_depth) {
+          const Vec3& dir, float surface_depth, const Sampling& sampling) {
     // Ray-box intersection (slab method) in world space.
     double t_near = 0.0, t_far = std::numeric_limits<double>::infinity();
     for (std::size_t a = 0; a < 3; ++a) {
@@ -189,7 +197,8 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
         k_end = std::min(k_end, std::ceil((static_cast<double>(surface_depth) - st.first_depth) / st.step) - 1.0);
     if (k_begin > k_end) return {0, 0, 0, 0};
     const double dt = st.step / cos_theta;  // path length between planes
-    const double t0 = (st.first_depth + k_begin * st.step) / cos_theta;
+    const double shift = sampling.mode == Compositing::Jittered ? (static_cast<double>(sampling.jitter) - 0.5) * dt : 0.0;
+    const double t0 = (st.first_depth + k_begin * st.step) / cos_theta + shift;
     // Voxel coordinates of the first sample and the step between samples.
     float u[3], du[3];
     for (std::size_t a = 0; a < 3; ++a) {
@@ -199,6 +208,14 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
     const auto count = static_cast<long>(k_end - k_begin) + 1;
     const float block = static_cast<float>(kBlock);
     float r = 0.0f, g = 0.0f, b = 0.0f, acc = 0.0f;
+    const bool slabs = sampling.mode == Compositing::Preintegrated;
+    auto block_of = [&](float x, float y, float z) {
+        return blocks.at(std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx - 1),
+                         std::min(static_cast<std::size_t>(std::max(y, 0.0f) / block), blocks.by - 1),
+                         std::min(static_cast<std::size_t>(std::max(z, 0.0f) / block), blocks.bz - 1));
+    };
+    long back_index = -1;  // preintegrated: the plane whose value `back` holds (the next slab's front)
+    float back = 0.0f;
     for (long s = 0; s < count;) {
         const float x = u[0] + static_cast<float>(s) * du[0];
         const float y = u[1] + static_cast<float>(s) * du[1];
@@ -206,7 +223,9 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
         const auto bi = std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx - 1);
         const auto bj = std::min(static_cast<std::size_t>(std::max(y, 0.0f) / block), blocks.by - 1);
         const auto bk = std::min(static_cast<std::size_t>(std::max(z, 0.0f) / block), blocks.bz - 1);
-        if (!blocks.at(bi, bj, bk)) {
+        // A slab is empty when both its ends lie in empty blocks; a point when its block is empty.
+        const bool empty = !blocks.at(bi, bj, bk) && (!slabs || !block_of(x + du[0], y + du[1], z + du[2]));
+        if (empty) {
             // Steps to the block's exit along the ray; jump to the first plane past it.
             float k_exit = std::numeric_limits<float>::infinity();
             const float pos[3] = {x, y, z};
@@ -215,13 +234,24 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
                 if (du[a] > 0.0f) k_exit = std::min(k_exit, ((static_cast<float>(idx[a]) + 1.0f) * block - pos[a]) / du[a]);
                 else if (du[a] < 0.0f) k_exit = std::min(k_exit, (static_cast<float>(idx[a]) * block - pos[a]) / du[a]);
             }
-            s += std::max<long>(1, static_cast<long>(std::floor(k_exit)) + 1);
+            // Slabs: land on the block's last plane, whose slab reaches into the next block.
+            s += std::max<long>(1, static_cast<long>(std::floor(k_exit)) + (slabs ? 0 : 1));
             continue;
         }
-        const float t = trilinear(vol, x, y, z);
-        ++s;
-        if (std::isnan(t)) continue;
-        const Rgba c = table.at(t);
+        Rgba c;
+        if (slabs) {
+            const float front = back_index == s ? back : trilinear(vol, x, y, z);
+            back = trilinear(vol, x + du[0], y + du[1], z + du[2]);
+            back_index = ++s;
+            if (std::isnan(front) || std::isnan(back)) continue;
+            c = sampling.slabs->slab(front, back);
+            c[3] = c[3] > 0.0f ? -std::expm1(-sampling.path_over_reference * c[3]) : 0.0f;
+        } else {
+            const float t = trilinear(vol, x, y, z);
+            ++s;
+            if (std::isnan(t)) continue;
+            c = table.at(t);
+        }
         const float a = c[3];
         if (!(a > 0.0f)) continue;
         const float w = (1.0f - acc) * a;
@@ -255,6 +285,8 @@ void render_volume(const VolumeScene& scene, const Volume<T>& vol, const Surface
     fr.stack = slice_stack(scene.camera, fr.box_min, fr.box_max, scene.slices);
     const std::size_t w = scene.width, h = scene.height;
     const double reference_m = scene.transfer.opacity_reference_length_m;
+    const PreintegratedTable slabs =
+        scene.compositing == Compositing::Preintegrated ? preintegrate(scene.transfer) : PreintegratedTable{};
     // simple_partitioner: tiles of at most kTile x kTile pixels (the table correction assumes it).
     tbb::parallel_for(tbb::blocked_range2d<std::size_t>(0, h, kTile, 0, w, kTile), [&](const auto& range) {
         Table table{&scene.transfer.lut, {}, static_cast<float>(scene.transfer.lut.size()), -1.0};
@@ -265,12 +297,14 @@ void render_volume(const VolumeScene& scene, const Volume<T>& vol, const Surface
             const double cos_theta = d[0] * fr.stack.forward[0] + d[1] * fr.stack.forward[1] + d[2] * fr.stack.forward[2];
             table.correct_for(fr.stack.step / std::max(cos_theta, 1e-6) / reference_m);
         }
+        Sampling sampling{scene.compositing, &slabs, static_cast<float>(table.exponent), 0.0f};
         for (std::size_t py = range.rows().begin(); py != range.rows().end(); ++py)
             for (std::size_t px = range.cols().begin(); px != range.cols().end(); ++px) {
                 const Vec3 dir = pixel_ray_direction(scene.camera, w, h, static_cast<double>(px) + 0.5,
                                                      static_cast<double>(py) + 0.5);
                 const std::size_t i = py * w + px;
-                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, surface_depth(surf, i));
+                if (sampling.mode == Compositing::Jittered) sampling.jitter = pixel_jitter(px, py);
+                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, surface_depth(surf, i), sampling);
                 const Rgba bg = behind(surf, i, scene.background);
                 std::uint8_t* out = &img.rgba[i * 4];
                 for (std::size_t ch = 0; ch < 3; ++ch) out[ch] = to_byte(c[ch] + (1.0f - c[3]) * bg[ch]);

@@ -25,6 +25,23 @@
 // planes (L = step / cos(angle between ray and forward)), so its opacity is
 // alpha_L = 1 - (1 - alpha)^(L / opacity_reference_length_m)  (corrected_alpha()).
 //
+// Slab classification (VolumeScene::compositing; jittered by default, bench_volume_render
+// --compositing measures the three):
+// - preintegrated (Engel, Kraus, Ertl 2001): the sample at plane k stands for the slab
+//   between plane k and plane k+1 along the ray, across which t is taken to vary linearly from t_k
+//   to t_{k+1} (t_{k+1} clamped to the box like any sample). Its opacity is
+//   1 - exp(-(L / opacity_reference_length_m) * mean extinction over [t_k, t_{k+1}]), the extinction
+//   of a table alpha being -ln(1 - alpha) per reference length (alpha capped at 1 - 1e-6), and its
+//   colour the extinction-weighted mean colour over [t_k, t_{k+1}] (PreintegratedTable). A thin
+//   shell that falls between two planes is still seen, so the wood-grain rings of point sampling
+//   go at a fraction of the slices. With t_k = t_{k+1} it equals point sampling. It removes what a
+//   sharp transfer function does between samples; what the data do between samples (a sheath
+//   thinner than the step) it spreads as a linear ramp, which on the wakefield is biased.
+// - point: the sample is classified at plane k alone (opacity correction below).
+// - jittered: point sampling with every pixel's planes moved along its ray by
+//   (jitter(px, py) - 0.5) * L, jitter = fract(52.9829189 * fract(0.06711056 px + 0.00583715 py))
+//   (interleaved gradient noise) of the pixel's column px and row py: rings become fine noise.
+//
 // Compositing: back-to-front "over" of non-premultiplied colour, C = a*c + (1-a)*C_behind, starting
 // from the background colour (the innermost "behind"); equivalently front to back
 // C_acc += (1-A_acc)*a*c, A_acc += (1-A_acc)*a, and the pixel = C_acc + (1-A_acc)*background.rgb,
@@ -113,6 +130,7 @@ struct SliceStack {
 SliceStack slice_stack(const Camera& cam, const Vec3& box_min, const Vec3& box_max, int slices);
 
 enum class Scale { Linear, Log, Symlog };
+enum class Compositing { Preintegrated, Point, Jittered };
 enum class TexturePrecision { U8, F16, F32 };
 
 // Value -> RGBA. lut has >= 256 entries (not premultiplied); entry i is the colour at
@@ -137,6 +155,19 @@ struct TransferFunction {
 
 // Opacity of a sample that stands for path length `length_m` (see the top of the file).
 float corrected_alpha(float alpha, double length_m, double reference_length_m);
+
+// Pre-integrated slab table (see the top of the file): entry (f, b), f and b in 0..n-1 for
+// t_front = f / (n-1) and t_back = b / (n-1), holds the extinction-weighted mean colour (rgb) and
+// the mean extinction per reference length (a) of the transfer function over [t_front, t_back].
+// slab() interpolates bilinearly; a slab's opacity is 1 - exp(-path * a), path = L / reference.
+struct PreintegratedTable {
+    std::size_t n = 0;
+    std::vector<Rgba> entries;  // row f, column b: entries[f * n + b]
+    Rgba slab(float t_front, float t_back) const;
+};
+PreintegratedTable preintegrate(const TransferFunction& tf, std::size_t n = 256);
+// The pixel's jitter in [0, 1) of jittered compositing.
+float pixel_jitter(std::size_t px, std::size_t py);
 
 // Quantises a normalised value as the texture of that precision stores it (NaN stays NaN for F16/F32).
 float quantize(float t, TexturePrecision precision);
@@ -177,6 +208,7 @@ struct VolumeScene {
     std::size_t height = 512;  // px
     int slices = 128;
     TexturePrecision precision = TexturePrecision::F32;
+    Compositing compositing = Compositing::Jittered;
     Rgba background{0.0f, 0.0f, 0.0f, 1.0f};
     std::vector<MeshLayer> meshes;
     std::vector<LineLayer> lines;

@@ -170,7 +170,7 @@ struct SlicingState final : gl::RenderThread::Resources {
     GLuint vao = 0, vbo_position = 0, vbo_normal = 0, vbo_scalar = 0, ebo = 0;
     GLuint fbo = 0, colour_rb = 0, depth_rb = 0;
     std::size_t fbo_width = 0, fbo_height = 0;
-    GLuint lut_texture = 0;
+    GLuint lut_texture = 0, slab_texture = 0;
     GLint max_3d_size = 0, max_rb_size = 0;
     float line_width_max = 1.0f;
     std::vector<std::unique_ptr<KeptTexture>> textures;
@@ -185,6 +185,7 @@ struct SlicingState final : gl::RenderThread::Resources {
     void evict(std::size_t budget, const KeptTexture* keep);
     void ensure_framebuffer(std::size_t w, std::size_t h);
     void upload_lut(const TransferFunction& tf);
+    void upload_slabs(const PreintegratedTable& table);
     void draw_surfaces(const VolumeScene& scene, const gl::LocalFrame& frame, const Mat4& mvp);
     void draw_volume(const VolumeScene& scene, const KeptTexture& texture, const gl::LocalFrame& frame, const Mat4& mvp);
     std::vector<float> read_pixels(std::size_t w, std::size_t h);
@@ -199,6 +200,7 @@ SlicingState::SlicingState(const GladGLContext& g) : gl(g) {
     g.GenBuffers(1, &vbo_scalar);
     g.GenBuffers(1, &ebo);
     g.GenTextures(1, &lut_texture);
+    g.GenTextures(1, &slab_texture);
     g.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max_3d_size);
     g.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb_size);
     float range[2] = {1.0f, 1.0f};
@@ -216,6 +218,7 @@ SlicingState::~SlicingState() {
     const GLuint buffers[] = {vbo_position, vbo_normal, vbo_scalar, ebo};
     g.DeleteBuffers(4, buffers);
     g.DeleteTextures(1, &lut_texture);
+    g.DeleteTextures(1, &slab_texture);
     if (fbo) g.DeleteFramebuffers(1, &fbo);
     const GLuint rbs[] = {colour_rb, depth_rb};
     if (colour_rb) g.DeleteRenderbuffers(2, rbs);
@@ -306,6 +309,18 @@ void SlicingState::upload_lut(const TransferFunction& tf) {
     g.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     g.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     g.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+}
+
+void SlicingState::upload_slabs(const PreintegratedTable& table) {
+    const auto& g = gl;
+    g.BindTexture(GL_TEXTURE_2D, slab_texture);
+    // Width = back value, height = front value (row f of the table is texture row f).
+    g.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, static_cast<GLsizei>(table.n), static_cast<GLsizei>(table.n), 0, GL_RGBA,
+                 GL_FLOAT, table.entries.data());
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
 }
 
 void SlicingState::draw_surfaces(const VolumeScene& scene, const gl::LocalFrame& frame, const Mat4& mvp) {
@@ -429,12 +444,23 @@ void SlicingState::draw_volume(const VolumeScene& scene, const KeptTexture& text
                 static_cast<float>(stack.forward[1]), static_cast<float>(stack.forward[2]));
     g.Uniform1f(g.GetUniformLocation(volume_program, "step_over_reference"),
                 static_cast<float>(stack.step / scene.transfer.opacity_reference_length_m));
+    g.Uniform1f(g.GetUniformLocation(volume_program, "step_local"), static_cast<float>(stack.step / frame.scale));
+    g.Uniform1f(g.GetUniformLocation(volume_program, "image_height"), static_cast<float>(scene.height));
+    const int mode = scene.compositing == Compositing::Preintegrated ? 0 : scene.compositing == Compositing::Point ? 1 : 2;
+    g.Uniform1i(g.GetUniformLocation(volume_program, "mode"), mode);
     g.Uniform1i(g.GetUniformLocation(volume_program, "volume"), 0);
     g.Uniform1i(g.GetUniformLocation(volume_program, "lut"), 1);
+    g.Uniform1i(g.GetUniformLocation(volume_program, "slabs"), 2);
     g.ActiveTexture(GL_TEXTURE0);
     g.BindTexture(GL_TEXTURE_3D, texture.name);
     g.ActiveTexture(GL_TEXTURE1);
     upload_lut(scene.transfer);
+    if (mode == 0) {
+        const PreintegratedTable table = preintegrate(scene.transfer);
+        g.Uniform1f(g.GetUniformLocation(volume_program, "slab_entries"), static_cast<float>(table.n));
+        g.ActiveTexture(GL_TEXTURE2);
+        upload_slabs(table);
+    }
     g.ActiveTexture(GL_TEXTURE0);
 
     g.BindVertexArray(vao);

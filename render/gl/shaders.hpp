@@ -20,23 +20,51 @@ void main() {
 )";
 
 // Pre-classified volume: the texture holds t = normalized(value); a NaN anywhere in the
-// interpolation makes the sample transparent. The opacity correction uses the path length between
-// two planes along this pixel's ray: step / cos(angle between the ray and the view direction).
+// interpolation makes the sample transparent. The path length between two planes along this
+// pixel's ray is step / cos(angle between the ray and the view direction). Slab classification as
+// render/scene.hpp says: mode 0 preintegrated (the slab to the next plane through the 2D table:
+// rgb = mean colour, a = mean extinction per reference length), 1 point, 2 jittered (the sample
+// moved along the ray by (jitter - 0.5) of the path; the same noise as pixel_jitter()).
 inline constexpr const char* kVolumeFragment = R"(#version 330 core
 in vec3 tc;
 in vec3 local;
 uniform sampler3D volume;
 uniform sampler1D lut;
+uniform sampler2D slabs;
+uniform int mode;
+uniform float slab_entries;
+uniform float image_height;
 uniform vec3 eye;
 uniform vec3 forward;
 uniform float step_over_reference;
+uniform float step_local;
+uniform vec3 tc_scale;
 out vec4 colour;
 void main() {
-    float t = texture(volume, tc).r;
+    vec3 dir = normalize(local - eye);
+    float cos_theta = dot(dir, forward);
+    float path = step_over_reference / cos_theta;
+    vec3 ray_tc = dir.zyx * tc_scale * (step_local / cos_theta);  // one plane further, in texture space
+    if (mode == 0) {
+        float front = texture(volume, tc).r;
+        float back = texture(volume, tc + ray_tc).r;
+        if (isnan(front) || isnan(back)) discard;
+        vec2 at = (vec2(back, front) * (slab_entries - 1.0) + 0.5) / slab_entries;
+        vec4 c = texture(slabs, at);
+        if (!(c.a > 0.0)) discard;
+        colour = vec4(c.rgb, 1.0 - exp(-path * c.a));
+        return;
+    }
+    vec3 p = tc;
+    if (mode == 2) {
+        vec2 px = vec2(floor(gl_FragCoord.x), image_height - 1.0 - floor(gl_FragCoord.y));
+        float f = fract(0.06711056 * px.x + 0.00583715 * px.y);
+        p += (fract(52.9829189 * f) - 0.5) * ray_tc;
+    }
+    float t = texture(volume, p).r;
     if (isnan(t)) discard;
     vec4 c = texture(lut, t);
     if (!(c.a > 0.0)) discard;  // adds nothing under "over"
-    float path = step_over_reference / dot(normalize(local - eye), forward);
     float a = c.a >= 1.0 ? 1.0 : 1.0 - exp2(log2(1.0 - c.a) * path);
     colour = vec4(c.rgb, a);
 }

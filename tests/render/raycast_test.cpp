@@ -169,14 +169,19 @@ TEST(RenderRaycast, EmptySpaceSkippingDoesNotChangeThePicture) {
     for (std::size_t i = 0; i < 52; ++i) a.lut[i][3] = 0.0f;
     TransferFunction b = a;
     for (std::size_t i = 0; i < 52; ++i) b.lut[i][3] = 1e-6f;
-    const Image ia = render_raycast(scene_of(f, a, {35, 25, 0, UpAxis::Z}, 64, 64, 200));
-    const Image ib = render_raycast(scene_of(f, b, {35, 25, 0, UpAxis::Z}, 64, 64, 200));
-    int drawn = 0;
-    for (std::size_t p = 0; p < ia.rgba.size(); ++p) {
-        EXPECT_LE(std::abs(int(ia.rgba[p]) - int(ib.rgba[p])), 1) << p;
-        drawn += p % 4 == 1 && std::abs(int(ia.rgba[p]) - 51) > 3;
+    // Every compositing: pre-integrated slabs reach from an empty block into a visible one.
+    for (auto c : {Compositing::Jittered, Compositing::Point, Compositing::Preintegrated}) {
+        auto sa = scene_of(f, a, {35, 25, 0, UpAxis::Z}, 64, 64, 200), sb = scene_of(f, b, {35, 25, 0, UpAxis::Z}, 64, 64, 200);
+        sa.compositing = sb.compositing = c;
+        const Image ia = render_raycast(sa);
+        const Image ib = render_raycast(sb);
+        int drawn = 0;
+        for (std::size_t p = 0; p < ia.rgba.size(); ++p) {
+            EXPECT_LE(std::abs(int(ia.rgba[p]) - int(ib.rgba[p])), 1) << "compositing " << int(c) << ", byte " << p;
+            drawn += p % 4 == 1 && std::abs(int(ia.rgba[p]) - 51) > 3;
+        }
+        EXPECT_GT(drawn, 100);
     }
-    EXPECT_GT(drawn, 100);
 }
 
 TEST(RenderRaycast, InvalidScenesThrow) {

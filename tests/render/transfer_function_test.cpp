@@ -215,3 +215,53 @@ TEST(RenderDefaults, MakeValidRepairsALogScaleOfNonPositiveRange) {
 
 }  // namespace
 }  // namespace pf::render
+
+namespace pf::render {
+namespace {
+
+// A table of 256 entries: colour red ramping 0..1 with t, alpha from `alpha(t)`.
+template <class F>
+TransferFunction table_tf(F alpha) {
+    TransferFunction tf;
+    tf.lut.resize(256);
+    for (std::size_t i = 0; i < 256; ++i) {
+        const float t = (static_cast<float>(i) + 0.5f) / 256.0f;
+        tf.lut[i] = {t, 0.0f, 1.0f - t, static_cast<float>(alpha(t))};
+    }
+    return tf;
+}
+
+TEST(RenderPreintegration, OneValueSlabsAreThePointTable) {
+    const auto tf = table_tf([](float t) { return 0.9 * t * t; });
+    const auto table = preintegrate(tf);
+    ASSERT_EQ(table.n, 256u);
+    for (float t : {0.0f, 0.1f, 0.37f, 0.5f, 0.93f, 1.0f}) {
+        const Rgba p = tf.lookup_normalized(t), s = table.slab(t, t);
+        EXPECT_NEAR(s[0], p[0], 2e-3) << t;
+        EXPECT_NEAR(s[2], p[2], 2e-3) << t;
+        EXPECT_NEAR(s[3], -std::log1p(-p[3]), 5e-3) << t;  // extinction of the point's alpha
+    }
+}
+
+TEST(RenderPreintegration, ASlabAveragesExtinctionAndWeighsColourByIt) {
+    // Constant alpha: the extinction is that of the alpha, the colour the mean over the interval.
+    const auto flat = preintegrate(table_tf([](float) { return 0.5; }));
+    const Rgba s = flat.slab(0.2f, 0.8f);
+    EXPECT_NEAR(s[3], std::log(2.0), 1e-4);
+    EXPECT_NEAR(s[0], 0.5, 1e-3);
+    EXPECT_NEAR(flat.slab(0.8f, 0.2f)[0], 0.5, 1e-3);  // either direction
+    // A step: transparent below 0.5, alpha 0.5 above. Half the slab [0.4, 0.6] absorbs, and its
+    // colour is that of the absorbing half (mean red 0.55), not of the whole.
+    const auto step = preintegrate(table_tf([](float t) { return t < 0.5f ? 0.0 : 0.5; }));
+    const Rgba h = step.slab(0.4f, 0.6f);
+    EXPECT_NEAR(h[3], 0.5 * std::log(2.0), 0.02);
+    EXPECT_NEAR(h[0], 0.55, 0.01);
+    // A thin opaque band between two samples that both miss it is still seen.
+    const auto band = preintegrate(table_tf([](float t) { return std::abs(t - 0.5f) < 0.02f ? 0.99 : 0.0; }));
+    EXPECT_GT(band.slab(0.3f, 0.7f)[3], 0.4);
+    EXPECT_EQ(band.slab(0.3f, 0.3f)[3], 0.0f);
+    EXPECT_EQ(band.slab(0.7f, 0.7f)[3], 0.0f);
+}
+
+}  // namespace
+}  // namespace pf::render

@@ -129,17 +129,20 @@ TEST(GlGeometry, PlaneBoxPolygons) {
 // < 0.5 unit; rasterisation and ray entry round differently at the box's silhouette).
 TEST(GlRenderer, AgreesWithTheRayCaster) {
     PF_REQUIRE_GL();
-    for (auto p : {render::TexturePrecision::F32, render::TexturePrecision::U8}) {
-        auto scene = blob_scene(64, 96, 40.0);
-        scene.precision = p;
-        const Image gl = render::render_slicing(scene);
-        const Image cpu = render::render_raycast(scene);
-        const auto d = image_diff(gl, cpu);
-        std::cout << "slicing vs raycast, precision " << int(p) << ": RMS " << d.rms << ", max " << d.max << "\n";
-        EXPECT_LT(d.rms, 0.5) << "precision " << int(p);
-        EXPECT_LE(d.max, 3) << "precision " << int(p);
-        EXPECT_GT(image_diff(gl, Image{64, 64, std::vector<std::uint8_t>(gl.rgba.size(), 26)}).rms, 5.0);
-    }
+    for (auto c : {render::Compositing::Jittered, render::Compositing::Point, render::Compositing::Preintegrated})
+        for (auto p : {render::TexturePrecision::F32, render::TexturePrecision::U8}) {
+            auto scene = blob_scene(64, 96, 40.0);
+            scene.precision = p;
+            scene.compositing = c;
+            const Image gl = render::render_slicing(scene);
+            const Image cpu = render::render_raycast(scene);
+            const auto d = image_diff(gl, cpu);
+            std::cout << "slicing vs raycast, compositing " << int(c) << ", precision " << int(p) << ": RMS " << d.rms
+                      << ", max " << d.max << "\n";
+            EXPECT_LT(d.rms, 0.5) << "compositing " << int(c) << ", precision " << int(p);
+            EXPECT_LE(d.max, 3) << "compositing " << int(c) << ", precision " << int(p);
+            EXPECT_GT(image_diff(gl, Image{64, 64, std::vector<std::uint8_t>(gl.rgba.size(), 26)}).rms, 5.0);
+        }
 }
 
 }  // namespace
