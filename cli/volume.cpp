@@ -27,7 +27,7 @@ const char* const kVolumeUsage =
     "                    [--method auto|raycast|slicing] [--azimuth DEG] [--elevation DEG]\n"
     "                    [--colormap NAME] [--scale auto|linear|log|symlog] [--range LO:HI]\n"
     "                    [--precision u8|f16|f32] [--compositing preintegrated|point|jittered]\n"
-    "                    [--threads N]\n"
+    "                    [--shading off|on] [--threads N]\n"
     "                    [--record NAME[/COMPONENT]] [--iteration N]\n"
     "      renders FILE (no FILE: the built-in wakefield) to OUT.png. An openPMD file, folder or %T\n"
     "      pattern: the charge density, else |E|, else |B|, else the first record that is not constant,\n"
@@ -77,7 +77,7 @@ std::optional<std::string> parse(const std::vector<std::string>& a, VolumeArgs& 
             return a[++i];
         };
         if (s == "-o" || s == "--output" || s == "--dataset" || s == "--size" || s == "--slices" || s == "--method" ||
-            s == "--azimuth" || s == "--elevation" || s == "--colormap" || s == "--scale" || s == "--range" || s == "--compositing" ||
+            s == "--azimuth" || s == "--elevation" || s == "--colormap" || s == "--scale" || s == "--range" || s == "--compositing" || s == "--shading" ||
             s == "--precision" || s == "--threads" || s == "--record" || s == "--iteration") {
             const auto v = value();
             if (!v) return s + " needs a value";

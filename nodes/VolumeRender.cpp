@@ -56,6 +56,7 @@ constexpr const char* kFit = "fit";
 constexpr const char* kSlices = "slices";
 constexpr const char* kPrecision = "precision";
 constexpr const char* kCompositing = "compositing";
+constexpr const char* kShading = "shading";
 constexpr const char* kOpacityScale = "opacity_scale";
 constexpr const char* kOpacityExponent = "opacity_exponent";
 constexpr const char* kOpacityLength = "opacity_length";
@@ -107,6 +108,9 @@ NodeDecl declare() {
                    "a step (no wood-grain rings on thin sheaths, a fine dither instead), point = at the planes only "
                    "(rings when a sheath is thinner than the step), preintegrated = each slab through a pre-integrated "
                    "table (best for sharp colour/opacity bands, biased for sheaths thinner than the step)"),
+        enum_param(kShading, "off", {"off", "on"},
+                   "gradient shading with a headlight (on: the 3D shape of a sheath reads at a glance; costs six "
+                   "more samples per sample)"),
         enum_param(kPrecision, "f16", {"u8", "f16", "f32"},
                    "texture precision of the normalised field (u8 is fastest; fields with NaN use at least f16)"),
         number_param(kOpacityScale, 0.6, 0.0, 1e6, "", "multiplies the table's alpha (clamped to 1)"),
@@ -251,6 +255,7 @@ void compute(ComputeContext& ctx) {
     scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
     scene.slices = static_cast<int>(ctx.integer(kSlices));
     scene.precision = precision_of(ctx.string(kPrecision));
+    scene.shading = ctx.string(kShading) == "on";
     const std::string& compositing = ctx.string(kCompositing);
     scene.compositing = compositing == "point"           ? render::Compositing::Point
                         : compositing == "preintegrated" ? render::Compositing::Preintegrated

@@ -166,6 +166,8 @@ struct Sampling {
     const PreintegratedTable* slabs = nullptr;  // preintegrated
     float path_over_reference = 0.0f;           // preintegrated: L / reference length of this tile
     float jitter = 0.0f;                        // jittered: this pixel's offset in [0, 1)
+    bool shading = false;
+    Vec3 inverse_spacing{};                     // shading: voxels per metre
 };
 
 template <class T>
@@ -254,6 +256,20 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
         }
         const float a = c[3];
         if (!(a > 0.0f)) continue;
+        if (sampling.shading) {
+            const float sx = s > 0 ? static_cast<float>(s - 1) : 0.0f;  // the sample just composited
+            const float px = u[0] + sx * du[0], py = u[1] + sx * du[1], pz = u[2] + sx * du[2];
+            const float gx = 0.5f * (trilinear(vol, px + 1.0f, py, pz) - trilinear(vol, px - 1.0f, py, pz));
+            const float gy = 0.5f * (trilinear(vol, px, py + 1.0f, pz) - trilinear(vol, px, py - 1.0f, pz));
+            const float gz = 0.5f * (trilinear(vol, px, py, pz + 1.0f) - trilinear(vol, px, py, pz - 1.0f));
+            if (std::abs(gx) + std::abs(gy) + std::abs(gz) >= 1e-4f) {
+                const double wx = gx * sampling.inverse_spacing[0], wy = gy * sampling.inverse_spacing[1],
+                             wz = gz * sampling.inverse_spacing[2];
+                const double n = std::sqrt(wx * wx + wy * wy + wz * wz);
+                const auto f = static_cast<float>(0.35 + 0.65 * std::abs((wx * dir[0] + wy * dir[1] + wz * dir[2]) / n));
+                c[0] *= f, c[1] *= f, c[2] *= f;
+            }
+        }
         const float w = (1.0f - acc) * a;
         r += w * c[0], g += w * c[1], b += w * c[2];
         acc += w;
@@ -297,7 +313,8 @@ void render_volume(const VolumeScene& scene, const Volume<T>& vol, const Surface
             const double cos_theta = d[0] * fr.stack.forward[0] + d[1] * fr.stack.forward[1] + d[2] * fr.stack.forward[2];
             table.correct_for(fr.stack.step / std::max(cos_theta, 1e-6) / reference_m);
         }
-        Sampling sampling{scene.compositing, &slabs, static_cast<float>(table.exponent), 0.0f};
+        Sampling sampling{scene.compositing, &slabs, static_cast<float>(table.exponent), 0.0f, scene.shading,
+                          {1.0 / fr.spacing[0], 1.0 / fr.spacing[1], 1.0 / fr.spacing[2]}};
         for (std::size_t py = range.rows().begin(); py != range.rows().end(); ++py)
             for (std::size_t px = range.cols().begin(); px != range.cols().end(); ++px) {
                 const Vec3 dir = pixel_ray_direction(scene.camera, w, h, static_cast<double>(px) + 0.5,

@@ -42,6 +42,11 @@
 //   (jitter(px, py) - 0.5) * L, jitter = fract(52.9829189 * fract(0.06711056 px + 0.00583715 py))
 //   (interleaved gradient noise) of the pixel's column px and row py: rings become fine noise.
 //
+// Shading (VolumeScene::shading, off by default): a sample's rgb is multiplied by
+// 0.35 + 0.65 |n . d|, n the unit gradient of the interpolated t (central differences one voxel
+// either side along each axis, per metre) and d the ray's unit direction: a headlight that makes
+// the 3D shape of a sheath read. Where |gradient| is below 1e-4 per voxel the sample is unshaded.
+//
 // Compositing: back-to-front "over" of non-premultiplied colour, C = a*c + (1-a)*C_behind, starting
 // from the background colour (the innermost "behind"); equivalently front to back
 // C_acc += (1-A_acc)*a*c, A_acc += (1-A_acc)*a, and the pixel = C_acc + (1-A_acc)*background.rgb,
@@ -209,6 +214,7 @@ struct VolumeScene {
     int slices = 128;
     TexturePrecision precision = TexturePrecision::F32;
     Compositing compositing = Compositing::Jittered;
+    bool shading = false;
     Rgba background{0.0f, 0.0f, 0.0f, 1.0f};
     std::vector<MeshLayer> meshes;
     std::vector<LineLayer> lines;

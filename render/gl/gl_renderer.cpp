@@ -448,6 +448,7 @@ void SlicingState::draw_volume(const VolumeScene& scene, const KeptTexture& text
     g.Uniform1f(g.GetUniformLocation(volume_program, "image_height"), static_cast<float>(scene.height));
     const int mode = scene.compositing == Compositing::Preintegrated ? 0 : scene.compositing == Compositing::Point ? 1 : 2;
     g.Uniform1i(g.GetUniformLocation(volume_program, "mode"), mode);
+    g.Uniform1i(g.GetUniformLocation(volume_program, "shading"), scene.shading ? 1 : 0);
     g.Uniform1i(g.GetUniformLocation(volume_program, "volume"), 0);
     g.Uniform1i(g.GetUniformLocation(volume_program, "lut"), 1);
     g.Uniform1i(g.GetUniformLocation(volume_program, "slabs"), 2);

@@ -39,7 +39,19 @@ uniform vec3 forward;
 uniform float step_over_reference;
 uniform float step_local;
 uniform vec3 tc_scale;
+uniform int shading;
 out vec4 colour;
+// The headlight factor of render/scene.hpp's shading at texture point p (1 where t is flat).
+float shade(vec3 p, vec3 dir) {
+    if (shading == 0) return 1.0;
+    vec3 texel = 1.0 / vec3(textureSize(volume, 0));
+    vec3 g = 0.5 * vec3(texture(volume, p + vec3(texel.x, 0.0, 0.0)).r - texture(volume, p - vec3(texel.x, 0.0, 0.0)).r,
+                        texture(volume, p + vec3(0.0, texel.y, 0.0)).r - texture(volume, p - vec3(0.0, texel.y, 0.0)).r,
+                        texture(volume, p + vec3(0.0, 0.0, texel.z)).r - texture(volume, p - vec3(0.0, 0.0, texel.z)).r);
+    if (abs(g.x) + abs(g.y) + abs(g.z) < 1e-4) return 1.0;
+    vec3 n = normalize((g * tc_scale / texel).zyx);  // d t / d local, in local (x, y, z) order
+    return 0.35 + 0.65 * abs(dot(n, dir));
+}
 void main() {
     vec3 dir = normalize(local - eye);
     float cos_theta = dot(dir, forward);
@@ -52,7 +64,7 @@ void main() {
         vec2 at = (vec2(back, front) * (slab_entries - 1.0) + 0.5) / slab_entries;
         vec4 c = texture(slabs, at);
         if (!(c.a > 0.0)) discard;
-        colour = vec4(c.rgb, 1.0 - exp(-path * c.a));
+        colour = vec4(c.rgb * shade(tc, dir), 1.0 - exp(-path * c.a));
         return;
     }
     vec3 p = tc;
@@ -66,7 +78,7 @@ void main() {
     vec4 c = texture(lut, t);
     if (!(c.a > 0.0)) discard;  // adds nothing under "over"
     float a = c.a >= 1.0 ? 1.0 : 1.0 - exp2(log2(1.0 - c.a) * path);
-    colour = vec4(c.rgb, a);
+    colour = vec4(c.rgb * shade(p, dir), a);
 }
 )";
 

@@ -184,6 +184,40 @@ TEST(RenderRaycast, EmptySpaceSkippingDoesNotChangeThePicture) {
     }
 }
 
+TEST(RenderRaycast, ShadingDarkensOnlyWhereTheGradientIsAcrossTheRay) {
+    // t rises along x. Seen along x (azimuth 0: the eye on +x), n is parallel to the ray: factor 1,
+    // the unshaded picture. Seen along y, n is across the ray: factor 0.35. A constant field has no
+    // gradient: unshaded whatever the view.
+    auto ramp = test::make_field({24, 24, 24}, [](auto i, auto, auto) { return double(i); });
+    TransferSpec spec;
+    spec.lo = 0.0, spec.hi = 23.0;
+    spec.opacity_reference_length_m = 20.0;
+    const TransferFunction tf = build_transfer_function(spec);
+    auto brightness = [](const Image& img) {
+        double sum = 0.0;
+        for (std::size_t p = 0; p < img.rgba.size(); p += 4) sum += img.rgba[p] + img.rgba[p + 1] + img.rgba[p + 2];
+        return sum;
+    };
+    for (auto c : {Compositing::Jittered, Compositing::Point, Compositing::Preintegrated}) {
+        SCOPED_TRACE(int(c));
+        auto along = scene_of(ramp, tf, {0, 0, 0, UpAxis::Z}, 48, 48, 64), across = scene_of(ramp, tf, {90, 0, 0, UpAxis::Z}, 48, 48, 64);
+        along.background = across.background = {0, 0, 0, 1};
+        along.compositing = across.compositing = c;
+        const Image plain_along = render_raycast(along), plain_across = render_raycast(across);
+        along.shading = across.shading = true;
+        const Image lit_along = render_raycast(along), lit_across = render_raycast(across);
+        EXPECT_NEAR(brightness(lit_along) / brightness(plain_along), 1.0, 0.02);
+        // 0.35 on the central ray; perspective tilts the others up to 15 deg towards the gradient.
+        EXPECT_GT(brightness(lit_across) / brightness(plain_across), 0.34);
+        EXPECT_LT(brightness(lit_across) / brightness(plain_across), 0.45);
+        auto flat = scene_of(test::make_field({8, 8, 8}, [](auto, auto, auto) { return 5.0; }), tf, {30, 20, 0, UpAxis::Z}, 32, 32, 64);
+        flat.compositing = c;
+        const Image a = render_raycast(flat);
+        flat.shading = true;
+        EXPECT_EQ(render_raycast(flat).rgba, a.rgba);
+    }
+}
+
 TEST(RenderRaycast, InvalidScenesThrow) {
     auto f = test::make_field({3, 3, 3}, [](auto, auto, auto) { return 1.0; });
     VolumeScene s = scene_of(f, flat_tf({1, 1, 1, 1}, 1.0), {}, 4, 4, 4);

@@ -134,6 +134,7 @@ TEST(GlRenderer, AgreesWithTheRayCaster) {
             auto scene = blob_scene(64, 96, 40.0);
             scene.precision = p;
             scene.compositing = c;
+            scene.shading = p == render::TexturePrecision::F32;  // shading agrees too
             const Image gl = render::render_slicing(scene);
             const Image cpu = render::render_raycast(scene);
             const auto d = image_diff(gl, cpu);
