@@ -59,30 +59,6 @@ const char* kUsage =
     "exit codes: 0 ok, 1 a node failed (reproduce: the output differs), 2 bad graph or bad command line,\n"
     "  130 cancelled (Ctrl-C, SIGTERM)\n";
 
-// "A:B:S" (or "A:B", step 1, or "A") -> A, A+S, ... <= B.
-std::optional<std::vector<std::int64_t>> parse_iterations(const std::string& text) {
-    std::vector<long long> parts;
-    std::size_t start = 0;
-    while (true) {
-        const auto colon = text.find(':', start);
-        const std::string piece = text.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
-        try {
-            std::size_t used = 0;
-            parts.push_back(std::stoll(piece, &used));
-            if (used != piece.size()) return std::nullopt;
-        } catch (const std::exception&) {
-            return std::nullopt;
-        }
-        if (colon == std::string::npos) break;
-        start = colon + 1;
-    }
-    if (parts.size() > 3) return std::nullopt;
-    const long long a = parts[0], b = parts.size() > 1 ? parts[1] : a, step = parts.size() > 2 ? parts[2] : 1;
-    if (a < 0 || b < a || step <= 0 || (b - a) / step > 100000) return std::nullopt;
-    std::vector<std::int64_t> out;
-    for (long long n = a; n <= b; n += step) out.push_back(n);
-    return out;
-}
 
 // Parses the arguments after the subcommand; returns an error text on failure.
 std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std::size_t start, RunArgs& r,
@@ -324,6 +300,30 @@ int cmd_inspect(const std::vector<std::string>& args, std::ostream& out, std::os
 }
 
 }  // namespace
+
+std::optional<std::vector<std::int64_t>> parse_iterations(const std::string& text) {
+    std::vector<long long> parts;
+    std::size_t start = 0;
+    while (true) {
+        const auto colon = text.find(':', start);
+        const std::string piece = text.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+        try {
+            std::size_t used = 0;
+            parts.push_back(std::stoll(piece, &used));
+            if (used != piece.size()) return std::nullopt;
+        } catch (const std::exception&) {
+            return std::nullopt;
+        }
+        if (colon == std::string::npos) break;
+        start = colon + 1;
+    }
+    if (parts.size() > 3) return std::nullopt;
+    const long long a = parts[0], b = parts.size() > 1 ? parts[1] : a, step = parts.size() > 2 ? parts[2] : 1;
+    if (a < 0 || b < a || step <= 0 || (b - a) / step > 100000) return std::nullopt;
+    std::vector<std::int64_t> out;
+    for (long long n = a; n <= b; n += step) out.push_back(n);
+    return out;
+}
 
 RunProvenance make_run_provenance(const Graph& graph, const NodeRegistry& registry, const RunArgs& r) {
     RunProvenance p = describe_run(graph, registry,

@@ -36,6 +36,9 @@ struct RunArgs {
     std::optional<std::int64_t> iteration; // the iteration of this run (--iterations)
 };
 
+// "A:B:S" (or "A:B", step 1, or "A") -> A, A+S, ... <= B; nullopt when malformed (--iterations).
+std::optional<std::vector<std::int64_t>> parse_iterations(const std::string& text);
+
 // The provenance of a run of `graph` as `r` describes it (graph_as_run, host, threads, time).
 RunProvenance make_run_provenance(const Graph& graph, const NodeRegistry& registry, const RunArgs& r);
 

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -18,7 +19,10 @@
 #include "nodes/support/hdf5_file.hpp"
 #include "nodes/support/openpmd.hpp"
 #include "nodes/support/openpmd_picture.hpp"
+#include "nodes/support/volume_defaults.hpp"
+#include "render/colormap.hpp"
 #include "render/overlay.hpp"
+#include "render/transfer_function_defaults.hpp"
 
 namespace pf {
 
@@ -28,11 +32,12 @@ const char* const kVolumeUsage =
     "                    [--colormap NAME] [--scale auto|linear|log|symlog] [--range LO:HI]\n"
     "                    [--precision u8|f16|f32] [--compositing preintegrated|point|jittered]\n"
     "                    [--shading off|on] [--threads N]\n"
-    "                    [--record NAME[/COMPONENT]] [--iteration N]\n"
+    "                    [--record NAME[/COMPONENT]] [--iteration N | --iterations A:B:S]\n"
     "      renders FILE (no FILE: the built-in wakefield) to OUT.png. An openPMD file, folder or %T\n"
     "      pattern: the charge density, else |E|, else |B|, else the first record that is not constant,\n"
     "      of the last iteration, in SI on its own grid (--record and --iteration choose). Plain HDF5:\n"
-    "      the only or largest 3D dataset (--dataset chooses)\n";
+    "      the only or largest 3D dataset (--dataset chooses). --iterations A:B:S -o DIR/ writes\n"
+    "      DIR/volume_NNNNNN.png per iteration with one colour range and camera for the series (a movie)\n";
 
 namespace {
 
@@ -48,6 +53,8 @@ struct VolumeArgs {
     std::string dataset;
     std::string record;                      // openPMD: NAME or NAME/COMPONENT
     std::optional<std::int64_t> iteration;   // openPMD: the iteration number; default the last
+    std::vector<std::int64_t> iterations;    // openPMD: --iterations A:B:S, one image per iteration
+    bool out_given = false;
     std::map<std::string, Value> render;  // VolumeRender parameters set on the command line
     int threads = 0;
 };
@@ -78,11 +85,16 @@ std::optional<std::string> parse(const std::vector<std::string>& a, VolumeArgs& 
         };
         if (s == "-o" || s == "--output" || s == "--dataset" || s == "--size" || s == "--slices" || s == "--method" ||
             s == "--azimuth" || s == "--elevation" || s == "--colormap" || s == "--scale" || s == "--range" || s == "--compositing" || s == "--shading" ||
-            s == "--precision" || s == "--threads" || s == "--record" || s == "--iteration") {
+            s == "--precision" || s == "--threads" || s == "--record" || s == "--iteration" || s == "--iterations") {
             const auto v = value();
             if (!v) return s + " needs a value";
             if (s == "-o" || s == "--output") {
                 r.out = *v;
+                r.out_given = true;
+            } else if (s == "--iterations") {
+                const auto its = parse_iterations(*v);
+                if (!its) return "--iterations needs A:B:S with 0 <= A <= B and S > 0 (e.g. 100:500:100), got '" + *v + "'";
+                r.iterations = *its;
             } else if (s == "--dataset") {
                 r.dataset = *v;
             } else if (s == "--record") {
@@ -179,49 +191,83 @@ bool is_openpmd(const std::string& source) {
     }
 }
 
-// The reader (and, for a vector record, its magnitude) of the record the picture shows; returns
-// the port the renderer reads. Prints what was chosen.
-std::optional<Endpoint> add_openpmd_reader(const VolumeArgs& r, Graph& g, std::ostream& out, std::ostream& err) {
+// What an openPMD picture shows: the record (or component), and how it is read.
+struct OpenPMDPick {
+    std::string record, component;
+    bool magnitude = false;  // a vector record through Magnitude
+    bool theta = false;      // thetaMode: its Cartesian volume
+    std::vector<std::uint64_t> iterations;  // the ones to draw (one, or the --iterations that exist)
+};
+
+// Opens the series, picks the iteration(s) and the record, and prints the choice.
+std::optional<OpenPMDPick> choose_openpmd(const VolumeArgs& r, std::ostream& out, std::ostream& err) {
     h5::Silence silence;
     try {
         const opmd::Series series = opmd::open_series(r.file);
-        const opmd::Iteration& it = r.iteration
-                                        ? opmd::select_iteration(series, opmd::SelectBy::Iteration, *r.iteration, 0, 0.0)
-                                        : series.iterations.back();
+        OpenPMDPick pick;
+        std::string missing;
+        for (std::int64_t n : r.iterations) {
+            const bool found = std::any_of(series.iterations.begin(), series.iterations.end(),
+                                           [&](const opmd::Iteration& i) { return i.number == static_cast<std::uint64_t>(n); });
+            if (found) pick.iterations.push_back(static_cast<std::uint64_t>(n));
+        }
+        if (!r.iterations.empty() && pick.iterations.empty()) {
+            std::string have;
+            for (const auto& i : series.iterations) have += (have.empty() ? "" : ", ") + std::to_string(i.number);
+            err << "error: volume: --iterations: none of the iterations asked for is in " << r.file << " (it has " << have << ")\n";
+            return std::nullopt;
+        }
+        const opmd::Iteration& it =
+            !pick.iterations.empty()
+                ? opmd::select_iteration(series, opmd::SelectBy::Iteration, static_cast<std::int64_t>(pick.iterations.front()), 0, 0.0)
+            : r.iteration ? opmd::select_iteration(series, opmd::SelectBy::Iteration, *r.iteration, 0, 0.0)
+                          : series.iterations.back();
+        if (pick.iterations.empty()) pick.iterations.push_back(it.number);
         std::vector<std::string> warnings;
         const auto meshes = opmd::list_meshes(series, it, warnings);
         const opmd::PictureChoice choice = opmd::choose_picture_record(meshes, r.record, r.file);
         const auto mesh = std::find_if(meshes.begin(), meshes.end(), [&](const auto& m) { return m.name == choice.record; });
-        std::string when;
-        if (std::isfinite(it.time_si)) {
-            char t[48];
-            std::snprintf(t, sizeof t, ", t = %.4g s", it.time_si);
-            when = t;
+        pick.record = choice.record, pick.component = choice.component, pick.magnitude = choice.magnitude;
+        pick.theta = mesh->geometry == "thetaMode";
+        if (r.iterations.empty()) {
+            std::string when;
+            if (std::isfinite(it.time_si)) {
+                char t[48];
+                std::snprintf(t, sizeof t, ", t = %.4g s", it.time_si);
+                when = t;
+            }
+            out << "openPMD: " << r.file << ", iteration " << it.number << when
+                << (r.iteration ? "" : series.iterations.size() == 1 ? " (the only one)"
+                                                                      : " (the last of " + std::to_string(series.iterations.size()) + ")")
+                << "\n";
+        } else {
+            out << "openPMD: " << r.file << ", " << pick.iterations.size() << " of the " << r.iterations.size()
+                << " iterations asked for (" << pick.iterations.front() << " to " << pick.iterations.back() << ")\n";
         }
-        out << "openPMD: " << r.file << ", iteration " << it.number << when
-            << (r.iteration ? "" : series.iterations.size() == 1 ? " (the only one)"
-                                                                  : " (the last of " + std::to_string(series.iterations.size()) + ")")
-            << "\n";
         out << "chose: record " << choice.reason << "\n";
-        NodeInstance read{"read", "ReadOpenPMDMesh", {}};
-        read.params["file"] = fs::absolute(r.file).string();
-        read.params["record"] = choice.record;
-        if (!choice.component.empty()) read.params["component"] = choice.component;
-        read.params["select_by"] = std::string("iteration");
-        read.params["iteration"] = static_cast<std::int64_t>(it.number);
-        if (mesh->geometry == "thetaMode") {
-            read.params["theta_output"] = std::string("volume");
-            out << "thetaMode: drawn as its Cartesian volume (the modes summed at every angle)\n";
-        }
-        g.nodes.push_back(read);
-        if (!choice.magnitude) return Endpoint{"read", "field"};
-        g.nodes.push_back(NodeInstance{"magnitude", "Magnitude", {}});
-        g.links.push_back(Link{{"read", "vector"}, {"magnitude", "field"}});
-        return Endpoint{"magnitude", "magnitude"};
+        if (pick.theta) out << "thetaMode: drawn as its Cartesian volume (the modes summed at every angle)\n";
+        return pick;
     } catch (const UserError& e) {
         err << "error: volume: " << e.format() << "\n";
         return std::nullopt;
     }
+}
+
+// The reader (and, for a vector record, its magnitude) of one iteration; returns the port the
+// renderer reads.
+Endpoint add_openpmd_reader(const OpenPMDPick& pick, const std::string& file, std::uint64_t iteration, Graph& g) {
+    NodeInstance read{"read", "ReadOpenPMDMesh", {}};
+    read.params["file"] = fs::absolute(file).string();
+    read.params["record"] = pick.record;
+    if (!pick.component.empty()) read.params["component"] = pick.component;
+    read.params["select_by"] = std::string("iteration");
+    read.params["iteration"] = static_cast<std::int64_t>(iteration);
+    if (pick.theta) read.params["theta_output"] = std::string("volume");
+    g.nodes.push_back(read);
+    if (!pick.magnitude) return Endpoint{"read", "field"};
+    g.nodes.push_back(NodeInstance{"magnitude", "Magnitude", {}});
+    g.links.push_back(Link{{"read", "vector"}, {"magnitude", "field"}});
+    return Endpoint{"magnitude", "magnitude"};
 }
 
 // "grid: 321 x 49 x 49 samples (x, y, z), box 16.3 x 12.2 x 12.2 um": what the picture's box is.
@@ -242,42 +288,12 @@ std::string grid_line(const ScalarField3D& field) {
 
 }  // namespace
 
-int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out,
-               std::ostream& err, const std::atomic<bool>* cancel) {
-    VolumeArgs r;
-    if (auto e = parse(args, r)) {
-        err << "error: volume: " << *e << "\nusage:\n" << kVolumeUsage;
-        return kBadInput;
-    }
-    Graph g;
-    Endpoint shown{"read", "field"};
-    if (!r.file.empty() && is_openpmd(r.file)) {
-        if (!r.dataset.empty()) {
-            err << "error: volume: " << r.file << " is an openPMD series: choose with --record NAME[/COMPONENT], not --dataset\n";
-            return kBadInput;
-        }
-        const auto port = add_openpmd_reader(r, g, out, err);
-        if (!port) return kBadInput;
-        shown = *port;
-    } else {
-        if (!r.record.empty() || r.iteration) {
-            err << "error: volume: --record and --iteration are for openPMD series; "
-                << (r.file.empty() ? "the built-in wakefield" : r.file) << " is not one (use --dataset)\n";
-            return kBadInput;
-        }
-        NodeInstance read{"read", "ReadHDF5", {}};
-        if (!r.file.empty()) {
-            const auto dataset = choose_dataset(r, out, err);
-            if (!dataset) return kBadInput;
-            read.params["file"] = fs::absolute(r.file).string();
-            read.params["dataset"] = *dataset;
-        } else {
-            out << "dataset: the built-in synthetic wakefield (charge density rho, 241 x 401 x 401)\n";
-        }
-        g.nodes.push_back(read);
-    }
-    const fs::path png = fs::absolute(r.out);
-    g.nodes.push_back(NodeInstance{"render", "VolumeRender", r.render});
+// Renders `g` (a reader whose output `shown` is the field) to `png` and prints as `volume` does.
+// `render` are VolumeRender's parameters. `cache` keeps the reads of a series between its passes.
+int render_one(const std::vector<std::string>& args, const VolumeArgs& r, Graph g, const Endpoint& shown,
+               const std::map<std::string, Value>& render, const fs::path& png, const NodeRegistry& registry,
+               std::ostream& out, std::ostream& err, const std::atomic<bool>* cancel, OutputCache* cache) {
+    g.nodes.push_back(NodeInstance{"render", "VolumeRender", render});
     g.nodes.push_back(NodeInstance{"write", "WritePNG", {{"file", png.filename().string()}}});
     g.links.push_back(Link{shown, {"render", "field"}});
     g.links.push_back(Link{{"render", "image"}, {"write", "image"}});
@@ -293,9 +309,10 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
         opt.provenance = &provenance;
         opt.targets = {"write"};
         opt.threads = r.threads;
-        opt.output_dir = png.parent_path();  // -o names the one file this command writes
+        opt.output_dir = png.parent_path();  // -o names the file (or, for a series, the folder) this writes
         opt.cancel = cancel;
         opt.observer = &progress;
+        opt.cache = cache;
         try {
             result = Executor(registry).run(g, opt);
         } catch (const UserError& e) {
@@ -329,6 +346,127 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
     std::snprintf(t, sizeof t, "%.2f s", result.wall_seconds);
     out << "wrote " << png.string() << " in " << t << "\n";
     return kOk;
+}
+
+// --iterations: one picture per iteration into the folder -o names, with the colour range (the
+// union of every iteration's default range), colormap, scale and camera (the whole box) held
+// fixed across the series so that the frames make a movie. Two passes over the iterations: the
+// first reads each and takes its defaults, the second renders; one cache keeps the reads.
+int volume_series(const std::vector<std::string>& args, const VolumeArgs& r, const OpenPMDPick& pick,
+                  const NodeRegistry& registry, std::ostream& out, std::ostream& err, const std::atomic<bool>* cancel) {
+    const fs::path dir = fs::absolute(r.out_given ? r.out : "volume");
+    if (r.out_given && dir.extension() == ".png") {
+        err << "error: volume: with --iterations, -o names a folder for the frames, not the file " << r.out << "\n";
+        return kBadInput;
+    }
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir)) {
+        err << "error: volume: cannot make the folder " << dir.string() << ": " << ec.message() << "\n";
+        return kBadInput;
+    }
+    OutputCache cache(std::size_t{8} << 30);
+    std::optional<render::TransferSpec> widest;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::uint64_t n : pick.iterations) {
+        Graph g;
+        const Endpoint shown = add_openpmd_reader(pick, r.file, n, g);
+        RunOptions opt;
+        opt.targets = {shown.node};
+        opt.threads = r.threads;
+        opt.cancel = cancel;
+        opt.cache = &cache;
+        opt.output_dir = dir;
+        RunResult result;
+        try {
+            result = Executor(registry).run(g, opt);
+        } catch (const UserError& e) {
+            err << "error: volume: " << e.format() << "\n";
+            return kBadInput;
+        }
+        const NodeRecord* rec = result.find(shown.node);
+        const auto* f = rec && rec->outputs.count(shown.key)
+                            ? std::get_if<std::shared_ptr<const ScalarField3D>>(&rec->outputs.at(shown.key))
+                            : nullptr;
+        if (!result.ok() || !f || !*f) {
+            for (const auto& node : result.nodes)
+                if (!node.error.empty()) err << "error: " << node.error << "\n";
+            return kNodeFailed;
+        }
+        const render::TransferSpec spec = render::choose_transfer(kernels::summarize_for_rendering(**f));
+        lo = std::min(lo, spec.lo), hi = std::max(hi, spec.hi);
+        if (!widest || std::max(std::abs(spec.lo), std::abs(spec.hi)) > std::max(std::abs(widest->lo), std::abs(widest->hi)))
+            widest = spec;
+        out << "iteration " << n << ": range [" << render::short_number(spec.lo) << ", " << render::short_number(spec.hi) << "]\n";
+    }
+    std::map<std::string, Value> render = r.render;
+    if (!render.count("range")) {
+        if (render::is_diverging(widest->colormap)) hi = std::max(std::abs(lo), std::abs(hi)), lo = -hi;
+        render["range"] = std::string("manual");
+        render["range_lo"] = lo;
+        render["range_hi"] = hi;
+    }
+    if (!render.count("colormap")) render["colormap"] = std::string(render::colormap_name(widest->colormap));
+    if (!render.count("scale"))
+        render["scale"] = std::string(widest->scale == render::Scale::Log      ? "log"
+                                      : widest->scale == render::Scale::Symlog ? "symlog"
+                                                                               : "linear");
+    if (!render.count("fit")) render["fit"] = std::string("box");
+    out << "series: colour range [" << render::short_number(std::get<double>(render.at("range_lo"))) << ", "
+        << render::short_number(std::get<double>(render.at("range_hi"))) << "], colormap "
+        << std::get<std::string>(render.at("colormap")) << ", scale " << std::get<std::string>(render.at("scale"))
+        << ", camera on the whole box, for every frame\n";
+    for (std::uint64_t n : pick.iterations) {
+        Graph g;
+        const Endpoint shown = add_openpmd_reader(pick, r.file, n, g);
+        char name[40];
+        std::snprintf(name, sizeof name, "volume_%06llu.png", static_cast<unsigned long long>(n));
+        out << "iteration " << n << ":\n";
+        if (const int code = render_one(args, r, g, shown, render, dir / name, registry, out, err, cancel, &cache); code != kOk)
+            return code;
+    }
+    out << "frames: " << pick.iterations.size() << " in " << dir.string()
+        << " (a movie: ffmpeg -framerate 10 -pattern_type glob -i '" << (dir / "volume_*.png").string()
+        << "' -pix_fmt yuv420p movie.mp4)\n";
+    return kOk;
+}
+
+int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out,
+               std::ostream& err, const std::atomic<bool>* cancel) {
+    VolumeArgs r;
+    if (auto e = parse(args, r)) {
+        err << "error: volume: " << *e << "\nusage:\n" << kVolumeUsage;
+        return kBadInput;
+    }
+    Graph g;
+    Endpoint shown{"read", "field"};
+    if (!r.file.empty() && is_openpmd(r.file)) {
+        if (!r.dataset.empty()) {
+            err << "error: volume: " << r.file << " is an openPMD series: choose with --record NAME[/COMPONENT], not --dataset\n";
+            return kBadInput;
+        }
+        const auto pick = choose_openpmd(r, out, err);
+        if (!pick) return kBadInput;
+        if (!r.iterations.empty()) return volume_series(args, r, *pick, registry, out, err, cancel);
+        shown = add_openpmd_reader(*pick, r.file, pick->iterations.front(), g);
+    } else {
+        if (!r.record.empty() || r.iteration || !r.iterations.empty()) {
+            err << "error: volume: --record, --iteration and --iterations are for openPMD series; "
+                << (r.file.empty() ? "the built-in wakefield" : r.file) << " is not one (use --dataset)\n";
+            return kBadInput;
+        }
+        NodeInstance read{"read", "ReadHDF5", {}};
+        if (!r.file.empty()) {
+            const auto dataset = choose_dataset(r, out, err);
+            if (!dataset) return kBadInput;
+            read.params["file"] = fs::absolute(r.file).string();
+            read.params["dataset"] = *dataset;
+        } else {
+            out << "dataset: the built-in synthetic wakefield (charge density rho, 241 x 401 x 401)\n";
+        }
+        g.nodes.push_back(read);
+    }
+    return render_one(args, r, g, shown, r.render, fs::absolute(r.out), registry, out, err, cancel, nullptr);
 }
 
 }  // namespace pf

@@ -61,6 +61,12 @@ TEST(VolumeCli, BadArgumentsAndFilesAreClearErrors) {
     EXPECT_NE(r.err.find("colormap"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir / "y.png"));
     EXPECT_EQ(cli({"volume", "--help"}).code, 0);
+    r = cli({"volume", two_fields(dir).string(), "--iterations", "1:3", "-o", (dir / "frames").string()});
+    EXPECT_EQ(r.code, 2);  // a plain HDF5 file has no iterations
+    EXPECT_NE(r.err.find("--iterations are for openPMD series"), std::string::npos) << r.err;
+    r = cli({"volume", "--iterations", "3:1"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--iterations needs A:B:S"), std::string::npos) << r.err;
 }
 
 TEST(VolumeCli, SavedGraphDoesTheSameWithSet) {

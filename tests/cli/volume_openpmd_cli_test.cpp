@@ -134,6 +134,34 @@ TEST(VolumeOpenPMD, OverlaysNeverTouchTheBorder) {
     }
 }
 
+TEST(VolumeOpenPMD, ASeriesGivesOneFramePerIterationWithOneColourRange) {
+    const fs::path folder = real("smilei");
+    REQUIRE_FILE(folder / "Fields1.h5");
+    TempDir dir;
+    const fs::path frames = dir / "frames";
+    const CliResult r = cli({"volume", folder.string(), "--iterations", "136:600:136", "-o", frames.string() + "/", "--size",
+                             "160x120", "--method", "raycast", "--slices", "32"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(has(r.out, "4 of the 4 iterations asked for (136 to 544)")) << r.out;
+    EXPECT_TRUE(has(r.out, "iteration 136: range [-5.58e6, 0]")) << r.out;
+    EXPECT_TRUE(has(r.out, "series: colour range [-1.65e7, 0], colormap sequential")) << r.out;
+    for (const char* n : {"000136", "000272", "000408", "000544"})
+        EXPECT_TRUE(fs::exists(frames / ("volume_" + std::string(n) + ".png"))) << n;
+    // Every frame was drawn with the one range: the "chose" line of each says the same.
+    std::size_t manual = 0;
+    for (std::size_t at = r.out.find("manual range [-16460210.8, 0]"); at != std::string::npos;
+         at = r.out.find("manual range [-16460210.8, 0]", at + 1))
+        ++manual;
+    EXPECT_EQ(manual, 4u) << r.out;
+    // Iterations the series lacks are passed over; none at all is an error naming what exists.
+    const CliResult none = cli({"volume", folder.string(), "--iterations", "1:5", "-o", (dir / "none").string()});
+    EXPECT_EQ(none.code, 2);
+    EXPECT_TRUE(has(none.err, "136, 272, 408, 544")) << none.err;
+    const CliResult file = cli({"volume", folder.string(), "--iterations", "136:544:136", "-o", (dir / "x.png").string()});
+    EXPECT_EQ(file.code, 2);
+    EXPECT_TRUE(has(file.err, "names a folder")) << file.err;
+}
+
 TEST(VolumeOpenPMD, SmileiChargeDensityMatchesTheCommittedImage) {
     const fs::path smilei = real("smilei/Fields0.h5");
     REQUIRE_FILE(smilei);

@@ -58,6 +58,9 @@ TEST(VolumeRender, ParametersChangeThePicture) {
     EXPECT_TRUE(differs({{"azimuth", 30.0}}));
     EXPECT_TRUE(differs({{"colormap", std::string("grey")}}));
     EXPECT_TRUE(differs({{"opacity_scale", 0.1}}));
+    EXPECT_TRUE(differs({{"shading", std::string("on")}}));
+    EXPECT_TRUE(differs({{"compositing", std::string("point")}}));
+    EXPECT_TRUE(differs({{"compositing", std::string("preintegrated")}}));
     EXPECT_TRUE(differs({{"background", Vec3{1, 1, 1}}}));
     EXPECT_TRUE(differs({{"range", std::string("manual")}, {"range_lo", 0.0}, {"range_hi", 1e5}}));
     EXPECT_TRUE(differs({{"scale", std::string("linear")}}));  // the Gaussian tails made auto pick symlog
