@@ -338,7 +338,7 @@ int render_one(const std::vector<std::string>& args, const VolumeArgs& r, Graph 
         out << "range: [" << get("value_lo") << ", " << get("value_hi") << "]\n";
         if (const NodeRecord* src = result.find(shown.node); src && src->outputs.count(shown.key))
             if (const auto* f = std::get_if<std::shared_ptr<const ScalarField3D>>(&src->outputs.at(shown.key)); f && *f)
-                out << grid_line(**f) << "\n";
+                out << grid_line(**f) << "\n" << "value: " << kernels::value_label(**f) << "\n";
         if (choices) out << "chose: " << *choices << "\n";
         for (const auto& w : rec->warnings) out << "warning: " << w << "\n";
     }

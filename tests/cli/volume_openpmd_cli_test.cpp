@@ -35,16 +35,19 @@ struct Expected {
     std::string file;
     std::string chose;  // part of the "chose: record" line
     std::string grid;   // the grid line: samples and the box in SI
-    std::string unit;   // on the colour bar, printed in the range's reason
+    std::string when;   // the iteration line
+    std::string value;  // the colour bar's label: the record and its SI unit
 };
 
 const Expected kFiles[] = {
     {"smilei/Fields0.h5", "chose: record Rho: the charge density (11 records",
-     "grid: 321 x 49 x 49 samples (x, y, z), box 16.3 x 12.2 x 12.2 um", "iteration 544, t = 8.448e-14 s"},
+     "grid: 321 x 49 x 49 samples (x, y, z), box 16.3 x 12.2 x 12.2 um", "iteration 544, t = 8.448e-14 s",
+     "value: Rho [C/m^3]"},
     {"openPMD-example-datasets/example-femm-3d.h5", "chose: record |B|: the magnetic field's magnitude (2 records: B, E; constant, passed over: E)",
-     "grid: 47 x 47 x 47 samples (x, y, z), box 2.3 x 2.3 x 5.75 m", "iteration 1"},
+     "grid: 47 x 47 x 47 samples (x, y, z), box 2.3 x 2.3 x 5.75 m", "iteration 1", "value: |B| [T]"},
     {"openPMD-example-datasets/example-femm-thetaMode.h5", "chose: record |B|: the magnetic field's magnitude",
-     "grid: 93 x 93 x 47 samples (x, y, z), box 2.3 x 2.3 x 5.75 m", "thetaMode: drawn as its Cartesian volume"},
+     "grid: 93 x 93 x 47 samples (x, y, z), box 2.3 x 2.3 x 5.75 m", "thetaMode: drawn as its Cartesian volume",
+     "value: |B| [T]"},
 };
 
 TEST(VolumeOpenPMD, EachRealFileGivesTheRightRecordUnitAndBox) {
@@ -58,7 +61,8 @@ TEST(VolumeOpenPMD, EachRealFileGivesTheRightRecordUnitAndBox) {
         ASSERT_EQ(r.code, 0) << r.err;
         EXPECT_TRUE(has(r.out, e.chose)) << r.out;
         EXPECT_TRUE(has(r.out, e.grid)) << r.out;
-        EXPECT_TRUE(has(r.out, e.unit)) << r.out;
+        EXPECT_TRUE(has(r.out, e.when)) << r.out;
+        EXPECT_TRUE(has(r.out, e.value)) << r.out;
         EXPECT_FALSE(has(r.err, "spacing set to 1 m")) << r.err;
         EXPECT_FALSE(has(r.out, "nothing is drawn")) << r.out;
         const Image img = render::read_png(png);
