@@ -119,18 +119,21 @@ void select_ranks(T* a, std::size_t lo, std::size_t hi, std::span<const std::siz
 
 constexpr std::size_t kDirect = std::size_t{1} << 16;  // up to this many values: std::nth_element on all
 
-// key(a[i]) at each rank (sorted, unique) of key order, exactly. Small inputs: std::nth_element on a.
-// Large ones: brackets [lo, hi] around each rank from a sorted sample, one parallel pass
-// counting values under/inside them, one copying the values inside, std::nth_element on those copies
-// (a few % of n each). If a bracket misses its rank (a sample unlike the data), std::nth_element on a.
-template <class T, class Key>
-std::vector<T> order_statistics(T* a, std::size_t n, const std::vector<std::size_t>& ranks, Key key,
-                                const Phases& ph) {
+// key(a[i]) at each rank (sorted, unique) of key order, exactly. Small inputs: std::nth_element on
+// all. Large ones: brackets [lo, hi] around each rank from a sorted sample, one parallel pass
+// counting values under/inside them, one copying the values inside, std::nth_element on those
+// copies (a few % of n each); `a` is only read. If a bracket misses its rank (a sample unlike the
+// data), std::nth_element on all. Selecting on all reorders: writable() gives a's values in memory
+// that may be reordered (a itself, or a copy made only then).
+template <class T, class Key, class Writable>
+std::vector<T> order_statistics(const T* a, std::size_t n, const std::vector<std::size_t>& ranks, Key key,
+                                const Phases& ph, Writable&& writable) {
     std::vector<T> out(ranks.size());
     auto by_key = [&](T x, T y) { return key(x) < key(y); };
     auto direct = [&] {
-        select_ranks(a, 0, n, ranks, by_key, ph);
-        for (std::size_t i = 0; i < ranks.size(); ++i) out[i] = key(a[ranks[i]]);
+        T* w = writable();
+        select_ranks(w, 0, n, ranks, by_key, ph);
+        for (std::size_t i = 0; i < ranks.size(); ++i) out[i] = key(w[ranks[i]]);
         return out;
     };
     if (n <= kDirect) return direct();
@@ -209,9 +212,10 @@ std::vector<T> order_statistics(T* a, std::size_t n, const std::vector<std::size
     return out;
 }
 
-// Exact percentiles (numpy 'linear') of key(a[i]), i in [0, n); may reorder a.
-template <class T, class Key>
-std::vector<double> percentiles(T* a, std::size_t n, const std::vector<double>& ps, Key key, const Phases& ph) {
+// Exact percentiles (numpy 'linear') of key(a[i]), i in [0, n); see order_statistics for writable.
+template <class T, class Key, class Writable>
+std::vector<double> percentiles(const T* a, std::size_t n, const std::vector<double>& ps, Key key, const Phases& ph,
+                                Writable&& writable) {
     std::vector<std::size_t> ranks;
     for (double p : ps) {
         auto [k, t] = percentile_rank(p, n);
@@ -220,7 +224,7 @@ std::vector<double> percentiles(T* a, std::size_t n, const std::vector<double>& 
     }
     std::sort(ranks.begin(), ranks.end());
     ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-    const std::vector<T> v = order_statistics(a, n, ranks, key, ph);
+    const std::vector<T> v = order_statistics(a, n, ranks, key, ph, writable);
     auto at = [&](std::size_t r) {
         const auto i = std::lower_bound(ranks.begin(), ranks.end(), r) - ranks.begin();
         return static_cast<double>(v[static_cast<std::size_t>(i)]);
@@ -316,16 +320,29 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
         st.min = std::min(st.min, c.min), st.max = std::max(st.max, c.max), maxabs = std::max(maxabs, c.maxabs);
     }
     if (st.count == 0) return st;
-    // 2. Compact copy of the finite values, and per-chunk moments of (v * scale - shift).
+    // 2. Per-chunk moments of (v * scale - shift). The percentiles read the samples in place when
+    //    all are finite (the usual case: no copy of the field to allocate and fault in); otherwise
+    //    from a compact copy of the finite ones.
     const double scale = maxabs > 0 ? std::ldexp(1.0, std::clamp(-std::ilogb(maxabs), -1000, 1000)) : 1.0;
     const double shift = st.min * scale;
-    auto copy = scratch<T>(st.count);
+    const bool all_finite = st.count == n;
+    std::unique_ptr<T, decltype(&std::free)> copy{nullptr, &std::free};
+    if (!all_finite) copy = scratch<T>(st.count);
     for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
+        if (all_finite) return chunk_moments(src.data() + b, len, scale, shift, cs[c]);
         T* dst = copy.get() + cs[c].offset;
         if (cs[c].finite == len) std::copy(src.data() + b, src.data() + b + len, dst);
         else std::copy_if(src.data() + b, src.data() + b + len, dst, [](T x) { return std::isfinite(x); });
         chunk_moments(dst, cs[c].finite, scale, shift, cs[c]);
     });
+    const T* values = all_finite ? src.data() : copy.get();
+    auto writable = [&]() -> T* {  // a selection over all values reorders them: never the input's
+        if (!copy) {
+            copy = scratch<T>(n);
+            std::copy(src.data(), src.data() + n, copy.get());
+        }
+        return copy.get();
+    };
     ph.progress(0.4);
     double cnt = 0, mean = 0, m2 = 0;  // Chan et al. merge, in chunk order
     for (const auto& c : cs) {
@@ -339,13 +356,16 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
     st.std = std::sqrt(m2 / cnt) / scale;
     // 3. Percentiles of the values and of |v|, then the histogram.
     const std::vector<double> ps{50.0, opt.low_percentile, opt.high_percentile};
-    auto p = percentiles(copy.get(), st.count, ps, [](T x) { return x; }, ph);
+    auto p = percentiles(values, st.count, ps, [](T x) { return x; }, ph, writable);
     st.median = p[0], st.low = p[1], st.high = p[2];
     ph.progress(0.6);
-    st.abs_high = percentiles(copy.get(), st.count, {opt.high_percentile}, [](T x) { return std::abs(x); }, ph)[0];
+    // A selection may have reordered the copy: the same values, so the statistics below hold.
+    if (copy) values = copy.get();
+    st.abs_high = percentiles(values, st.count, {opt.high_percentile}, [](T x) { return std::abs(x); }, ph, writable)[0];
     ph.progress(0.8);
-    st.histogram = opt.minmax_range ? histogram(copy.get(), st.count, st.min, st.max, opt.bins, ph)
-                                    : histogram(copy.get(), st.count, st.low, st.high, opt.bins, ph);
+    if (copy) values = copy.get();
+    st.histogram = opt.minmax_range ? histogram(values, st.count, st.min, st.max, opt.bins, ph)
+                                    : histogram(values, st.count, st.low, st.high, opt.bins, ph);
     ph.progress(1.0);
     return st;
 }
@@ -367,10 +387,23 @@ std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf w
         };
         const std::size_t n = static_cast<std::size_t>(std::count_if(src.begin(), src.end(), keep));
         if (n == 0) return {};
-        auto copy = scratch<T>(n);
-        std::copy_if(src.begin(), src.end(), copy.get(), keep);
-        if (what == PercentileOf::Value || what == PercentileOf::Positive) return percentiles(copy.get(), n, ps, [](T x) { return x; }, ph);
-        return percentiles(copy.get(), n, ps, [](T x) { return std::abs(x); }, ph);
+        // Every sample kept: read them in place (a copy only if a selection over all must reorder).
+        std::unique_ptr<T, decltype(&std::free)> copy{nullptr, &std::free};
+        if (n != src.size()) {
+            copy = scratch<T>(n);
+            std::copy_if(src.begin(), src.end(), copy.get(), keep);
+        }
+        const T* values = copy ? copy.get() : src.data();
+        auto writable = [&]() -> T* {
+            if (!copy) {
+                copy = scratch<T>(n);
+                std::copy(src.begin(), src.end(), copy.get());
+            }
+            return copy.get();
+        };
+        if (what == PercentileOf::Value || what == PercentileOf::Positive)
+            return percentiles(values, n, ps, [](T x) { return x; }, ph, writable);
+        return percentiles(values, n, ps, [](T x) { return std::abs(x); }, ph, writable);
     });
 }
 

@@ -238,9 +238,14 @@ TEST(FieldStatistics, PeriodicDataThatWouldMisleadAStridedSampleGivesExactPercen
         const double idx = static_cast<double>((i * 64 + j) * 64 + k);
         return k % 2 == 0 ? idx : 1e9 + idx;
     });
+    std::vector<double> before(f->size());
+    for (std::size_t i = 0; i < before.size(); ++i) before[i] = f->value(i);
     auto r = stats(f);
     expect_matches_reference(r, *f, 1e-12);
     EXPECT_DOUBLE_EQ(r.number("median"), 131070 + 0.5 * (1e9 + 1 - 131070));
+    // The samples are read in place, and a selection over all of them works on a copy: the
+    // input (shared with other nodes) is left as it was.
+    for (std::size_t i = 0; i < before.size(); ++i) ASSERT_EQ(f->value(i), before[i]) << i;
     EXPECT_NEAR(r.number("abs_high"), Reference(*f).percentile(99), 1e-6);
 }
 
