@@ -154,15 +154,15 @@ void gradient_block(const T* f, const Grid3& g, const std::array<GradientAxis, 3
 // grad f (sign +1) or -grad f (sign -1) of `src` on grid g. Runs the slabs in `chunks` parallel
 // passes; between passes, on the calling thread, calls between(fraction done), which may throw.
 template <class T, class Between>
-std::array<std::vector<T>, 3> gradient(const SampleArray<T>& src, const Grid3& g, int order, double sign,
+std::array<SampleArray<T>, 3> gradient(const SampleArray<T>& src, const Grid3& g, int order, double sign,
                                        std::size_t chunks, const Between& between) {
     between(0.0);
     std::array<GradientAxis, 3> st;
     for (std::size_t a = 0; a < 3; ++a) st[a] = gradient_axis(g.dims[a], g.spacing[a], order, sign);
-    std::array<std::vector<T>, 3> out;
-    tbb::parallel_invoke([&] { out[0] = large_sample_vector<T>(src.size()); },
-                         [&] { out[1] = large_sample_vector<T>(src.size()); },
-                         [&] { out[2] = large_sample_vector<T>(src.size()); });
+    std::array<SampleArray<T>, 3> out;  // every sample is written below: no zero fill
+    tbb::parallel_invoke([&] { out[0] = uninitialised_samples<T>(src.size()); },
+                         [&] { out[1] = uninitialised_samples<T>(src.size()); },
+                         [&] { out[2] = uninitialised_samples<T>(src.size()); });
     const std::size_t nx = g.dims[0], ny = g.dims[1];
     chunks = std::clamp<std::size_t>(chunks, 1, std::max<std::size_t>(nx, 1));
     for (std::size_t c = 0; c < chunks; ++c) {

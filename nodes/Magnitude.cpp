@@ -58,11 +58,11 @@ inline float vector_norm(float x, float y, float z) {
 
 // |v| per sample, in `chunks` parallel passes; between(fraction done) runs on the calling thread.
 template <class T, class Between>
-std::vector<T> vector_magnitude(const SampleArray<T>& x, const SampleArray<T>& y, const SampleArray<T>& z,
+SampleArray<T> vector_magnitude(const SampleArray<T>& x, const SampleArray<T>& y, const SampleArray<T>& z,
                          std::size_t chunks, const Between& between) {
     between(0.0);
     const std::size_t n = x.size();
-    std::vector<T> out = large_sample_vector<T>(n);
+    SampleArray<T> out = uninitialised_samples<T>(n);  // every sample is written below
     for (std::size_t c = 0; c < chunks; ++c) {
         if (c > 0) between(static_cast<double>(c) / static_cast<double>(chunks));
         tbb::parallel_for(tbb::blocked_range<std::size_t>(n * c / chunks, n * (c + 1) / chunks, 4096),

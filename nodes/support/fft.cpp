@@ -10,8 +10,9 @@
 //  - fftw_execute_* on an existing plan is thread-safe in FFTW and needs no lock.
 #include "nodes/support/fft.hpp"
 
+#include "core/sample_memory.hpp"
+
 #include <fftw3.h>
-#include <sys/mman.h>
 
 #include <cstdlib>
 #include <map>
@@ -250,7 +251,6 @@ void Plan<float>::r2r(float* in, float* out) const {
 }
 
 namespace {
-constexpr std::size_t kHugeFrom = std::size_t{16} << 20, kHugePage = std::size_t{2} << 20;
 
 void release(void* p, bool huge) {
     if (!p) return;
@@ -264,11 +264,11 @@ void release(void* p, bool huge) {
 template <class T>
 Buffer<T>::Buffer(std::size_t n) : n_(n) {
     const std::size_t bytes = n * sizeof(T);
-    if (bytes >= kHugeFrom) {
-        const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
-        p_ = static_cast<T*>(std::aligned_alloc(kHugePage, rounded));
+    if (bytes >= kLargeBytes) {
+        const std::size_t rounded = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+        p_ = static_cast<T*>(std::aligned_alloc(kHugePageBytes, rounded));
         huge_ = true;
-        if (p_) madvise(p_, rounded, MADV_HUGEPAGE);  // advice only: failure is harmless
+        advise_large(p_, rounded, false);  // the transform's own (parallel) writes fault it in
     } else {
         p_ = static_cast<T*>(Api<double>::malloc((bytes + 7) / 8));
     }

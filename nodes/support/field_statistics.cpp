@@ -2,6 +2,8 @@
 // in nodes/FieldStatistics.cpp).
 #include "nodes/support/field_statistics.hpp"
 
+#include "core/sample_memory.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -10,9 +12,6 @@
 #include <span>
 #include <vector>
 
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -286,20 +285,10 @@ Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t
     return h;
 }
 
-// n uninitialised T. Large buffers ask Linux for transparent huge pages: faulting in 4 KiB pages
-// one by one costs more than the copy itself on virtual machines.
+// n uninitialised T (core/sample_memory.hpp: huge pages, faulted in from all threads).
 template <class T>
-std::unique_ptr<T, decltype(&std::free)> scratch(std::size_t n) {
-    constexpr std::size_t kHuge = std::size_t{2} << 20;
-    const bool huge = n * sizeof(T) >= 16 * kHuge;
-    const std::size_t bytes = huge ? (n * sizeof(T) + kHuge - 1) / kHuge * kHuge :
-                                     std::max<std::size_t>(n, 1) * sizeof(T);
-    void* p = huge ? std::aligned_alloc(kHuge, bytes) : std::malloc(bytes);
-    if (!p) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-    if (huge) madvise(p, bytes, MADV_HUGEPAGE);
-#endif
-    return {static_cast<T*>(p), &std::free};
+std::unique_ptr<T[], FreeDeleter> scratch(std::size_t n) {
+    return allocate_large<T>(n);
 }
 
 template <class T>
@@ -326,7 +315,7 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
     const double scale = maxabs > 0 ? std::ldexp(1.0, std::clamp(-std::ilogb(maxabs), -1000, 1000)) : 1.0;
     const double shift = st.min * scale;
     const bool all_finite = st.count == n;
-    std::unique_ptr<T, decltype(&std::free)> copy{nullptr, &std::free};
+    std::unique_ptr<T[], FreeDeleter> copy;
     if (!all_finite) copy = scratch<T>(st.count);
     for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
         if (all_finite) return chunk_moments(src.data() + b, len, scale, shift, cs[c]);
@@ -388,7 +377,7 @@ std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf w
         const std::size_t n = static_cast<std::size_t>(std::count_if(src.begin(), src.end(), keep));
         if (n == 0) return {};
         // Every sample kept: read them in place (a copy only if a selection over all must reorder).
-        std::unique_ptr<T, decltype(&std::free)> copy{nullptr, &std::free};
+        std::unique_ptr<T[], FreeDeleter> copy;
         if (n != src.size()) {
             copy = scratch<T>(n);
             std::copy_if(src.begin(), src.end(), copy.get(), keep);
