@@ -25,7 +25,9 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   scripts/build.sh asan
   stage "asan tests"
   # The CLI stress test runs the main graph 50 times per case in Release; a few suffice here.
-  PLASMAFLOW_STRESS_RUNS="${PLASMAFLOW_STRESS_RUNS:-3}" ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  # So does the soak test (1,000 runs of a graph in one process): 100 under ASan.
+  PLASMAFLOW_STRESS_RUNS="${PLASMAFLOW_STRESS_RUNS:-3}" PLASMAFLOW_SOAK_RUNS="${PLASMAFLOW_SOAK_RUNS:-100}" \
+    ctest --test-dir build-asan --output-on-failure -j "$jobs"
   stage "tsan build (oneTBB with TSan, then the executor, cache and render tests)"
   scripts/build.sh tsan
   stage "tsan tests"
