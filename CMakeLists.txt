@@ -47,8 +47,8 @@ target_link_libraries(plasmaflow_fftw INTERFACE ${FFTW3F_THREADS_LIBRARY} ${FFTW
 add_library(plasmaflow_warnings INTERFACE)
 # -Wno-restrict: GCC 12 reports false -Wrestrict positives inside std::string concatenation at -O3
 # (GCC bug 105329); our code has no restrict-qualified pointers.
-target_compile_options(plasmaflow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
-                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict> $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
+target_compile_options(plasmaflow_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local -Wno-restrict> $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
 option(PLASMAFLOW_TSAN "Build with ThreadSanitizer (the executor, cache and render tests: scripts/build.sh tsan)" OFF)
 if(PLASMAFLOW_SANITIZE AND PLASMAFLOW_TSAN)
   message(FATAL_ERROR "PLASMAFLOW_SANITIZE (ASan+UBSan) and PLASMAFLOW_TSAN cannot be combined")
@@ -62,6 +62,19 @@ if(PLASMAFLOW_SANITIZE)
   # says why the executor alone is built without UBSan's vptr check.
   target_compile_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# libFuzzer targets (tests/fuzz/, clang only: scripts/build.sh fuzz): the engine's core and the
+# fuzz targets, nothing else, under ASan + UBSan.
+option(PLASMAFLOW_FUZZ "Build only the core and its libFuzzer targets (clang)" OFF)
+if(PLASMAFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PLASMAFLOW_FUZZ needs clang (libFuzzer): CC=clang CXX=clang++")
+  endif()
+  target_compile_options(plasmaflow_warnings INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_subdirectory(core)
+  add_subdirectory(tests/fuzz)
+  return()
 endif()
 
 if(PLASMAFLOW_BUILD_TESTS)

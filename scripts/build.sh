@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Configures and builds one flavour: `release` (default, into build/), `asan` (Debug with
 # AddressSanitizer + UBSan, into build-asan/) or `tsan` (ThreadSanitizer, only the test binary of
-# the executor, cache and render tests, into build-tsan/). Extra arguments go to CMake.
+# the executor, cache and render tests, into build-tsan/) or `fuzz` (clang, libFuzzer targets of
+# the core, into build-fuzz/). Extra arguments go to CMake.
 # Uses ccache when it is installed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,11 +16,16 @@ case "$flavour" in
         # against a oneTBB built with TSan (scripts/tsan-tbb.sh says why)
         tbb_dir=$(scripts/tsan-tbb.sh)
         flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DPLASMAFLOW_TSAN=ON -DPLASMAFLOW_BUILD_BENCH=OFF -DTBB_DIR="$tbb_dir") ;;
-  *) echo "usage: scripts/build.sh [release|asan|tsan] [cmake args...]" >&2; exit 2 ;;
+  fuzz) dir=build-fuzz  # clang + libFuzzer, the core and tests/fuzz only (warnings not fatal: GCC is the reference)
+        export CC=clang CXX=clang++
+        flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DPLASMAFLOW_FUZZ=ON -DPLASMAFLOW_BUILD_BENCH=OFF -DPLASMAFLOW_BUILD_PYTHON=OFF) ;;
+  *) echo "usage: scripts/build.sh [release|asan|tsan|fuzz] [cmake args...]" >&2; exit 2 ;;
 esac
 if command -v ccache >/dev/null; then
   flags+=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
 jobs="${PLASMAFLOW_JOBS:-$(nproc)}"
-cmake -S . -B "$dir" -G Ninja -DPLASMAFLOW_WERROR=ON "${flags[@]}" "$@" >/dev/null
+werror=ON
+[ "$flavour" = fuzz ] && werror=OFF
+cmake -S . -B "$dir" -G Ninja -DPLASMAFLOW_WERROR="$werror" "${flags[@]}" "$@" >/dev/null
 cmake --build "$dir" --parallel "$jobs" ${target:+--target "$target"}

@@ -12,6 +12,7 @@ packages=(
   libpng-dev libssl-dev
   libosmesa6-dev libegl-dev python3-glad
   pybind11-dev python3-dev python3-numpy python3-pytest
+  clang libclang-rt-14-dev
 )
 if [ "${1:-}" = "bench" ]; then
   packages+=(python3-scipy python3-numpy python3-skimage python3-vtk9 paraview python3-paraview xvfb xauth)

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Sets up, builds and runs the whole test suite with CTest: a Release build, then a Debug build
 # under AddressSanitizer + UBSan, then a ThreadSanitizer build of the executor, cache and render
-# tests (against a oneTBB built with TSan: scripts/tsan-tbb.sh). PLASMAFLOW_SKIP_SANITIZE=1 skips
-# both sanitizer stages for a quicker local loop. Each stage prints its time; a sanitizer report
+# tests (against a oneTBB built with TSan: scripts/tsan-tbb.sh), then the libFuzzer targets (clang)
+# for PLASMAFLOW_FUZZ_SECONDS each. PLASMAFLOW_SKIP_SANITIZE=1 skips the sanitizer and fuzz stages
+# for a quicker local loop. Each stage prints its time; a sanitizer report
 # fails its test (tests/CMakeLists.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,6 +33,18 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   scripts/build.sh tsan
   stage "tsan tests"
   ctest --test-dir build-tsan --output-on-failure -j "$jobs"
+  stage "fuzz build (clang, libFuzzer: the graph loader, validator and --set parser)"
+  scripts/build.sh fuzz
+  stage "fuzz run (PLASMAFLOW_FUZZ_SECONDS=${PLASMAFLOW_FUZZ_SECONDS:-60} per target; a crash or sanitizer report fails)"
+  mkdir -p build-fuzz/corpus/graph_json
+  if ! build-fuzz/tests/fuzz/fuzz_graph_json -max_total_time="${PLASMAFLOW_FUZZ_SECONDS:-60}" -timeout=10 \
+      -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix=build-fuzz/ build-fuzz/corpus/graph_json graphs/ \
+      > build-fuzz/fuzz_graph_json.log 2>&1; then
+    tail -n 60 build-fuzz/fuzz_graph_json.log
+    echo "fuzz_graph_json found a failing input (build-fuzz/crash-*): add it as a regression test" >&2
+    exit 1
+  fi
+  grep -E "^#[0-9]+[[:space:]]+DONE|stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_graph_json.log
 fi
 stage "end"
 echo "all tests passed"
