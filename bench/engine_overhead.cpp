@@ -6,14 +6,18 @@
 // Each node is trivial (adds two numbers). The reference, measured in the same run, calls the same
 // compute functions directly in a loop with no graph. Per-node overhead =
 // (executor time - reference time) / nodes. Target: under 20 us per node on a 2-core machine.
-// Run: build/bench/bench_engine   (prints Google Benchmark's table, then the summary table)
+// Then validation and run time against graph size, 10^2..10^6 nodes (issue 12 item 3).
+// Run: build/bench/bench_engine   (Google Benchmark's table, the summary table, the size curve)
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
 
 #include "core/executor.hpp"
+#include "core/validate.hpp"
 
 namespace {
 
@@ -44,10 +48,12 @@ const NodeRegistry& registry() {
     return r;
 }
 
-Graph make_graph(bool chain) {
+Graph make_graph(bool chain, int nodes = kNodes) {
     Graph g;
+    g.nodes.reserve(static_cast<std::size_t>(nodes) + 1);
+    g.links.reserve(static_cast<std::size_t>(nodes));
     g.nodes.push_back({"src", "Inc", {}});
-    for (int i = 0; i < kNodes; ++i) {
+    for (int i = 0; i < nodes; ++i) {
         const std::string id = "n" + std::to_string(i);
         g.nodes.push_back({id, "Inc", {{"step", Value{static_cast<double>(i % 7)}}}});
         const std::string from = chain ? (i == 0 ? "src" : "n" + std::to_string(i - 1)) : "src";
@@ -135,6 +141,33 @@ void print_summary() {
     std::printf("| direct calls (reference) | 1 | - | %.2f | %.2f | 0 | - |\n", direct * 1e3, direct * 1e6 / (kNodes + 1));
 }
 
+// Issue 12 item 3: validation and the executor's per-node cost from 10^2 to 10^6 nodes (one run
+// each, 2 threads; PLASMAFLOW_ENGINE_MAX_NODES caps the sizes). Target: 10^6 nodes validate in under 2 s.
+void print_size_curve() {
+    const char* cap_env = std::getenv("PLASMAFLOW_ENGINE_MAX_NODES");
+    const long cap = cap_env ? std::atol(cap_env) : 1000000;
+    std::printf("\nValidation and run time against graph size (trivial nodes, 2 threads, one run each)\n");
+    std::printf("| graph | nodes | validate (s) | validate per node (us) | run (s) | run per node (us) |\n");
+    std::printf("|---|---|---|---|---|---|\n");
+    for (int n : {100, 1000, 10000, 100000, 1000000}) {
+        if (n > cap) break;
+        for (bool chain : {true, false}) {
+            const Graph g = make_graph(chain, n);
+            auto t0 = std::chrono::steady_clock::now();
+            const Problems ps = validate_graph(g, registry());
+            const double v = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            RunOptions opt;
+            opt.threads = 2;
+            t0 = std::chrono::steady_clock::now();
+            const RunResult r = Executor(registry()).run(g, opt);
+            const double run = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            std::printf("| %s | %d | %.4f | %.2f | %.3f | %.2f |%s\n", chain ? "chain" : "fan-out", n + 1, v,
+                        v * 1e6 / (n + 1), run, run * 1e6 / (n + 1), ps.empty() && r.ok() ? "" : " FAILED");
+            std::fflush(stdout);
+        }
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -143,5 +176,6 @@ int main(int argc, char** argv) {
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     print_summary();
+    print_size_curve();
     return 0;
 }

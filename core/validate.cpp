@@ -6,6 +6,8 @@
 #include <map>
 #include <set>
 #include <string_view>
+#include <optional>
+#include <cstdint>
 #include <unordered_map>
 
 namespace pf {
@@ -129,56 +131,59 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
     auto add = [&](std::string node, std::string key, std::string ptr, std::string msg) {
         problems.push_back(Problem{std::move(node), std::move(key), std::move(ptr), std::move(msg)});
     };
-
-    // Node ids -> position, for lookups in constant time (a graph may have a million nodes).
-    std::unordered_map<std::string_view, std::size_t> position;
-    position.reserve(graph.nodes.size());
-    for (std::size_t i = 0; i < graph.nodes.size(); ++i) position.emplace(graph.nodes[i].id, i);
-    const auto exists = [&](const std::string& id) { return position.count(id) > 0; };
+    // Everything below works on node positions and builds message text only for a problem: a
+    // graph may have a million nodes (10^6 validate in about a second, bench_engine).
+    const std::size_t count = graph.nodes.size();
+    std::unordered_map<std::string_view, std::size_t> position;  // id -> first node with it
+    position.reserve(count);
+    const auto index_of = [&](const std::string& id) -> std::optional<std::size_t> {
+        auto it = position.find(id);
+        if (it == position.end()) return std::nullopt;
+        return it->second;
+    };
 
     // Nodes, their types and parameter values.
-    std::map<std::string, const NodeDecl*, std::less<>> decls;
-    std::set<std::string, std::less<>> seen;
-    for (std::size_t i = 0; i < graph.nodes.size(); ++i) {
+    std::vector<const NodeDecl*> decls(count, nullptr);
+    for (std::size_t i = 0; i < count; ++i) {
         const NodeInstance& n = graph.nodes[i];
-        const std::string ptr = "/nodes/" + std::to_string(i);
+        const auto ptr = [i] { return "/nodes/" + std::to_string(i); };
         if (!is_valid_node_id(n.id))
-            add(n.id, {}, ptr + "/id",
+            add(n.id, {}, ptr() + "/id",
                 "invalid node id '" + n.id + "' (letters, digits, '_' and '-', starting with a letter or '_')");
-        if (!seen.insert(n.id).second) add(n.id, {}, ptr + "/id", "duplicate node id '" + n.id + "'");
+        const bool first = position.emplace(n.id, i).second;
+        if (!first) add(n.id, {}, ptr() + "/id", "duplicate node id '" + n.id + "'");
         const NodeType* type = registry.find(n.type);
         if (!type) {
-            add(n.id, {}, ptr + "/type", "unknown node type '" + n.type + "' (see `plasmaflow nodes`)");
+            add(n.id, {}, ptr() + "/type", "unknown node type '" + n.type + "' (see `plasmaflow nodes`)");
             continue;
         }
         const NodeDecl& d = type->decl;
-        decls.emplace(n.id, &d);
+        if (first) decls[i] = &d;
         for (const auto& [key, value] : n.params) {
             const ParamDecl* pd = d.find_param(key);
             if (!pd) {
                 std::string list;
                 for (const auto& p : d.params) list += (list.empty() ? "" : ", ") + p.key;
-                add(n.id, key, ptr + "/params/" + key,
+                add(n.id, key, ptr() + "/params/" + key,
                     "unknown parameter '" + key + "' of " + n.type + " (parameters: " + list + ")");
                 continue;
             }
             std::string why = check_param_value(*pd, value);
-            if (!why.empty()) add(n.id, key, ptr + "/params/" + key, why);
+            if (!why.empty()) add(n.id, key, ptr() + "/params/" + key, why);
         }
     }
 
     // Links: endpoints exist, types are compatible, one link per input or parameter.
     // Output dimensions inferred by a node's hook (readers), computed once per node on demand.
-    std::map<std::string, std::map<std::string, UnitDimension>, std::less<>> inferred;
-    auto produced_dimension = [&](const std::string& node, const NodeDecl& d,
-                                  const PortDecl& out) -> std::optional<UnitDimension> {
+    std::unordered_map<std::size_t, std::map<std::string, UnitDimension>> inferred;
+    auto produced_dimension = [&](std::size_t node, const NodeDecl& d, const PortDecl& out) -> std::optional<UnitDimension> {
         if (out.dimension) return out.dimension;
         if (!d.output_dimensions) return std::nullopt;
         auto it = inferred.find(node);
         if (it == inferred.end()) {
             std::map<std::string, UnitDimension> dims;
             try {
-                dims = d.output_dimensions(literal_params(graph.nodes[position.at(node)], d), graph.base_dir);
+                dims = d.output_dimensions(literal_params(graph.nodes[node], d), graph.base_dir);
             } catch (...) {  // a hook must not throw; if it does, the dimension stays unknown
             }
             it = inferred.emplace(node, std::move(dims)).first;
@@ -187,115 +192,121 @@ Problems validate_graph(const Graph& graph, const NodeRegistry& registry) {
         if (found == it->second.end()) return std::nullopt;
         return found->second;
     };
-    std::map<Endpoint, int> arrivals;
-    std::set<std::string, std::less<>> linked_params;
-    std::map<std::string, std::vector<std::string>, std::less<>> successors;
+    // Per node: the inputs and parameters links arrive at (a handful each), and its successors.
+    struct Arrival {
+        std::string_view key;
+        int links = 0;
+        bool param = false;
+    };
+    std::vector<std::vector<Arrival>> arrivals(count);
+    std::vector<std::vector<std::size_t>> successors(count);
+    const auto arrived = [&](std::size_t node, std::string_view key) -> Arrival* {
+        for (auto& a : arrivals[node])
+            if (a.key == key) return &a;
+        return nullptr;
+    };
     for (std::size_t i = 0; i < graph.links.size(); ++i) {
         const Link& l = graph.links[i];
-        const std::string ptr = "/links/" + std::to_string(i);
-        const std::string text = l.from.node + "." + l.from.key + " -> " + l.to.node + "." + l.to.key;
-        auto from = decls.find(l.from.node);
-        auto to = decls.find(l.to.node);
-        if (!exists(l.from.node)) add(l.from.node, {}, ptr + "/from", "link " + text + ": no node '" + l.from.node + "'");
-        if (!exists(l.to.node)) add(l.to.node, {}, ptr + "/to", "link " + text + ": no node '" + l.to.node + "'");
-        if (from == decls.end() || to == decls.end()) continue;
-        const PortDecl* out = from->second->find_output(l.from.key);
+        const auto ptr = [i] { return "/links/" + std::to_string(i); };
+        const auto text = [&] { return l.from.node + "." + l.from.key + " -> " + l.to.node + "." + l.to.key; };
+        const auto from = index_of(l.from.node), to = index_of(l.to.node);
+        if (!from) add(l.from.node, {}, ptr() + "/from", "link " + text() + ": no node '" + l.from.node + "'");
+        if (!to) add(l.to.node, {}, ptr() + "/to", "link " + text() + ": no node '" + l.to.node + "'");
+        if (!from || !to || !decls[*from] || !decls[*to]) continue;
+        const NodeDecl& fd = *decls[*from];
+        const NodeDecl& td = *decls[*to];
+        const PortDecl* out = fd.find_output(l.from.key);
         if (!out) {
             std::string list;
-            for (const auto& p : from->second->outputs) list += (list.empty() ? "" : ", ") + p.key;
-            add(l.from.node, l.from.key, ptr + "/from",
-                "link " + text + ": " + from->second->type + " has no output '" + l.from.key + "' (outputs: " + list + ")");
+            for (const auto& p : fd.outputs) list += (list.empty() ? "" : ", ") + p.key;
+            add(l.from.node, l.from.key, ptr() + "/from",
+                "link " + text() + ": " + fd.type + " has no output '" + l.from.key + "' (outputs: " + list + ")");
         }
-        const PortDecl* in = to->second->find_input(l.to.key);
-        const ParamDecl* param = in ? nullptr : to->second->find_param(l.to.key);
+        const PortDecl* in = td.find_input(l.to.key);
+        const ParamDecl* param = in ? nullptr : td.find_param(l.to.key);
         if (!in && !param) {
             std::string list;
-            for (const auto& p : to->second->inputs) list += (list.empty() ? "" : ", ") + p.key;
-            add(l.to.node, l.to.key, ptr + "/to",
-                "link " + text + ": " + to->second->type + " has no input or parameter '" + l.to.key +
-                    "' (inputs: " + list + ")");
+            for (const auto& p : td.inputs) list += (list.empty() ? "" : ", ") + p.key;
+            add(l.to.node, l.to.key, ptr() + "/to",
+                "link " + text() + ": " + td.type + " has no input or parameter '" + l.to.key + "' (inputs: " + list + ")");
         }
         if (out && (in || param)) {
             ValueType want = in ? in->type : param->type;
             if (!link_compatible(out->type, want))
-                add(l.to.node, l.to.key, ptr,
-                    "link " + text + ": incompatible types, " + std::string(value_type_name(out->type)) + " into " +
+                add(l.to.node, l.to.key, ptr(),
+                    "link " + text() + ": incompatible types, " + std::string(value_type_name(out->type)) + " into " +
                         std::string(value_type_name(want)));
             else if (in && in->dimension)
-                if (auto have = produced_dimension(l.from.node, *from->second, *out); have && *have != *in->dimension)
-                    add(l.to.node, l.to.key, ptr,
-                        "link " + text + ": physical dimensions differ, " + from->second->type + " output '" +
-                            out->key + "' gives " + dimension_text(*have) + " but input '" + in->key +
-                            "' expects " + dimension_text(*in->dimension));
+                if (auto have = produced_dimension(*from, fd, *out); have && *have != *in->dimension)
+                    add(l.to.node, l.to.key, ptr(),
+                        "link " + text() + ": physical dimensions differ, " + fd.type + " output '" + out->key +
+                            "' gives " + dimension_text(*have) + " but input '" + in->key + "' expects " +
+                            dimension_text(*in->dimension));
         }
-        if (++arrivals[l.to] == 2)
-            add(l.to.node, l.to.key, ptr, "'" + l.to.key + "' has more than one incoming link");
-        if (param) linked_params.insert(l.to.node + "." + l.to.key);
-        successors[l.from.node].push_back(l.to.node);
+        Arrival* a = arrived(*to, l.to.key);
+        if (!a) a = &arrivals[*to].emplace_back(Arrival{l.to.key, 0, false});
+        if (++a->links == 2) add(l.to.node, l.to.key, ptr(), "'" + l.to.key + "' has more than one incoming link");
+        if (param) a->param = true;
+        successors[*from].push_back(*to);
     }
 
     // Required inputs linked; required parameters set or linked.
-    for (std::size_t i = 0; i < graph.nodes.size(); ++i) {
+    for (std::size_t i = 0; i < count; ++i) {
         const NodeInstance& n = graph.nodes[i];
-        auto it = decls.find(n.id);
-        if (it == decls.end()) continue;
-        for (const auto& in : it->second->inputs)
-            if (!in.optional && !arrivals.count(Endpoint{n.id, in.key}))
+        if (!decls[i]) continue;
+        for (const auto& in : decls[i]->inputs)
+            if (!in.optional && !arrived(i, in.key))
                 add(n.id, in.key, "/nodes/" + std::to_string(i),
                     "required input '" + in.key + "' (" + std::string(value_type_name(in.type)) + ") is not linked");
-        for (const auto& p : it->second->params)
-            if (p.required() && !n.params.count(p.key) && !linked_params.count(n.id + "." + p.key))
-                add(n.id, p.key, "/nodes/" + std::to_string(i) + "/params",
-                    "missing required parameter '" + p.key + "' (" + std::string(value_type_name(p.type)) + ")");
+        for (const auto& p : decls[i]->params)
+            if (p.required() && !n.params.count(p.key)) {
+                const Arrival* a = arrived(i, p.key);
+                if (!a || !a->param)
+                    add(n.id, p.key, "/nodes/" + std::to_string(i) + "/params",
+                        "missing required parameter '" + p.key + "' (" + std::string(value_type_name(p.type)) + ")");
+            }
     }
 
     // Cycles: depth-first search; each back edge closes a cycle, reported once with its nodes.
     // Iterative (an explicit stack of (node, next successor)): a chain of a million nodes must not
     // overflow the call stack.
-    enum class Mark { White, Grey, Black };
-    std::unordered_map<std::string_view, Mark> mark;
-    mark.reserve(graph.nodes.size());
-    std::vector<std::string_view> path;
+    enum class Mark : std::uint8_t { White, Grey, Black };
+    std::vector<Mark> mark(count, Mark::White);
+    std::vector<std::size_t> path;
     std::set<std::set<std::string>> reported;
-    static const std::vector<std::string> kNone;
-    const auto next_of = [&](std::string_view id) -> const std::vector<std::string>& {
-        auto it = successors.find(id);
-        return it == successors.end() ? kNone : it->second;
-    };
     struct Frame {
-        std::string_view id;
+        std::size_t node;
         std::size_t next = 0;
     };
     std::vector<Frame> stack;
-    for (const auto& n : graph.nodes) {
-        if (mark[n.id] != Mark::White) continue;
-        stack.push_back({n.id});
-        mark[n.id] = Mark::Grey;
-        path.push_back(n.id);
+    for (std::size_t root = 0; root < count; ++root) {
+        if (mark[root] != Mark::White || position.at(graph.nodes[root].id) != root) continue;  // duplicates: the first
+        stack.push_back({root});
+        mark[root] = Mark::Grey;
+        path.push_back(root);
         while (!stack.empty()) {
             Frame& f = stack.back();
-            const auto& succ = next_of(f.id);
+            const auto& succ = successors[f.node];
             if (f.next == succ.size()) {
-                mark[f.id] = Mark::Black;
+                mark[f.node] = Mark::Black;
                 path.pop_back();
                 stack.pop_back();
                 continue;
             }
-            const std::string& next = succ[f.next++];
-            const Mark m = mark[next];
-            if (m == Mark::White) {
+            const std::size_t next = succ[f.next++];
+            if (mark[next] == Mark::White) {
                 mark[next] = Mark::Grey;
                 path.push_back(next);
                 stack.push_back({next});
-            } else if (m == Mark::Grey) {
-                auto start = std::find(path.begin(), path.end(), std::string_view(next));
-                std::vector<std::string> cycle(start, path.end());
-                std::set<std::string> key(cycle.begin(), cycle.end());
-                if (reported.insert(key).second) {
-                    std::string text;
-                    for (const auto& c : cycle) text += c + " -> ";
-                    add(next, {}, "/links", "cycle: " + text + next);
+            } else if (mark[next] == Mark::Grey) {
+                auto start = std::find(path.begin(), path.end(), next);
+                std::set<std::string> key;
+                std::string text;
+                for (auto it = start; it != path.end(); ++it) {
+                    key.insert(graph.nodes[*it].id);
+                    text += graph.nodes[*it].id + " -> ";
                 }
+                if (reported.insert(key).second) add(graph.nodes[next].id, {}, "/links", "cycle: " + text + graph.nodes[next].id);
             }
         }
     }
