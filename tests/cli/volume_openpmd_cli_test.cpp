@@ -5,11 +5,11 @@
 //   PLASMAFLOW_UPDATE_GOLDEN=1 build/tests/plasmaflow_tests --gtest_filter='VolumeOpenPMD.Smilei*'
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 
 #include "render/image_difference.hpp"
 #include "render/png_io.hpp"
 #include "tests/support/cli_run.hpp"
+#include "tests/support/golden.hpp"
 #include "tests/support/node_harness.hpp"
 #include "tests/support/real_data.hpp"
 
@@ -179,19 +179,14 @@ TEST(VolumeOpenPMD, SmileiChargeDensityMatchesTheCommittedImage) {
         return render::read_png(png);
     };
     const Image img = picture("-60");
-    if (std::getenv("PLASMAFLOW_UPDATE_GOLDEN")) {
-        render::write_png(golden, img);
-        GTEST_SKIP() << "wrote " << golden << "; check it by eye and commit it";
-    }
-    ASSERT_TRUE(fs::exists(golden)) << golden << " is missing (see the top of this file)";
-    const Image ref = render::read_png(golden);
-    ASSERT_EQ(ref.width, img.width);
-    ASSERT_EQ(ref.height, img.height);
-    const auto d = render::image_difference(img, ref);
-    EXPECT_LE(d.rms, 1.5);
-    EXPECT_LT(d.far_fraction, 0.005);
-    const auto turned = render::image_difference(picture("-50"), ref);  // the tolerance notices a change
-    EXPECT_TRUE(turned.rms > 1.5 || turned.far_fraction >= 0.005) << turned.rms;
+    bool updated = false;
+    const auto ref = golden_image(golden, img, updated);
+    if (updated) GTEST_SKIP() << "wrote " << golden << "; check it by eye and commit it";
+    ASSERT_TRUE(ref);
+    const auto d = render::image_difference(img, *ref);
+    EXPECT_TRUE(within_golden_tolerance(d)) << "RMS " << d.rms << ", far " << d.far_fraction;
+    const auto turned = render::image_difference(picture("-50"), *ref);  // the tolerance notices a change
+    EXPECT_FALSE(within_golden_tolerance(turned)) << turned.rms;
 }
 
 }  // namespace

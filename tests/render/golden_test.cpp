@@ -8,12 +8,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 
 #include "nodes/support/synthetic_wakefield.hpp"
 #include "render/image_difference.hpp"
 #include "render/png_io.hpp"
+#include "tests/support/golden.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
@@ -36,22 +36,17 @@ Image render_small_wakefield(std::map<std::string, Value> extra = {}) {
 
 TEST(RenderGolden, SmallWakefieldMatchesTheCommittedImage) {
     const Image img = render_small_wakefield();
-    if (std::getenv("PLASMAFLOW_UPDATE_GOLDEN")) {
-        render::write_png(kGolden, img);
-        GTEST_SKIP() << "wrote " << kGolden << "; check it by eye and commit it";
-    }
-    ASSERT_TRUE(fs::exists(kGolden)) << kGolden << " is missing (see the top of this file)";
-    const Image golden = render::read_png(kGolden);
-    ASSERT_EQ(golden.width, img.width);
-    ASSERT_EQ(golden.height, img.height);
-    const auto d = render::image_difference(img, golden);
-    EXPECT_LE(d.rms, 1.5);
-    EXPECT_LT(d.far_fraction, 0.005);
+    bool updated = false;
+    const auto golden = golden_image(kGolden, img, updated);
+    if (updated) GTEST_SKIP() << "wrote " << kGolden << "; check it by eye and commit it";
+    ASSERT_TRUE(golden);
+    const auto d = render::image_difference(img, *golden);
+    EXPECT_TRUE(within_golden_tolerance(d)) << "RMS " << d.rms << ", far " << d.far_fraction;
     // The tolerance is tight enough to notice a changed picture.
-    const auto turned = render::image_difference(render_small_wakefield({{"azimuth", -100.0}}), golden);
-    EXPECT_TRUE(turned.rms > 1.5 || turned.far_fraction >= 0.005) << turned.rms;
-    const auto fainter = render::image_difference(render_small_wakefield({{"opacity_scale", 0.48}}), golden);
-    EXPECT_TRUE(fainter.rms > 1.5 || fainter.far_fraction >= 0.005) << fainter.rms;
+    const auto turned = render::image_difference(render_small_wakefield({{"azimuth", -100.0}}), *golden);
+    EXPECT_FALSE(within_golden_tolerance(turned)) << turned.rms;
+    const auto fainter = render::image_difference(render_small_wakefield({{"opacity_scale", 0.48}}), *golden);
+    EXPECT_FALSE(within_golden_tolerance(fainter)) << fainter.rms;
 }
 
 }  // namespace
