@@ -10,6 +10,7 @@
 // to zero alpha in the table is jumped over in one step (the ray moves to its first plane past the
 // block's exit), which is exact because trilinear values inside a block lie within its voxels' range.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -211,27 +212,25 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
     const float block = static_cast<float>(kBlock);
     float r = 0.0f, g = 0.0f, b = 0.0f, acc = 0.0f;
     const bool slabs = sampling.mode == Compositing::Preintegrated;
-    auto block_of = [&](float x, float y, float z) {
-        return blocks.at(std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx - 1),
-                         std::min(static_cast<std::size_t>(std::max(y, 0.0f) / block), blocks.by - 1),
-                         std::min(static_cast<std::size_t>(std::max(z, 0.0f) / block), blocks.bz - 1));
+    auto block_index = [&](float x, float y, float z) -> std::array<std::size_t, 3> {
+        return {std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx - 1),
+                std::min(static_cast<std::size_t>(std::max(y, 0.0f) / block), blocks.by - 1),
+                std::min(static_cast<std::size_t>(std::max(z, 0.0f) / block), blocks.bz - 1)};
     };
+    auto visible = [&](const std::array<std::size_t, 3>& i) { return blocks.at(i[0], i[1], i[2]); };
     long back_index = -1;  // preintegrated: the plane whose value `back` holds (the next slab's front)
     float back = 0.0f;
     for (long s = 0; s < count;) {
         const float x = u[0] + static_cast<float>(s) * du[0];
         const float y = u[1] + static_cast<float>(s) * du[1];
         const float z = u[2] + static_cast<float>(s) * du[2];
-        const auto bi = std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx - 1);
-        const auto bj = std::min(static_cast<std::size_t>(std::max(y, 0.0f) / block), blocks.by - 1);
-        const auto bk = std::min(static_cast<std::size_t>(std::max(z, 0.0f) / block), blocks.bz - 1);
+        const auto idx = block_index(x, y, z);
         // A slab is empty when both its ends lie in empty blocks; a point when its block is empty.
-        const bool empty = !blocks.at(bi, bj, bk) && (!slabs || !block_of(x + du[0], y + du[1], z + du[2]));
+        const bool empty = !visible(idx) && (!slabs || !visible(block_index(x + du[0], y + du[1], z + du[2])));
         if (empty) {
             // Steps to the block's exit along the ray; jump to the first plane past it.
             float k_exit = std::numeric_limits<float>::infinity();
             const float pos[3] = {x, y, z};
-            const std::size_t idx[3] = {bi, bj, bk};
             for (std::size_t a = 0; a < 3; ++a) {
                 if (du[a] > 0.0f) k_exit = std::min(k_exit, ((static_cast<float>(idx[a]) + 1.0f) * block - pos[a]) / du[a]);
                 else if (du[a] < 0.0f) k_exit = std::min(k_exit, (static_cast<float>(idx[a]) * block - pos[a]) / du[a]);

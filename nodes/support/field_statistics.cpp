@@ -285,10 +285,15 @@ Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t
     return h;
 }
 
-// n uninitialised T (core/sample_memory.hpp: huge pages, faulted in from all threads).
+// Samples that a selection over all of them may reorder: `copy`, made from src's n samples the
+// first time it is needed (a field's samples are shared with other nodes and never reordered).
 template <class T>
-std::unique_ptr<T[], FreeDeleter> scratch(std::size_t n) {
-    return allocate_large<T>(n);
+T* writable_copy(const T* src, std::size_t n, std::unique_ptr<T[], FreeDeleter>& copy) {
+    if (!copy) {
+        copy = allocate_large<T>(n);
+        std::copy(src, src + n, copy.get());
+    }
+    return copy.get();
 }
 
 template <class T>
@@ -316,7 +321,7 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
     const double shift = st.min * scale;
     const bool all_finite = st.count == n;
     std::unique_ptr<T[], FreeDeleter> copy;
-    if (!all_finite) copy = scratch<T>(st.count);
+    if (!all_finite) copy = allocate_large<T>(st.count);
     for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
         if (all_finite) return chunk_moments(src.data() + b, len, scale, shift, cs[c]);
         T* dst = copy.get() + cs[c].offset;
@@ -325,13 +330,7 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
         chunk_moments(dst, cs[c].finite, scale, shift, cs[c]);
     });
     const T* values = all_finite ? src.data() : copy.get();
-    auto writable = [&]() -> T* {  // a selection over all values reorders them: never the input's
-        if (!copy) {
-            copy = scratch<T>(n);
-            std::copy(src.data(), src.data() + n, copy.get());
-        }
-        return copy.get();
-    };
+    auto writable = [&] { return writable_copy(src.data(), n, copy); };
     ph.progress(0.4);
     double cnt = 0, mean = 0, m2 = 0;  // Chan et al. merge, in chunk order
     for (const auto& c : cs) {
@@ -379,17 +378,11 @@ std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf w
         // Every sample kept: read them in place (a copy only if a selection over all must reorder).
         std::unique_ptr<T[], FreeDeleter> copy;
         if (n != src.size()) {
-            copy = scratch<T>(n);
+            copy = allocate_large<T>(n);
             std::copy_if(src.begin(), src.end(), copy.get(), keep);
         }
         const T* values = copy ? copy.get() : src.data();
-        auto writable = [&]() -> T* {
-            if (!copy) {
-                copy = scratch<T>(n);
-                std::copy(src.begin(), src.end(), copy.get());
-            }
-            return copy.get();
-        };
+        auto writable = [&] { return writable_copy(src.data(), n, copy); };
         if (what == PercentileOf::Value || what == PercentileOf::Positive)
             return percentiles(values, n, ps, [](T x) { return x; }, ph, writable);
         return percentiles(values, n, ps, [](T x) { return std::abs(x); }, ph, writable);
