@@ -83,6 +83,7 @@ endif()
 add_subdirectory(core)
 add_subdirectory(render)
 add_subdirectory(nodes)
+add_subdirectory(viewer)
 add_subdirectory(cli)
 # Not in sanitizer builds: an instrumented module cannot load into an uninstrumented interpreter.
 if(PLASMAFLOW_BUILD_PYTHON AND NOT PLASMAFLOW_SANITIZE AND NOT PLASMAFLOW_TSAN)

@@ -1,6 +1,6 @@
-add_library(plasmaflow_cli STATIC cli.cpp node_docs.cpp progress.cpp provenance_cmd.cpp volume.cpp)
+add_library(plasmaflow_cli STATIC cli.cpp edit.cpp node_docs.cpp progress.cpp provenance_cmd.cpp volume.cpp)
 target_include_directories(plasmaflow_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(plasmaflow_cli PUBLIC plasmaflow_nodes plasmaflow_core PRIVATE plasmaflow_warnings)
+target_link_libraries(plasmaflow_cli PUBLIC plasmaflow_nodes plasmaflow_core PRIVATE plasmaflow_viewer plasmaflow_warnings)
 target_link_libraries(plasmaflow_cli PRIVATE HDF5::HDF5)  # volume: lists a file's datasets
 target_link_libraries(plasmaflow_cli PRIVATE nlohmann_json::nlohmann_json)
 

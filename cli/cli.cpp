@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <optional>
 
+#include "cli/edit.hpp"
 #include "cli/node_docs.hpp"
 #include "cli/progress.hpp"
 #include "cli/provenance_cmd.hpp"
@@ -20,6 +21,7 @@
 #include "core/atomic_file.hpp"
 #include "core/executor.hpp"
 #include "core/graph_json.hpp"
+#include "core/subgraph.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
 #include "nodes/support/openpmd.hpp"
@@ -51,6 +53,7 @@ const char* kUsage =
     "  iteration=N on every openPMD reader (nodes with those parameters); outputs of iteration N go to\n"
     "  DIR/iteration_N/ (DIR from --out), a report to FILE with _iteration_N before its extension; the\n"
     "  cache is shared, so nodes that do not depend on the iteration run once\n"
+    "  plasmaflow edit [GRAPH.json] | view [FILE.h5|SERIES]   (the node editor; see edit --help)\n"
     "  plasmaflow volume [FILE.h5] [-o OUT.png] [--dataset D] [--size WxH] ...   (see volume --help)\n"
     "writers write only inside --out (absolute paths, .. and symlinks leaving it are refused, exit 2);\n"
     "  --allow-writes-anywhere lifts that\n"
@@ -185,20 +188,37 @@ void print_problems(std::ostream& err, const std::string& file, const Problems& 
     for (const auto& p : problems) err << "error: " << file << ": " << p.format() << "\n";
 }
 
-std::optional<Graph> load_for_cli(const RunArgs& r, const NodeRegistry& registry, std::ostream& err) {
+// Loads the graph file, dissolves its groups (what runs, what validation checks and what the
+// provenance records is the flattened graph), applies --set to it, so that "group__inner.param"
+// works, and validates. `node_pointers`: where each flattened node is in the file, for messages.
+std::optional<Graph> load_for_cli(const RunArgs& r, const NodeRegistry& registry, std::ostream& err,
+                                  std::vector<std::string>* node_pointers = nullptr) {
     LoadResult loaded = load_graph_file(r.graph);
     Problems problems = loaded.problems;
-    Problems set_problems = apply_sets(loaded.graph, registry, r.sets);
+    Problems flatten_problems;
+    std::vector<std::string> pointers;  // empty: the flattened graph is the file's, node for node
+    Graph graph;
+    if (has_subgraphs(loaded.graph)) {
+        graph = flatten_subgraphs(loaded.graph, flatten_problems);
+        pointers = flattened_node_pointers(loaded.graph);
+    } else {
+        graph = std::move(loaded.graph);  // no copy of a graph of 10^6 nodes for nothing
+    }
+    // A graph that did not load holds only part of its groups: their faults would be noise.
+    if (loaded.ok()) problems.insert(problems.end(), flatten_problems.begin(), flatten_problems.end());
+    Problems set_problems = apply_sets(graph, registry, r.sets);
     problems.insert(problems.end(), set_problems.begin(), set_problems.end());
-    if (loaded.ok()) {
-        Problems v = validate_graph(loaded.graph, registry);
+    if (loaded.ok() && flatten_problems.empty()) {
+        Problems v = validate_graph(graph, registry);
+        point_into_file(v, pointers);
         problems.insert(problems.end(), v.begin(), v.end());
     }
     if (!problems.empty()) {
         print_problems(err, r.graph, problems);
         return std::nullopt;
     }
-    return std::move(loaded.graph);
+    if (node_pointers) *node_pointers = std::move(pointers);
+    return graph;
 }
 
 int cmd_validate(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err) {
@@ -228,7 +248,8 @@ bool selects_iterations(const NodeDecl& d) {
 
 int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err,
             const std::atomic<bool>* cancel) {
-    auto g = load_for_cli(r, registry, err);
+    std::vector<std::string> node_pointers;
+    auto g = load_for_cli(r, registry, err, &node_pointers);
     if (!g) return kBadInput;
     for (const auto& t : r.targets)
         if (!g->find(t)) {
@@ -239,6 +260,7 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
     if (!r.writes_anywhere) {
         Problems outside =
             check_output_paths(*g, registry, r.out_dir, g->ancestors_of(r.targets.empty() ? g->sinks() : r.targets));
+        point_into_file(outside, node_pointers);
         if (!outside.empty()) {
             print_problems(err, r.graph, outside);
             return kBadInput;
@@ -416,6 +438,8 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         return kOk;
     }
     if (cmd == "inspect") return cmd_inspect(args, out, err);
+    if (cmd == "edit") return cmd_edit(std::vector<std::string>(args.begin() + 1, args.end()), registry, out, err);
+    if (cmd == "view") return cmd_view(std::vector<std::string>(args.begin() + 1, args.end()), registry, out, err);
     if (cmd == "provenance") return cmd_provenance(args, registry, out, err);
     if (cmd == "reproduce") return cmd_reproduce(args, registry, out, err, cancel);
     if (cmd == "volume") {

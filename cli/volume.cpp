@@ -469,4 +469,36 @@ int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registr
     return render_one(args, r, g, shown, r.render, fs::absolute(r.out), registry, out, err, cancel, nullptr);
 }
 
+// The graph `plasmaflow view` proposes for a file: its reader (the record or dataset `volume`
+// would choose, said on `out`), then a VolumeRender with the defaults from the data, laid out left
+// to right. No file: the built-in wakefield. nullopt (with the error on `err`) when the file
+// cannot be read.
+std::optional<Graph> propose_view_graph(const std::string& file, std::ostream& out, std::ostream& err) {
+    VolumeArgs r;
+    r.file = file;
+    Graph g;
+    Endpoint shown{"read", "field"};
+    if (!file.empty() && is_openpmd(file)) {
+        const auto pick = choose_openpmd(r, out, err);
+        if (!pick) return std::nullopt;
+        shown = add_openpmd_reader(*pick, file, pick->iterations.front(), g);
+    } else if (!file.empty()) {
+        const auto dataset = choose_dataset(r, out, err);
+        if (!dataset) return std::nullopt;
+        g.nodes.push_back(NodeInstance{"read", "ReadHDF5", {{"file", fs::absolute(file).string()}, {"dataset", *dataset}}});
+    } else {
+        out << "dataset: the built-in synthetic wakefield (charge density rho, 241 x 401 x 401)\n";
+        g.nodes.push_back(NodeInstance{"read", "ReadHDF5", {}});
+    }
+    g.nodes.push_back(NodeInstance{"render", "VolumeRender", {}});
+    g.links.push_back(Link{shown, {"render", "field"}});
+    double x = 0.0;
+    for (const auto& n : g.nodes) {
+        g.layout[n.id] = EditorPosition{x, 0.0};
+        x += 260.0;
+    }
+    g.base_dir = fs::current_path();
+    return g;
+}
+
 }  // namespace pf

@@ -6,9 +6,11 @@
 
 #include <atomic>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "core/graph.hpp"
 #include "core/node_type.hpp"
 
 namespace pf {
@@ -16,6 +18,9 @@ namespace pf {
 extern const char* const kVolumeUsage;
 
 // args: everything after "volume". Exit codes as run_cli's.
+// The graph `plasmaflow view FILE` opens: the file's reader and a VolumeRender named "render".
+std::optional<Graph> propose_view_graph(const std::string& file, std::ostream& out, std::ostream& err);
+
 int cmd_volume(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out,
                std::ostream& err, const std::atomic<bool>* cancel);
 

@@ -58,6 +58,9 @@ bool Graph::same_nodes(const Graph& o) const {
         const auto& a = nodes[i];
         const auto& b = o.nodes[i];
         if (a.id != b.id || a.type != b.type || a.params != b.params) return false;
+        // Deep: two graphs that differ only inside a group are different graphs.
+        if (bool(a.subgraph) != bool(b.subgraph)) return false;
+        if (a.subgraph && a.subgraph != b.subgraph && !(*a.subgraph == *b.subgraph)) return false;
     }
     return true;
 }
@@ -68,6 +71,14 @@ bool is_valid_node_id(std::string_view id) {
     auto digit = [](char c) { return c >= '0' && c <= '9'; };
     if (!alpha(id[0])) return false;
     return std::all_of(id.begin(), id.end(), [&](char c) { return alpha(c) || digit(c) || c == '-'; });
+}
+
+bool is_valid_key(std::string_view key) {
+    if (key.empty()) return false;
+    auto alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
+    auto digit = [](char c) { return c >= '0' && c <= '9'; };
+    if (!alpha(key[0])) return false;
+    return std::all_of(key.begin(), key.end(), [&](char c) { return alpha(c) || digit(c); });
 }
 
 std::optional<Endpoint> parse_endpoint(std::string_view text) {

@@ -95,21 +95,7 @@ public:
         else if (root["version"].get<std::int64_t>() != kVersion)
             problem("/version", "unsupported version " + root["version"].dump() + " (this build reads version " +
                                     std::to_string(kVersion) + ")");
-        if (!root.contains("nodes") || !root["nodes"].is_array()) {
-            problem("/nodes", "expected an array \"nodes\"");
-        } else {
-            const json& nodes = root["nodes"];
-            for (std::size_t i = 0; i < nodes.size(); ++i) load_node(nodes[i], "/nodes/" + std::to_string(i), g);
-        }
-        if (root.contains("links")) {
-            const json& links = root["links"];
-            if (!links.is_array()) {
-                problem("/links", "expected an array, got " + kind_name(links));
-            } else {
-                for (std::size_t i = 0; i < links.size(); ++i) load_link(links[i], "/links/" + std::to_string(i), g);
-            }
-        }
-        if (root.contains("layout")) load_layout(root["layout"], g);
+        load_nodes_links_layout(root, "", g);
         if (root.contains("metadata")) {
             if (!root["metadata"].is_object())
                 problem("/metadata", "expected an object, got " + kind_name(root["metadata"]));
@@ -119,6 +105,76 @@ public:
     }
 
 private:
+    // "nodes", "links" and "layout" of the file (`ptr` empty) or of a subgraph body.
+    void load_nodes_links_layout(const json& obj, const std::string& ptr, Graph& g) {
+        if (!obj.contains("nodes") || !obj["nodes"].is_array()) {
+            problem(ptr + "/nodes", "expected an array \"nodes\"");
+        } else {
+            const json& nodes = obj["nodes"];
+            for (std::size_t i = 0; i < nodes.size(); ++i)
+                load_node(nodes[i], ptr + "/nodes/" + std::to_string(i), g);
+        }
+        if (obj.contains("links")) {
+            const json& links = obj["links"];
+            if (!links.is_array()) {
+                problem(ptr + "/links", "expected an array, got " + kind_name(links));
+            } else {
+                for (std::size_t i = 0; i < links.size(); ++i)
+                    load_link(links[i], ptr + "/links/" + std::to_string(i), g);
+            }
+        }
+        if (obj.contains("layout")) load_layout(obj["layout"], ptr + "/layout", g);
+    }
+
+    // The body of a "Subgraph" node. The parser bounds nesting (kMaxGraphJsonDepth), so it
+    // bounds this recursion too.
+    std::shared_ptr<const Subgraph> load_subgraph(const json& j, const std::string& ptr, const std::string& id) {
+        if (!j.is_object()) {
+            problem(ptr, "expected an object with \"nodes\", \"links\", \"inputs\", \"outputs\", got " + kind_name(j),
+                    id);
+            return nullptr;
+        }
+        static const std::set<std::string> kKnown{"nodes", "links", "layout", "inputs", "outputs"};
+        for (const auto& [key, value] : j.items()) {
+            (void)value;
+            if (!kKnown.count(key))
+                problem(ptr + "/" + key,
+                        "unknown subgraph key '" + key + "' (allowed: nodes, links, layout, inputs, outputs)", id);
+        }
+        auto sub = std::make_shared<Subgraph>();
+        load_nodes_links_layout(j, ptr, sub->body);
+        load_exposed(j, "inputs", ptr, id, sub->inputs);
+        load_exposed(j, "outputs", ptr, id, sub->outputs);
+        return sub;
+    }
+
+    // "inputs" or "outputs" of a subgraph: {"NAME": "inner_node.key"}.
+    void load_exposed(const json& j, const char* which, const std::string& ptr, const std::string& id,
+                      std::map<std::string, Endpoint>& out) {
+        if (!j.contains(which)) return;
+        const json& ports = j[which];
+        const std::string here = ptr + "/" + which;
+        if (!ports.is_object()) {
+            problem(here, "expected an object of NAME -> \"inner_node.key\", got " + kind_name(ports), id);
+            return;
+        }
+        for (const auto& [name, target] : ports.items()) {
+            if (!is_valid_key(name)) {
+                problem(here + "/" + name, "'" + name + "' is not a valid port name ([A-Za-z_][A-Za-z0-9_]*)", id, name);
+                continue;
+            }
+            auto ep = target.is_string() ? parse_endpoint(target.get<std::string>()) : std::nullopt;
+            if (!ep) {
+                problem(here + "/" + name,
+                        "expected \"inner_node.key\", got " +
+                            (target.is_string() ? "\"" + target.get<std::string>() + "\"" : kind_name(target)),
+                        id, name);
+                continue;
+            }
+            out.emplace(name, std::move(*ep));
+        }
+    }
+
     void load_node(const json& j, const std::string& ptr, Graph& g) {
         if (!j.is_object()) {
             problem(ptr, "a node must be an object, got " + kind_name(j));
@@ -136,9 +192,22 @@ private:
             n.type = j["type"].get<std::string>();
         for (const auto& [key, value] : j.items()) {
             (void)value;
-            if (key != "id" && key != "type" && key != "params")
-                problem(ptr + "/" + key, "unknown node key '" + key + "' (allowed: id, type, params)", n.id);
+            if (key != "id" && key != "type" && key != "params" && key != "subgraph")
+                problem(ptr + "/" + key, "unknown node key '" + key + "' (allowed: id, type, params, subgraph)", n.id);
         }
+        const bool is_group = n.type == kSubgraphType;
+        if (is_group && !j.contains("subgraph"))
+            problem(ptr + "/subgraph", "a Subgraph node needs a \"subgraph\" object (its body)", n.id);
+        if (j.contains("subgraph")) {
+            if (!is_group)
+                problem(ptr + "/subgraph", "only a node of type \"Subgraph\" has a \"subgraph\"", n.id);
+            else
+                n.subgraph = load_subgraph(j["subgraph"], ptr + "/subgraph", n.id);
+        }
+        // A group has no parameters of its own: inner parameters are set inside, or exposed.
+        if (is_group && j.contains("params"))
+            problem(ptr + "/params", "a Subgraph node has no parameters (expose an inner parameter in \"inputs\")",
+                    n.id);
         if (j.contains("params")) {
             const json& params = j["params"];
             if (!params.is_object()) {
@@ -176,14 +245,21 @@ private:
         if (from && to) g.links.push_back(Link{*from, *to});
     }
 
-    void load_layout(const json& j, Graph& g) {
+    void load_layout(const json& j, const std::string& ptr, Graph& g) {
         if (!j.is_object()) {
-            problem("/layout", "expected an object of node id -> [x, y], got " + kind_name(j));
+            problem(ptr, "expected an object of node id -> [x, y], got " + kind_name(j));
             return;
         }
         for (const auto& [id, pos] : j.items()) {
+            if (id == "@view") {  // the editor's view state, kept verbatim
+                if (pos.is_object())
+                    g.view_state_json = pos.dump();
+                else
+                    problem(ptr + "/@view", "expected an object (the editor's view state), got " + kind_name(pos));
+                continue;
+            }
             if (!pos.is_array() || pos.size() != 2 || !pos[0].is_number() || !pos[1].is_number()) {
-                problem("/layout/" + id, "expected [x, y]", id);
+                problem(ptr + "/" + id, "expected [x, y]", id);
                 continue;
             }
             g.layout[id] = EditorPosition{pos[0].get<double>(), pos[1].get<double>()};
@@ -235,10 +311,16 @@ LoadResult load_graph_file(const std::filesystem::path& file) {
     return graph_from_json_text(ss.str(), base);
 }
 
-std::string graph_to_json_text(const Graph& graph) {
-    ordered_json root;
-    root["format"] = kFormat;
-    root["version"] = kVersion;
+namespace {
+
+ordered_json exposed_to_json(const std::map<std::string, Endpoint>& ports) {
+    ordered_json out = ordered_json::object();
+    for (const auto& [name, ep] : ports) out[name] = ep.node + "." + ep.key;  // std::map: sorted
+    return out;
+}
+
+// "nodes", "links" and "layout" into `obj`: the file's and every subgraph body's alike.
+void nodes_links_layout_to_json(const Graph& graph, ordered_json& obj) {
     ordered_json nodes = ordered_json::array();
     for (const auto& n : graph.nodes) {
         ordered_json jn;
@@ -249,18 +331,35 @@ std::string graph_to_json_text(const Graph& graph) {
             for (const auto& [key, value] : n.params) params[key] = value_to_json(value);  // std::map: sorted
             jn["params"] = std::move(params);
         }
+        if (n.subgraph) {
+            ordered_json sub;
+            nodes_links_layout_to_json(n.subgraph->body, sub);
+            sub["inputs"] = exposed_to_json(n.subgraph->inputs);
+            sub["outputs"] = exposed_to_json(n.subgraph->outputs);
+            jn["subgraph"] = std::move(sub);
+        }
         nodes.push_back(std::move(jn));
     }
-    root["nodes"] = std::move(nodes);
+    obj["nodes"] = std::move(nodes);
     ordered_json links = ordered_json::array();
     for (const auto& l : graph.links)
         links.push_back(ordered_json{{"from", l.from.node + "." + l.from.key}, {"to", l.to.node + "." + l.to.key}});
-    root["links"] = std::move(links);
-    if (!graph.layout.empty()) {
+    obj["links"] = std::move(links);
+    if (!graph.layout.empty() || !graph.view_state_json.empty()) {
         ordered_json layout = ordered_json::object();
+        if (!graph.view_state_json.empty()) layout["@view"] = ordered_json::parse(graph.view_state_json);
         for (const auto& [id, p] : graph.layout) layout[id] = ordered_json::array({p.x, p.y});
-        root["layout"] = std::move(layout);
+        obj["layout"] = std::move(layout);
     }
+}
+
+}  // namespace
+
+std::string graph_to_json_text(const Graph& graph) {
+    ordered_json root;
+    root["format"] = kFormat;
+    root["version"] = kVersion;
+    nodes_links_layout_to_json(graph, root);
     if (graph.metadata_json != "{}" && !graph.metadata_json.empty())
         root["metadata"] = ordered_json::parse(graph.metadata_json);
     return root.dump(2) + "\n";

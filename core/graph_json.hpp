@@ -4,6 +4,12 @@
 //     "links":  [ {"from": "read.field", "to": "stats.field"} ],
 //     "layout": { "read": [120, 40] },          // editor positions, optional
 //     "metadata": { ... } }                      // free-form, kept verbatim, optional
+// Subgraphs (node groups): a node of the reserved type "Subgraph" carries its body inline,
+//   {"id": "g", "type": "Subgraph", "subgraph": {"nodes": [...], "links": [...], "layout": {...},
+//    "inputs": {"NAME": "inner_node.key"}, "outputs": {"NAME": "inner_node.port"}}}
+// and links outside name its exposed ports "g.NAME" (to an input, from an output). An exposed
+// input is an inner input port or parameter; bodies nest. NAME is [A-Za-z_][A-Za-z0-9_]*. The
+// loader keeps groups as they are; flatten_subgraphs (core/subgraph.hpp) dissolves them to run.
 // Saving sorts object keys, keeps node and link order, and writes only the parameters the graph
 // sets, so load -> save -> load gives the same graph and save is byte-stable.
 #pragma once

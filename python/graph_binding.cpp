@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "core/graph_json.hpp"
+#include "core/subgraph.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
 #include "nodes/support/software_versions.hpp"
@@ -148,8 +149,13 @@ PyGraph::PyGraph() : cache_(std::make_shared<OutputCache>(std::size_t{2048} << 2
 PyGraph PyGraph::load(const std::string& path) {
     LoadResult r = load_graph_file(path);
     if (!r.ok()) raise_error(r.problems.front().format(), r.problems.front().node_id, r.problems.front().key, path);
+    // Groups are dissolved here, as `plasmaflow run` does: set/get, validation and the run all
+    // name the flattened ids ("group__inner").
+    Problems flat;
+    Graph graph = flatten_subgraphs(r.graph, flat);
+    if (!flat.empty()) raise_error(flat.front().format(), flat.front().node_id, flat.front().key, path);
     PyGraph g;
-    g.graph_ = std::move(r.graph);
+    g.graph_ = std::move(graph);
     g.file_ = std::filesystem::absolute(path).lexically_normal().string();
     return g;
 }

@@ -33,9 +33,10 @@ file(GLOB test_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/render_gl/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_executable(plasmaflow_tests ${test_sources})
-target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_cli plasmaflow_nodes plasmaflow_core
+target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_cli plasmaflow_editor_model plasmaflow_nodes plasmaflow_core
   HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main plasmaflow_warnings)
 target_compile_definitions(plasmaflow_tests PRIVATE
   PLASMAFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -365,3 +365,79 @@ TEST(Cli, StaleTemporariesOfDeadProcessesAreRemovedAtStart) {
 
 }  // namespace
 }  // namespace pf::test
+
+namespace pf::test {
+namespace {
+
+// wake -> [g: grad -> mag] -> stats and -> write: a graph file with a group, as the editor saves it.
+const char* kGroupedGraph = R"({
+  "format": "plasmaflow-graph", "version": 1,
+  "nodes": [
+    {"id": "wake", "type": "SyntheticWakefield", "params": {"dims": [12, 16, 16], "particles_per_species": 100}},
+    {"id": "g", "type": "Subgraph", "subgraph": {
+      "nodes": [{"id": "grad", "type": "Gradient"}, {"id": "mag", "type": "Magnitude"}],
+      "links": [{"from": "grad.gradient", "to": "mag.field"}],
+      "layout": {"grad": [0, 0], "mag": [120, 0]},
+      "inputs": {"field": "grad.field"}, "outputs": {"magnitude": "mag.magnitude"}}},
+    {"id": "stats", "type": "FieldStatistics"},
+    {"id": "write", "type": "WriteHDF5", "params": {"file": "mag.h5"}}
+  ],
+  "links": [{"from": "wake.rho", "to": "g.field"}, {"from": "g.magnitude", "to": "stats.field"},
+            {"from": "g.magnitude", "to": "write.field"}],
+  "layout": {"wake": [0, 0], "g": [200, 0], "stats": [400, 0], "write": [400, 100]}
+})";
+
+TEST(Cli, RunsAGraphWithASubgraphAndRecordsItFlattened) {
+    TempDir dir;
+    write(dir / "g.json", kGroupedGraph);
+    const CliResult v = cli({"validate", (dir / "g.json").string()});
+    EXPECT_EQ(v.code, 0) << v.err;
+    EXPECT_NE(v.out.find("5 nodes, 4 links"), std::string::npos) << "counts of the flattened graph: " << v.out;
+    // --set reaches inner nodes by their flattened ids.
+    const CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string(), "--report",
+                             (dir / "report.json").string(), "--set", "g__grad.order=4"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("stats.max = "), std::string::npos) << r.out;
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / "mag.h5"));
+    std::ifstream rep(dir / "report.json");
+    std::set<std::string> ran;
+    for (const auto& n : nlohmann::json::parse(rep)["nodes"]) ran.insert(n["id"].get<std::string>());
+    EXPECT_EQ(ran, (std::set<std::string>{"wake", "g__grad", "g__mag", "stats", "write"}));
+    // The provenance holds the graph as it ran: flattened, with the --set applied.
+    const CliResult p = cli({"provenance", (dir / "out" / "mag.h5").string(), "--graph", (dir / "ran.json").string()});
+    ASSERT_EQ(p.code, 0) << p.err;
+    std::ifstream ran_file(dir / "ran.json");
+    const auto ran_graph = nlohmann::json::parse(ran_file);
+    std::set<std::string> ids;
+    for (const auto& n : ran_graph["nodes"]) {
+        ids.insert(n["id"].get<std::string>());
+        EXPECT_NE(n["type"], "Subgraph");
+        if (n["id"] == "g__grad") EXPECT_EQ(n["params"]["order"], "4");
+    }
+    EXPECT_EQ(ids, ran);
+    const CliResult bad_set = cli({"validate", (dir / "g.json").string(), "--set", "g__mag.nope=1"});
+    EXPECT_EQ(bad_set.code, 2);
+    EXPECT_NE(bad_set.err.find("Magnitude has no parameter 'nope'"), std::string::npos) << bad_set.err;
+}
+
+TEST(Cli, ValidateNamesTheGroupOfABadExposedPort) {
+    TempDir dir;
+    const auto replaced = [](std::string text, const std::string& from, const std::string& to) {
+        return text.replace(text.find(from), from.size(), to);
+    };
+    write(dir / "bad.json", replaced(kGroupedGraph, R"("magnitude": "mag.magnitude")", R"("magnitude": "ghost.magnitude")"));
+    const CliResult r = cli({"validate", (dir / "bad.json").string()});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("node 'g', 'magnitude' (/nodes/1/subgraph/outputs/magnitude)"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("group 'g' has no node 'ghost'"), std::string::npos) << r.err;
+    // A validation problem inside the group names the flattened id and points into the file.
+    write(dir / "bad2.json",
+          replaced(kGroupedGraph, R"("type": "Gradient")", R"("type": "Gradient", "params": {"order": "3"})"));
+    const CliResult inner = cli({"run", (dir / "bad2.json").string(), "--out", (dir / "out").string()});
+    EXPECT_EQ(inner.code, 2);
+    EXPECT_NE(inner.err.find("node 'g__grad', 'order' (/nodes/1/subgraph/nodes/0/params/order)"), std::string::npos)
+        << inner.err;
+}
+
+}  // namespace
+}  // namespace pf::test

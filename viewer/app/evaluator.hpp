@@ -1,0 +1,82 @@
+// Live evaluation for the editor: one background thread runs the graph through the engine's
+// Executor and OutputCache, so a change re-runs only what depends on it, the UI never waits, and a
+// newer request cancels the run in flight (the executor's cancellation, between and inside nodes).
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/cache.hpp"
+#include "core/executor.hpp"
+#include "core/graph.hpp"
+#include "core/node_type.hpp"
+
+namespace pf::viewer {
+
+// What the canvas shows on a node.
+struct NodeRunState {
+    enum class Kind { NotRun, Queued, Running, Computed, Cached, Failed, Invalid, Cancelled } kind = Kind::NotRun;
+    double progress = 0.0;  // Running: 0..1
+    double seconds = 0.0;   // Computed: the node's wall time
+    std::string error;      // Failed / Invalid: the message
+};
+const char* run_state_name(NodeRunState::Kind k);
+
+struct EvaluationRequest {
+    Graph graph;                       // subgraphs already flattened
+    std::vector<std::string> targets;  // the nodes whose outputs are wanted (shown, "run to here")
+    std::uint64_t revision = 0;        // of the document (and view) this graph is
+};
+
+class Evaluator : private RunObserver {
+public:
+    Evaluator(const NodeRegistry& registry, std::filesystem::path output_dir, std::size_t cache_bytes);
+    ~Evaluator() override;
+
+    // Replaces any pending request and cancels the run in flight. Targets whose needed nodes do not
+    // validate are not run: their nodes get Invalid with the problem.
+    void request(EvaluationRequest r);
+    // True while a request is pending or running.
+    bool busy() const;
+    // The revision of the last finished run (0 before any).
+    std::uint64_t finished_revision() const;
+    std::map<std::string, NodeRunState> states() const;
+    // The last outputs of a node (from its last successful run), empty when none.
+    ValueMap outputs(const std::string& node) const;
+    // Grows each time a run finishes: the output view re-uploads when it changes.
+    std::uint64_t results_generation() const;
+    double last_run_seconds() const;
+
+private:
+    void loop();
+    void run_one(EvaluationRequest r);
+    void node_started(const std::string& id) override;
+    void node_progress(const std::string& id, double fraction) override;
+    void node_finished(const NodeRecord& record) override;
+
+    const NodeRegistry& registry_;
+    std::filesystem::path output_dir_;
+    OutputCache cache_;
+    mutable std::mutex mutex_;
+    std::condition_variable wake_;
+    std::optional<EvaluationRequest> pending_;
+    bool running_ = false;
+    bool stop_ = false;
+    std::atomic<bool> cancel_{false};
+    std::map<std::string, NodeRunState> states_;
+    std::map<std::string, ValueMap> outputs_;
+    std::uint64_t finished_revision_ = 0;
+    std::uint64_t generation_ = 0;
+    double last_run_seconds_ = 0.0;
+    std::thread thread_;
+};
+
+}  // namespace pf::viewer
