@@ -10,6 +10,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <variant>
@@ -52,6 +54,35 @@ struct FieldMetadata {
 // a numpy array's); visit() gives the typed array.
 using SampleBuffer = std::variant<SampleArray<float>, SampleArray<double>>;
 
+// Values derived from a field's samples alone (the data summary render defaults are chosen from,
+// the box of what a transfer function shows), kept with the field so that a node asked again
+// about the same field (an orbiting camera re-running VolumeRender) does not recompute them.
+// Sound because a field's samples never change once it is shared (like VTK's cached array
+// range); a copy of a field starts with an empty cache, since a copy may be changed before it is
+// shared. Thread-safe; a computation that throws (cancelled) stores nothing.
+class DerivedValues {
+public:
+    DerivedValues() = default;
+    DerivedValues(const DerivedValues&) {}
+    DerivedValues& operator=(const DerivedValues&) { return *this; }
+
+    template <class T, class F>
+    std::shared_ptr<const T> get_or_compute(const std::string& key, F&& compute) const {
+        {
+            std::lock_guard lock(mutex_);
+            if (auto it = values_.find(key); it != values_.end()) return std::static_pointer_cast<const T>(it->second);
+        }
+        auto value = std::make_shared<const T>(compute());  // outside the lock: may take seconds
+        std::lock_guard lock(mutex_);
+        auto [it, inserted] = values_.emplace(key, value);
+        return std::static_pointer_cast<const T>(it->second);
+    }
+
+private:
+    mutable std::mutex mutex_;
+    mutable std::map<std::string, std::shared_ptr<const void>> values_;
+};
+
 class ScalarField3D {
 public:
     ScalarField3D(Grid3 grid, SampleBuffer samples, std::string name = {}, std::string unit = {});
@@ -74,9 +105,11 @@ public:
     const FieldMetadata& metadata() const { return meta_; }
     void set_dimension(std::optional<UnitDimension> d) { meta_.dimension = d; }
     void set_metadata(FieldMetadata m) { meta_ = std::move(m); }
+    const DerivedValues& derived() const { return derived_; }
 
 private:
     Grid3 grid_;
+    DerivedValues derived_;
     SampleBuffer samples_;
     std::string name_;
     std::string unit_;

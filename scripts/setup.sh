@@ -13,9 +13,10 @@ packages=(
   libosmesa6-dev libegl-dev python3-glad
   pybind11-dev python3-dev python3-numpy python3-pytest
   clang libclang-rt-14-dev
+  libglfw3-dev libimgui-dev xvfb xauth xdotool
 )
 if [ "${1:-}" = "bench" ]; then
-  packages+=(python3-scipy python3-numpy python3-skimage python3-vtk9 paraview python3-paraview xvfb xauth)
+  packages+=(python3-scipy python3-numpy python3-skimage python3-vtk9 paraview python3-paraview)
 fi
 
 missing=()

@@ -4,15 +4,19 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <string>
 
 #include <oneapi/tbb/parallel_for.h>
 
+#include "core/errors.hpp"
 #include "nodes/support/field_statistics.hpp"
 #include "nodes/support/marching_cubes.hpp"
 
 namespace pf::kernels {
 
-render::DataSummary summarize_for_rendering(const ScalarField3D& field, const std::function<bool()>& cancelled) {
+namespace {
+
+render::DataSummary compute_summary(const ScalarField3D& field, const std::function<bool()>& cancelled) {
     const Phases ph{[](double) {}, [&] { return cancelled && cancelled(); }};
     render::DataSummary s;
     const FieldRange r = field_range(field);
@@ -36,6 +40,17 @@ render::DataSummary summarize_for_rendering(const ScalarField3D& field, const st
         s.positive_high = p[1];
     }
     return s;
+}
+
+}  // namespace
+
+render::DataSummary summarize_for_rendering(const ScalarField3D& field, const std::function<bool()>& cancelled) {
+    // Kept with the field: the percentile passes are most of a re-render's CPU time (an orbit).
+    return *field.derived().get_or_compute<render::DataSummary>("render-summary", [&] {
+        render::DataSummary s = compute_summary(field, cancelled);
+        if (cancelled && cancelled()) throw Cancelled();  // a cut-short summary is not kept
+        return s;
+    });
 }
 
 }  // namespace pf::kernels
@@ -107,7 +122,32 @@ render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field
     return spec;
 }
 
-bool visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi) {
+namespace {
+
+struct VisibleBox {
+    bool any = false;
+    Vec3 lo{}, hi{};
+};
+
+// What the box depends on: the table's alphas, its value mapping and the threshold.
+std::string visible_key(const render::TransferFunction& tf, double fraction) {
+    std::uint64_t h = 1469598103934665603ull;
+    auto mix = [&](const void* p, std::size_t n) {
+        for (std::size_t i = 0; i < n; ++i) {
+            h ^= static_cast<const unsigned char*>(p)[i];
+            h *= 1099511628211ull;
+        }
+    };
+    for (const auto& c : tf.lut) mix(&c[3], sizeof(float));
+    mix(&tf.lo, sizeof tf.lo);
+    mix(&tf.hi, sizeof tf.hi);
+    mix(&tf.scale, sizeof tf.scale);
+    mix(&tf.linear_threshold, sizeof tf.linear_threshold);
+    mix(&fraction, sizeof fraction);
+    return "visible-region:" + std::to_string(h) + ":" + std::to_string(tf.lut.size());
+}
+
+bool compute_visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi) {
     float peak = 0.0f;
     for (const auto& c : tf.lut) peak = std::max(peak, c[3]);
     if (!(peak > 0.0f)) return false;
@@ -144,6 +184,20 @@ bool visible_region(const ScalarField3D& field, const render::TransferFunction& 
         lo[a] = g.origin[a] + static_cast<double>(l) * g.spacing[a];
         hi[a] = g.origin[a] + static_cast<double>(h) * g.spacing[a];
     }
+    return true;
+}
+
+}  // namespace
+
+bool visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi) {
+    const auto box = field.derived().get_or_compute<VisibleBox>(visible_key(tf, fraction), [&] {
+        VisibleBox b;
+        b.any = compute_visible_region(field, tf, fraction, b.lo, b.hi);
+        return b;
+    });
+    if (!box->any) return false;
+    lo = box->lo;
+    hi = box->hi;
     return true;
 }
 

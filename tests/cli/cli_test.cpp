@@ -400,8 +400,9 @@ TEST(Cli, RunsAGraphWithASubgraphAndRecordsItFlattened) {
     EXPECT_NE(r.out.find("stats.max = "), std::string::npos) << r.out;
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / "mag.h5"));
     std::ifstream rep(dir / "report.json");
+    const auto report = nlohmann::json::parse(rep);
     std::set<std::string> ran;
-    for (const auto& n : nlohmann::json::parse(rep)["nodes"]) ran.insert(n["id"].get<std::string>());
+    for (const auto& n : report["nodes"]) ran.insert(n["id"].get<std::string>());
     EXPECT_EQ(ran, (std::set<std::string>{"wake", "g__grad", "g__mag", "stats", "write"}));
     // The provenance holds the graph as it ran: flattened, with the --set applied.
     const CliResult p = cli({"provenance", (dir / "out" / "mag.h5").string(), "--graph", (dir / "ran.json").string()});
@@ -412,7 +413,9 @@ TEST(Cli, RunsAGraphWithASubgraphAndRecordsItFlattened) {
     for (const auto& n : ran_graph["nodes"]) {
         ids.insert(n["id"].get<std::string>());
         EXPECT_NE(n["type"], "Subgraph");
-        if (n["id"] == "g__grad") EXPECT_EQ(n["params"]["order"], "4");
+        if (n["id"] == "g__grad") {
+            EXPECT_EQ(n["params"]["order"], "4");
+        }
     }
     EXPECT_EQ(ids, ran);
     const CliResult bad_set = cli({"validate", (dir / "g.json").string(), "--set", "g__mag.nope=1"});

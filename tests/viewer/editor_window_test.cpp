@@ -129,10 +129,10 @@ Rgb pixel(const Image& im, std::size_t x, std::size_t y) {
 }
 bool near(Rgb a, Rgb b, int tol = 12) { return std::abs(a.r - b.r) <= tol && std::abs(a.g - b.g) <= tol && std::abs(a.b - b.b) <= tol; }
 // Pixels in the rectangle close to `c`.
-std::size_t count_near(const Image& im, std::size_t x0, std::size_t y0, std::size_t x1, std::size_t y1, Rgb c) {
+std::size_t count_near(const Image& im, std::size_t x0, std::size_t y0, std::size_t x1, std::size_t y1, Rgb c, int tol = 12) {
     std::size_t n = 0;
     for (std::size_t y = y0; y < y1 && y < im.height; ++y)
-        for (std::size_t x = x0; x < x1 && x < im.width; ++x) n += near(pixel(im, x, y), c);
+        for (std::size_t x = x0; x < x1 && x < im.width; ++x) n += near(pixel(im, x, y), c, tol);
     return n;
 }
 
@@ -144,12 +144,14 @@ TEST_F(EditorWindowTest, OpensAGraphAndDrawsNodesLinksAndTheOutputView) {
     const Image im = render::read_png(dir / "shot.png");
     ASSERT_EQ(im.width, 1200u);
     ASSERT_EQ(im.height, 760u);
-    // The canvas: the menu bar is one frame high (19 px), the canvas starts under it; pan (40, 40).
-    // The wakefield's header (Sources, green) and the render's (Rendering, red) at their layout.
-    EXPECT_GT(count_near(im, 60 + 20, 19 + 40 + 60, 60 + 200, 19 + 40 + 60 + 22, {60, 110, 70}), 2000u);
-    EXPECT_GT(count_near(im, 40 + 300, 19 + 40 + 60, 40 + 300 + 180, 19 + 40 + 60 + 22, {125, 55, 60}), 2000u);
-    // The link between them, in the colour of scalar fields.
-    EXPECT_GT(count_near(im, 40 + 220, 19 + 100, 40 + 300, 19 + 180, {90, 170, 255}, 30), 20u);
+    // The canvas starts under the menu bar and the Graph window's title (19 px each); pan (40, 40).
+    // The wakefield's header (Sources, green) and the render's (Rendering, red) at their layout,
+    // each 200 x 24 px with the title text in it.
+    const std::size_t top = 19 + 19 + 40 + 60;
+    EXPECT_GT(count_near(im, 40 + 20 + 4, top + 3, 40 + 20 + 196, top + 21, {60, 110, 70}), 2000u);
+    EXPECT_GT(count_near(im, 40 + 300 + 4, top + 3, 40 + 300 + 196, top + 21, {125, 55, 60}), 2000u);
+    // The link between them (rho's pin to field's pin), in the colour of scalar fields.
+    EXPECT_GT(count_near(im, 40 + 220 + 8, top + 24, 40 + 300 - 8, top + 24 + 20, {90, 170, 255}, 30), 20u);
     // The output view (right column, top): a picture, not the empty panel.
     std::size_t lit = 0;
     for (std::size_t y = 80; y < 400; ++y)
@@ -225,6 +227,29 @@ TEST_F(EditorWindowTest, ABadScriptCheckFailsWithTheLineAndNoWindowIsAClearError
     const int status = std::system(cmd.c_str());
     EXPECT_EQ(WEXITSTATUS(status), 2);
     EXPECT_NE(read_text(dir / "nodisplay.log").find("no display"), std::string::npos) << read_text(dir / "nodisplay.log");
+}
+
+TEST_F(EditorWindowTest, RealXEventsFromXdotoolAddANodeSaveAndQuit) {
+    if (!have_program("xdotool")) GTEST_SKIP() << "no xdotool here (Debian package xdotool)";
+    const fs::path g = write_graph(true, false);
+    // The editor in the background; xdotool waits for its window, then types as a user would: the
+    // pointer over the canvas, Tab for the add-node menu, a search, Enter, Ctrl+S, Ctrl+Q. Without
+    // a window manager the keyboard focus follows the pointer.
+    const std::string script = "set -e\ncd " + dir.string() + "\nexport DISPLAY=" + x->display() + "\n(timeout -k 5 120 " +
+                               PLASMAFLOW_CLI_EXE + " edit g.json --size 1000x700 > editor.log 2>&1; echo $? > editor.rc) &\n" +
+                               "timeout 60 xdotool search --sync --onlyvisible --name 'plasmaflow' > /dev/null && sleep 1 && "
+                               "xdotool mousemove 300 500 && sleep 0.5 && xdotool key Tab && sleep 0.5 && "
+                               "xdotool type Magnitude && sleep 0.3 && xdotool key Return && sleep 0.5 && "
+                               "xdotool key ctrl+s && sleep 0.5 && xdotool key ctrl+q\nwait";
+    std::ofstream(dir / "drive.sh") << script << "\n";
+    ASSERT_EQ(std::system(("bash " + (dir / "drive.sh").string() + " > " + (dir / "xdotool.log").string() + " 2>&1").c_str()), 0)
+        << read_text(dir / "xdotool.log");
+    EXPECT_EQ(read_text(dir / "editor.rc"), "0\n") << read_text(dir / "editor.log");
+    LoadResult saved = load_graph_file(g);
+    ASSERT_TRUE(saved.ok()) << read_text(dir / "editor.log");
+    ASSERT_TRUE(saved.graph.find("magnitude")) << "the node added through real key events was saved\n" << read_text(g);
+    EXPECT_EQ(saved.graph.find("magnitude")->type, "Magnitude");
+    EXPECT_FALSE(fs::exists(dir / "g.json.autosave")) << "saved, then quit: no stale autosave";
 }
 
 }  // namespace

@@ -98,8 +98,9 @@ EvaluationRequest make_request(const EditorState& s, Problems& problems) {
             if (cur) n->params["slices"] = std::min(std::get<std::int64_t>(*cur), kMovingSlices);
         }
     }
-    if (!s.run_to_here.empty()) {
-        if (r.graph.find(s.run_to_here)) r.targets.push_back(s.run_to_here);
+    if (!s.run_to_here.empty() && r.graph.find(s.run_to_here)) {
+        r.targets.push_back(s.run_to_here);
+        r.retry_failed = true;
     }
     return r;
 }
@@ -155,11 +156,12 @@ public:
     int run() {
         const auto started = Clock::now();
         while (!window_.should_close()) {
-            const auto t0 = Clock::now();
-            // Wait for events when nothing moves (no run, no script): an idle editor costs nothing.
+            // An idle editor waits for events; one with something moving (a run's progress, a camera,
+            // a script) draws at most ~60 frames/s, leaving the CPU to the evaluation.
             const bool animate = evaluator_.busy() || !script_.empty() || !opt_.screenshot.empty() ||
-                                 !opt_.bench_report.empty() || state_.camera_moving;
-            window_.begin_frame(animate ? 0.0 : 0.25);
+                                 state_.camera_moving;
+            window_.begin_frame(animate ? 1.0 / 60.0 : 0.25);
+            const auto t0 = Clock::now();  // the frame's own cost, without the wait
             draw();
             Image capture;
             const bool want_capture = !pending_screenshot_.empty();
@@ -179,6 +181,14 @@ public:
             frame_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
             if (first_picture_s_ < 0 && !state_.images.empty())
                 first_picture_s_ = std::chrono::duration<double>(Clock::now() - started).count();
+            if (!edit_mark_.empty() && doc_.revision() != edit_mark_revision_) {  // the edit just landed
+                marks_[edit_mark_] = Clock::now();
+                edit_mark_.clear();
+            }
+            if (const std::uint64_t gen = evaluator_.results_generation(); gen != seen_generation_) {
+                seen_generation_ = gen;
+                if (state_.camera_moving) moving_picture_times_.push_back(Window::time_s());
+            }
             autosave_.tick(doc_);
             step_script();
             step_screenshot_mode(started);
@@ -397,15 +407,23 @@ private:
         if (state_.camera_moving && Window::time_s() - state_.camera_moved_at > kRestAfterS &&
             !ImGui::IsMouseDown(ImGuiMouseButton_Left))
             state_.camera_moving = false;
+        // "Run to here" stays among the targets until a run that had it has finished.
+        if (!state_.run_to_here.empty() && run_to_here_request_ && evaluator_.finished_revision() >= run_to_here_request_) {
+            state_.run_to_here.clear();
+            run_to_here_request_ = 0;
+        }
         Problems problems;
         EvaluationRequest r = make_request(state_, problems);
-        state_.run_to_here.clear();
         std::string sig = request_signature(r);
         if (sig == last_signature_) return;
         last_signature_ = std::move(sig);
         r.revision = ++request_counter_;
+        if (!state_.run_to_here.empty()) run_to_here_request_ = r.revision;
         last_request_at_ = Clock::now();
-        evaluator_.request(std::move(r));
+        // Only the camera moved (same document): let the picture in flight finish.
+        const bool camera_only = doc_.revision() == requested_doc_revision_ && state_.camera_moving;
+        requested_doc_revision_ = doc_.revision();
+        evaluator_.request(std::move(r), !camera_only);
     }
 
     void update_title() {
@@ -419,7 +437,7 @@ private:
 
     // The evaluation is idle and what it made is on screen.
     bool settled() const {
-        if (evaluator_.busy() || evaluator_.finished_revision() != request_counter_) return false;
+        if (state_.camera_moving || evaluator_.busy() || evaluator_.finished_revision() != request_counter_) return false;
         const std::uint64_t gen = evaluator_.results_generation();
         for (const auto& [k, img] : state_.images)
             if (img.generation != gen) return false;
@@ -473,8 +491,20 @@ private:
         const int f = step_frame_++;
         if (c.verb == "frames") {
             if (f + 1 >= std::stoi(c.args[0])) next();
+        } else if (c.verb == "mark") {
+            marks_[c.args[0]] = Clock::now();
+            next();
+        } else if (c.verb == "mark-edit") {
+            edit_mark_ = c.args[0];
+            edit_mark_revision_ = doc_.revision();
+            next();
         } else if (c.verb == "wait-idle") {
-            if (f >= 2 && settled()) next();
+            if (f >= 2 && settled()) {
+                // Every open mark gets the time from it to this settled picture (bench report).
+                for (const auto& [name, at] : marks_) mark_seconds_[name] = std::chrono::duration<double>(Clock::now() - at).count();
+                marks_.clear();
+                next();
+            }
             else if (waited > opt_.settle_timeout_s) fail(c, "the evaluation did not settle");
         } else if (c.verb == "move" || c.verb == "click") {
             ImVec2 at;
@@ -490,18 +520,20 @@ private:
             if (f == 5) next();
         } else if (c.verb == "drag") {
             ImVec2 a, b;
-            if (!target(c.args[0], a)) return fail(c, "no such target on screen: " + c.args[0]);
+            const int steps = c.args.size() > 2 ? std::max(1, std::stoi(c.args[2])) : 10;
             if (f == 0) {
+                if (!target(c.args[0], a)) return fail(c, "no such target on screen: " + c.args[0]);
                 drag_to_ = ImVec2(-1, -1);
+                drag_from_ = a;
                 mouse(a.x, a.y);
             } else if (f == 1) {
                 button(0, true);
-            } else if (f <= 11) {
+            } else if (f <= steps + 1) {
                 if (!target(c.args[1], b)) return fail(c, "no such target on screen: " + c.args[1]);
                 if (drag_to_.x < 0) drag_to_ = b;  // aim where the target was when the drag began
-                const float t = static_cast<float>(f - 1) / 10.0f;
-                mouse(a.x + (drag_to_.x - a.x) * t, a.y + (drag_to_.y - a.y) * t);
-            } else if (f == 12) {
+                const float t = static_cast<float>(f - 1) / static_cast<float>(steps);
+                mouse(drag_from_.x + (drag_to_.x - drag_from_.x) * t, drag_from_.y + (drag_to_.y - drag_from_.y) * t);
+            } else if (f == steps + 2) {
                 button(0, false);
             } else {
                 next();
@@ -591,6 +623,14 @@ private:
         j["fps"] = median(steady) > 0 ? 1000.0 / median(steady) : 0.0;
         j["first_picture_s"] = first_picture_s_;
         j["last_run_s"] = evaluator_.last_run_seconds();
+        j["marks_s"] = mark_seconds_;
+        if (moving_picture_times_.size() >= 2)
+            j["orbit_pictures_per_s"] = static_cast<double>(moving_picture_times_.size() - 1) /
+                                        (moving_picture_times_.back() - moving_picture_times_.front());
+        j["orbit_pictures"] = moving_picture_times_.size();
+        json nodes = json::object();
+        for (const auto& [id, st] : evaluator_.states()) nodes[id] = {{"state", run_state_name(st.kind)}, {"seconds", st.seconds}};
+        j["nodes"] = nodes;
         try {
             write_file_atomically(opt_.bench_report, [&](const fs::path& tmp) { std::ofstream(tmp) << j.dump(2) << "\n"; });
         } catch (const std::exception& e) {
@@ -610,6 +650,8 @@ private:
     bool frame_all_pending_ = false;
     std::string last_signature_;
     std::uint64_t request_counter_ = 0;
+    std::uint64_t run_to_here_request_ = 0;
+    std::uint64_t requested_doc_revision_ = ~std::uint64_t{0};
     Clock::time_point last_request_at_{};
     std::string title_;
     int frames_ = 0;
@@ -624,7 +666,15 @@ private:
     int step_frame_ = 0;
     Clock::time_point step_started_ = Clock::now();
     ImVec2 drag_to_{-1, -1};
+    ImVec2 drag_from_{-1, -1};
     std::map<std::string, std::uint64_t> pictures_;
+    std::map<std::string, Clock::time_point> marks_;
+    std::map<std::string, double> mark_seconds_;
+    std::string edit_mark_;  // mark-edit: starts when the document next changes
+    std::uint64_t edit_mark_revision_ = 0;
+    // Pictures that reached the screen while the camera moved, and when (orbit rate).
+    std::vector<double> moving_picture_times_;
+    std::uint64_t seen_generation_ = 0;
 };
 
 }  // namespace

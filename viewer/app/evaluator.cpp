@@ -3,9 +3,26 @@
 #include <set>
 
 #include "core/errors.hpp"
+#include "core/graph_json.hpp"
 #include "core/validate.hpp"
 
 namespace pf::viewer {
+
+namespace {
+
+// The node and everything upstream of it, as text: equal texts, equal inputs and parameters.
+std::string upstream_identity(const Graph& g, const std::string& id) {
+    const std::vector<std::string> up = g.ancestors_of({id});
+    std::set<std::string, std::less<>> keep(up.begin(), up.end());
+    Graph part;
+    for (const auto& n : g.nodes)
+        if (keep.count(n.id)) part.nodes.push_back(n);
+    for (const auto& l : g.links)
+        if (keep.count(l.to.node)) part.links.push_back(l);
+    return graph_to_json_text(part);
+}
+
+}  // namespace
 
 const char* run_state_name(NodeRunState::Kind k) {
     switch (k) {
@@ -35,12 +52,12 @@ Evaluator::~Evaluator() {
     thread_.join();
 }
 
-void Evaluator::request(EvaluationRequest r) {
+void Evaluator::request(EvaluationRequest r, bool cancel_in_flight) {
     {
         std::lock_guard lock(mutex_);
         pending_ = std::move(r);
     }
-    cancel_ = true;  // the run in flight (if any) stops at its next cancellation point
+    if (cancel_in_flight) cancel_ = true;  // the run in flight (if any) stops at its next cancellation point
     wake_.notify_all();
 }
 
@@ -96,6 +113,21 @@ void Evaluator::loop() {
 void Evaluator::run_one(EvaluationRequest r) {
     // Only what the targets need is checked and run: a half-built branch elsewhere in the graph
     // (a node just added, not linked yet) does not stop the picture.
+    if (!r.retry_failed) {
+        // Targets that depend on a node that failed and has not changed since are left out.
+        std::set<std::string, std::less<>> blocked;
+        {
+            std::lock_guard lock(mutex_);
+            for (const auto& [id, identity] : failed_identity_)
+                if (r.graph.find(id) && upstream_identity(r.graph, id) == identity) blocked.insert(id);
+        }
+        if (!blocked.empty())
+            std::erase_if(r.targets, [&](const std::string& t) {
+                for (const auto& a : r.graph.ancestors_of({t}))
+                    if (blocked.count(a)) return true;
+                return false;
+            });
+    }
     std::vector<std::string> needed = r.graph.ancestors_of(r.targets);
     std::set<std::string, std::less<>> keep(needed.begin(), needed.end());
     Graph part = r.graph;
@@ -158,7 +190,11 @@ void Evaluator::run_one(EvaluationRequest r) {
             case NodeStatus::Skipped: s = {NodeRunState::Kind::NotRun, 0, 0, rec.error}; break;
             case NodeStatus::Cancelled: s = {NodeRunState::Kind::Cancelled, 0, 0, {}}; break;
         }
-        if (rec.status == NodeStatus::Computed || rec.status == NodeStatus::Cached) outputs_[rec.id] = rec.outputs;
+        if (rec.status == NodeStatus::Computed || rec.status == NodeStatus::Cached) {
+            outputs_[rec.id] = rec.outputs;
+            failed_identity_.erase(rec.id);
+        }
+        if (rec.status == NodeStatus::Failed) failed_identity_[rec.id] = upstream_identity(part, rec.id);
     }
     if (!cancel_) {
         finished_revision_ = r.revision;

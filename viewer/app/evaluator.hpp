@@ -34,6 +34,7 @@ struct EvaluationRequest {
     Graph graph;                       // subgraphs already flattened
     std::vector<std::string> targets;  // the nodes whose outputs are wanted (shown, "run to here")
     std::uint64_t revision = 0;        // of the document (and view) this graph is
+    bool retry_failed = false;         // "run to here": run nodes that failed again even if unchanged
 };
 
 class Evaluator : private RunObserver {
@@ -41,9 +42,11 @@ public:
     Evaluator(const NodeRegistry& registry, std::filesystem::path output_dir, std::size_t cache_bytes);
     ~Evaluator() override;
 
-    // Replaces any pending request and cancels the run in flight. Targets whose needed nodes do not
-    // validate are not run: their nodes get Invalid with the problem.
-    void request(EvaluationRequest r);
+    // Replaces any pending request and (when `cancel_in_flight`) cancels the run in flight. Targets
+    // whose needed nodes do not validate are not run: their nodes get Invalid with the problem.
+    // A camera that keeps moving does not cancel: each picture finishes and the newest camera is
+    // drawn next, so an orbit shows pictures instead of a run restarted at every mouse move.
+    void request(EvaluationRequest r, bool cancel_in_flight = true);
     // True while a request is pending or running.
     bool busy() const;
     // The revision of the last finished run (0 before any).
@@ -73,6 +76,9 @@ private:
     std::atomic<bool> cancel_{false};
     std::map<std::string, NodeRunState> states_;
     std::map<std::string, ValueMap> outputs_;
+    // A failed node is not retried until it or something upstream changes: what it and its
+    // ancestors were (their graph JSON) when it failed.
+    std::map<std::string, std::string> failed_identity_;
     std::uint64_t finished_revision_ = 0;
     std::uint64_t generation_ = 0;
     double last_run_seconds_ = 0.0;

@@ -13,7 +13,7 @@ std::vector<ScriptCommand> load_event_script(const std::filesystem::path& file) 
         {"frames", 1}, {"wait-idle", 0}, {"move", 1}, {"click", 1}, {"drag", 2}, {"key", 1}, {"type", 1},
         {"screenshot", 1}, {"picture", 1}, {"expect-picture-same", 1}, {"expect-picture-differs", 1},
         {"expect-node", 1}, {"expect-no-node", 1}, {"expect-link", 2}, {"expect-no-link", 2},
-        {"expect-param", 2}, {"expect-state", 2}, {"quit", 0}};
+        {"expect-param", 2}, {"expect-state", 2}, {"quit", 0}, {"mark", 1}, {"mark-edit", 1}};
     std::ifstream in(file);
     if (!in) throw std::runtime_error("cannot read the event script " + file.string());
     std::vector<ScriptCommand> out;

@@ -4,7 +4,9 @@
 //   wait-idle                     until the evaluation is idle and its pictures are on screen
 //   move TARGET                   the mouse to TARGET
 //   click TARGET [right]          press and release there
-//   drag TARGET TARGET            press at the first, move in steps to the second, release
+//   drag TARGET TARGET [STEPS]    press at the first, move in STEPS frames (10) to the second, release
+//   mark NAME                     start a timer; the next wait-idle stops it (--bench-report: marks_s)
+//   mark-edit NAME                the same, started when the document next changes (an edit's latency)
 //   key [ctrl+][shift+]NAME       press and release (a..z, 0..9, delete, enter, escape, tab, f1..f12)
 //   type TEXT                     characters, as typed
 //   screenshot FILE.png           the window as it is drawn now
