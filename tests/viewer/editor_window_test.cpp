@@ -30,6 +30,14 @@ std::string read_text(const fs::path& p) {
     return ss.str();
 }
 
+// In the sanitizer build the editor runs with leak detection off, and only there: Mesa's GLX
+// driver (llvmpipe, swrast_dri) leaves 2 x 56 bytes at exit whose allocation stacks end in
+// JIT-compiled code, so no suppression can name them, and the slow unwinder that could deadlocks
+// inside libgcc while LLVM registers the JIT's frames. Every other ASan and UBSan check stays on
+// (a report aborts: a non-zero exit fails the test); the editing model and the evaluator are
+// leak-checked in-process by their own tests (graph_document_test.cpp, evaluator_test.cpp).
+const char* const kGuiEnv = "ASAN_OPTIONS=detect_leaks=0:halt_on_error=1:abort_on_error=1 ";
+
 bool have_program(const char* name) {
     return std::system(("command -v " + std::string(name) + " >/dev/null 2>&1").c_str()) == 0;
 }
@@ -112,7 +120,7 @@ protected:
 
     int editor(const std::string& args, std::string& log) {
         const fs::path out = dir / "editor.log";
-        const std::string cmd = "cd " + dir.string() + " && DISPLAY=" + x->display() + " timeout -k 5 240 " +
+        const std::string cmd = "cd " + dir.string() + " && " + kGuiEnv + "DISPLAY=" + x->display() + " timeout -k 5 240 " +
                                 PLASMAFLOW_CLI_EXE + " edit " + args + " > " + out.string() + " 2>&1";
         const int status = std::system(cmd.c_str());
         log = read_text(out);
@@ -222,7 +230,7 @@ TEST_F(EditorWindowTest, ABadScriptCheckFailsWithTheLineAndNoWindowIsAClearError
     std::string log;
     EXPECT_EQ(editor(g.string() + " --events " + script.string(), log), 1) << log;
     EXPECT_NE(log.find("bad.txt:2: expect-node nobody: no such node"), std::string::npos) << log;
-    const std::string cmd = std::string("cd ") + dir.string() + " && env -u DISPLAY " + PLASMAFLOW_CLI_EXE + " edit " +
+    const std::string cmd = std::string("cd ") + dir.string() + " && env -u DISPLAY " + kGuiEnv + PLASMAFLOW_CLI_EXE + " edit " +
                             g.string() + " > nodisplay.log 2>&1";
     const int status = std::system(cmd.c_str());
     EXPECT_EQ(WEXITSTATUS(status), 2);
@@ -235,7 +243,7 @@ TEST_F(EditorWindowTest, RealXEventsFromXdotoolAddANodeSaveAndQuit) {
     // The editor in the background; xdotool waits for its window, then types as a user would: the
     // pointer over the canvas, Tab for the add-node menu, a search, Enter, Ctrl+S, Ctrl+Q. Without
     // a window manager the keyboard focus follows the pointer.
-    const std::string script = "set -e\ncd " + dir.string() + "\nexport DISPLAY=" + x->display() + "\n(timeout -k 5 120 " +
+    const std::string script = "set -e\ncd " + dir.string() + "\nexport DISPLAY=" + x->display() + "\nexport " + std::string(kGuiEnv) + "\n(timeout -k 5 120 " +
                                PLASMAFLOW_CLI_EXE + " edit g.json --size 1000x700 > editor.log 2>&1; echo $? > editor.rc) &\n" +
                                "timeout 60 xdotool search --sync --onlyvisible --name 'plasmaflow' > /dev/null && sleep 1 && "
                                "xdotool mousemove 300 500 && sleep 0.5 && xdotool key Tab && sleep 0.5 && "

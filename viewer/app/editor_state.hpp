@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/graph.hpp"
-#include "viewer/app/evaluator.hpp"
+#include "viewer/model/evaluator.hpp"
 #include "viewer/model/graph_document.hpp"
 #include "viewer/platform/window.hpp"
 

@@ -1,4 +1,4 @@
-#include "viewer/app/evaluator.hpp"
+#include "viewer/model/evaluator.hpp"
 
 #include <set>
 
