@@ -220,7 +220,15 @@ key ctrl+q
     EXPECT_TRUE(fs::exists(dir / "edited.png")) << log;
     EXPECT_TRUE(fs::exists(dir / "final.png")) << log;
     // Quitting with unsaved changes keeps them in the autosave, for the next start to offer.
-    EXPECT_TRUE(fs::exists(dir / "g.json.autosave")) << log;
+    ASSERT_TRUE(fs::exists(dir / "g.json.autosave")) << log;
+    // The next start restores it (here without asking): the added node and its link are back.
+    const fs::path check = dir / "restored.txt";
+    std::ofstream(check) << "frames 3\nexpect-node volume_render\nexpect-link wake.rho volume_render.field\nquit\n";
+    ASSERT_EQ(editor(g.string() + " --restore yes --events " + check.string(), log), 0) << log;
+    // --restore no: the graph as saved, and the stale autosave is gone after a clean quit.
+    std::ofstream(check) << "frames 3\nexpect-no-node volume_render\nquit\n";
+    ASSERT_EQ(editor(g.string() + " --restore no --events " + check.string(), log), 0) << log;
+    EXPECT_FALSE(fs::exists(dir / "g.json.autosave")) << log;
 }
 
 TEST_F(EditorWindowTest, ABadScriptCheckFailsWithTheLineAndNoWindowIsAClearError) {

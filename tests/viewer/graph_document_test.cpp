@@ -323,6 +323,11 @@ TEST_F(AutosaveTest, WritesUnsavedWorkAtMostEveryIntervalAndOffersItBack) {
     EXPECT_FALSE(saver.tick(doc, t0 + std::chrono::milliseconds(500))) << "within the interval";
     EXPECT_TRUE(saver.tick(doc, t0 + std::chrono::milliseconds(1500)));
     EXPECT_FALSE(saver.tick(doc, t0 + std::chrono::milliseconds(5000))) << "nothing new since";
+    ASSERT_TRUE(doc.set_param("gradient", "order", Value{std::string("2")}).ok);
+    EXPECT_TRUE(saver.tick(doc, t0 + std::chrono::milliseconds(5100)));
+    ASSERT_TRUE(doc.set_param("gradient", "order", Value{std::string("4")}).ok);
+    EXPECT_FALSE(saver.tick(doc, t0 + std::chrono::milliseconds(5200))) << "within the interval";
+    EXPECT_TRUE(saver.flush(doc)) << "quitting: written at once";
 
     // A crash here: the next start finds the newer work.
     std::optional<Graph> restored = restorable_autosave(file);

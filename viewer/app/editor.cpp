@@ -72,7 +72,26 @@ EvaluationRequest make_request(const EditorState& s, Problems& problems) {
     EvaluationRequest r;
     r.graph = flatten_subgraphs(s.doc.graph(), problems);
     const bool moving = s.camera_moving;
+    // A shown node with a scalar field output and no camera of its own is drawn by a volume
+    // render node added to the evaluated graph (never to the document): a node computes the
+    // picture, with the defaults from the data, and the view only displays it.
+    std::vector<std::string> shown(s.shown.begin(), s.shown.end());
     for (const std::string& id : s.shown) {
+        const NodeInstance* n = r.graph.find(id);
+        const NodeType* t = n ? s.doc.registry().find(n->type) : nullptr;
+        if (!t || t->decl.find_param("azimuth") || !s.doc.registry().find(kFieldViewType) ||
+            r.graph.find(field_view_id(id)))
+            continue;
+        for (const auto& out : t->decl.outputs)
+            if (out.type == ValueType::ScalarField3D) {
+                const std::string view = field_view_id(id);
+                r.graph.nodes.push_back(NodeInstance{view, kFieldViewType, {}});
+                r.graph.links.push_back(Link{{id, out.key}, {view, "field"}});
+                shown.push_back(view);
+                break;
+            }
+    }
+    for (const std::string& id : shown) {
         NodeInstance* n = r.graph.find(id);
         if (!n) {
             // A shown group: its exposed outputs' inner nodes are what is needed.
@@ -193,7 +212,10 @@ public:
             step_script();
             step_screenshot_mode(started);
         }
-        if (!doc_.modified()) autosave_.discard();  // nothing unsaved: the autosave is stale
+        if (doc_.modified())
+            autosave_.flush(doc_);  // quitting with unsaved work: the latest of it, for the next start
+        else
+            autosave_.discard();  // nothing unsaved: the autosave is stale
         write_bench_report();
         return exit_code_;
     }

@@ -76,6 +76,12 @@ struct EditorState {
     }
 };
 
+// The node type, and the id in the evaluated graph, of the volume render that draws a shown
+// node's scalar field in the output view (a valid id, so that the evaluated graph validates; the
+// field is not drawn this way if the document itself has a node of that id).
+inline constexpr const char* kFieldViewType = "VolumeRender";
+inline std::string field_view_id(const std::string& node) { return "__view_" + node; }
+
 // Panels (one file each).
 void draw_canvas(EditorState& s);
 void draw_parameter_panel(EditorState& s);

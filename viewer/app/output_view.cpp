@@ -67,7 +67,15 @@ void draw_output_view(EditorState& s) {
             continue;
         }
         const NodeType* t = s.doc.registry().find(n->type);
-        const ValueMap outputs = s.evaluator.outputs(id);
+        ValueMap outputs = s.evaluator.outputs(id);
+        // A field drawn by its view node (editor.cpp): that node's picture and camera.
+        std::string camera_node = id;
+        if (ValueMap view = s.evaluator.outputs(field_view_id(id)); !view.empty()) {
+            for (auto& [k, v] : view)
+                if (std::holds_alternative<std::shared_ptr<const Image>>(v)) outputs[k] = v;
+            camera_node = field_view_id(id);
+            t = s.doc.registry().find(kFieldViewType);
+        }
         ImGui::PushID(id.c_str());
         ImGui::Text("%s", id.c_str());
         if (outputs.empty()) {
@@ -100,11 +108,12 @@ void draw_output_view(EditorState& s) {
             ImGui::InvisibleButton("picture", size);  // makes the picture draggable
             s.targets["output:" + id] = ImVec2(at.x + size.x * 0.5f, at.y + size.y * 0.5f);
             if (orbits(t ? &t->decl : nullptr)) {
-                OrbitOverride& o = s.orbit[id];
+                OrbitOverride& o = s.orbit[camera_node];
                 if (!o.set) {
                     auto number = [&](const char* k) {
                         const ParamDecl* pd = t->decl.find_param(k);
-                        auto c = coerce_plain(n->params.count(k) ? n->params.at(k) : pd->default_value, ValueType::Number);
+                        const bool own = camera_node == id && n->params.count(k);
+                        auto c = coerce_plain(own ? n->params.at(k) : pd->default_value, ValueType::Number);
                         return c ? std::get<double>(*c) : 0.0;
                     };
                     o.azimuth = number("azimuth");

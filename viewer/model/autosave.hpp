@@ -31,6 +31,8 @@ public:
     // `interval` has passed since the last autosave. Returns true when it wrote. Write errors are
     // kept in last_error() and never thrown: autosave must not stop the editor.
     bool tick(const GraphDocument& doc, Clock::time_point now = Clock::now());
+    // The same without waiting for the interval (the editor quits with unsaved work).
+    bool flush(const GraphDocument& doc) { return tick(doc, Clock::now() + interval_ + interval_ + std::chrono::hours(1)); }
     // Removes the autosave file (after a save, or a clean quit with nothing unsaved).
     void discard();
     void set_graph_file(std::filesystem::path graph_file);

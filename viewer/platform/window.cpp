@@ -8,7 +8,9 @@
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <utility>
 #include <mutex>
 #include <stdexcept>
 #include <vector>
@@ -42,7 +44,24 @@ struct Window::Impl {
         float wheel = 0.0f;
     } scripted;
     void apply_scripted_input();
+    // Dear ImGui 1.86 reads keys as held-or-not once per frame, so a press and its release that
+    // arrive between two frames (a quick tap while the editor is busy, xdotool) would be lost: a
+    // release of a key pressed since the last frame waits for the next one.
+    std::vector<int> pressed_since_frame;
+    std::vector<std::pair<int, int>> deferred_releases;  // key, mods
+    static void on_key(GLFWwindow* w, int key, int scancode, int action, int mods);
 };
+
+void Window::Impl::on_key(GLFWwindow* w, int key, int scancode, int action, int mods) {
+    auto* self = static_cast<Impl*>(glfwGetWindowUserPointer(w));
+    if (self && action == GLFW_PRESS) self->pressed_since_frame.push_back(key);
+    if (self && action == GLFW_RELEASE &&
+        std::find(self->pressed_since_frame.begin(), self->pressed_since_frame.end(), key) != self->pressed_since_frame.end()) {
+        self->deferred_releases.emplace_back(key, mods);
+        return;
+    }
+    ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
+}
 
 std::string window_unavailable_reason() {
     const char* display = std::getenv("DISPLAY");
@@ -78,6 +97,8 @@ Window::Window(int width, int height, const std::string& title) : impl_(std::mak
     ImGui::GetIO().IniFilename = nullptr;  // window placement is the graph's layout, not imgui.ini
     ImGui::StyleColorsDark();
     ImGui_ImplGlfw_InitForOpenGL(impl_->window, true);
+    glfwSetWindowUserPointer(impl_->window, impl_.get());
+    glfwSetKeyCallback(impl_->window, Impl::on_key);  // in front of the backend's (see on_key)
     ImGui_ImplOpenGL3_Init("#version 330 core");
 }
 
@@ -94,7 +115,12 @@ void Window::request_close() { glfwSetWindowShouldClose(impl_->window, GLFW_TRUE
 void Window::set_title(const std::string& title) { glfwSetWindowTitle(impl_->window, title.c_str()); }
 
 void Window::begin_frame(double wait_s) {
-    if (wait_s > 0.0)
+    // Releases held back from the last frame land now, before this frame's events.
+    impl_->pressed_since_frame.clear();
+    const bool released = !impl_->deferred_releases.empty();
+    for (auto [key, mods] : std::exchange(impl_->deferred_releases, {}))
+        ImGui_ImplGlfw_KeyCallback(impl_->window, key, glfwGetKeyScancode(key), GLFW_RELEASE, mods);
+    if (wait_s > 0.0 && !released)  // a held-back release is drawn at once, without waiting
         glfwWaitEventsTimeout(wait_s);
     else
         glfwPollEvents();
