@@ -71,34 +71,34 @@ std::string parse_editor_args(const std::vector<std::string>& args, viewer::Edit
     return {};
 }
 
-}  // namespace
-
-int cmd_edit(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out, std::ostream& err) {
+// --help, or the options parsed; an exit code when the command stops here.
+std::optional<int> parse_or_usage(const char* cmd, const std::vector<std::string>& args, viewer::EditorOptions& o,
+                                  std::string& file, std::ostream& out, std::ostream& err) {
     if (!args.empty() && (args[0] == "-h" || args[0] == "--help")) {
         out << "usage:\n" << kEditUsage;
         return 0;
     }
-    viewer::EditorOptions o;
-    std::string file;
     if (std::string e = parse_editor_args(args, o, file); !e.empty()) {
-        err << "error: edit: " << e << "\nusage:\n" << kEditUsage;
+        err << "error: " << cmd << ": " << e << "\nusage:\n" << kEditUsage;
         return 2;
     }
+    return std::nullopt;
+}
+
+}  // namespace
+
+int cmd_edit(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out, std::ostream& err) {
+    viewer::EditorOptions o;
+    std::string file;
+    if (auto stop = parse_or_usage("edit", args, o, file, out, err)) return *stop;
     o.graph_file = file;
     return viewer::run_editor(registry, o, out, err);
 }
 
 int cmd_view(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out, std::ostream& err) {
-    if (!args.empty() && (args[0] == "-h" || args[0] == "--help")) {
-        out << "usage:\n" << kEditUsage;
-        return 0;
-    }
     viewer::EditorOptions o;
     std::string file;
-    if (std::string e = parse_editor_args(args, o, file); !e.empty()) {
-        err << "error: view: " << e << "\nusage:\n" << kEditUsage;
-        return 2;
-    }
+    if (auto stop = parse_or_usage("view", args, o, file, out, err)) return *stop;
     o.initial_graph = propose_view_graph(file, out, err);
     if (!o.initial_graph) return 2;
     o.shown = {"render"};

@@ -177,8 +177,10 @@ public:
         while (!window_.should_close()) {
             // An idle editor waits for events; one with something moving (a run's progress, a camera,
             // a script) draws at most ~60 frames/s, leaving the CPU to the evaluation.
+            // Also for a few frames after any input: a popup opening, a field taking the keyboard
+            // focus take a frame or two each, and keys typed meanwhile must find them ready.
             const bool animate = evaluator_.busy() || !script_.empty() || !opt_.screenshot.empty() ||
-                                 state_.camera_moving;
+                                 state_.camera_moving || quiet_frames_ < 8;
             window_.begin_frame(animate ? 1.0 / 60.0 : 0.25);
             const auto t0 = Clock::now();  // the frame's own cost, without the wait
             draw();
@@ -197,6 +199,7 @@ public:
                 if (screenshot_then_quit_) window_.request_close();
             }
             ++frames_;
+            quiet_frames_ = had_input() ? 0 : quiet_frames_ + 1;
             frame_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
             if (first_picture_s_ < 0 && !state_.images.empty())
                 first_picture_s_ = std::chrono::duration<double>(Clock::now() - started).count();
@@ -221,6 +224,18 @@ public:
     }
 
 private:
+    // Did this frame see input, or leave something open that wants the next frames soon?
+    static bool had_input() {
+        const ImGuiIO& io = ImGui::GetIO();
+        if (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f || io.MouseWheel != 0.0f || io.InputQueueCharacters.Size > 0)
+            return true;
+        for (bool down : io.MouseDown)
+            if (down) return true;
+        for (bool down : io.KeysDown)
+            if (down) return true;
+        return ImGui::IsAnyItemActive() || ImGui::IsPopupOpen("", ImGuiPopupFlags_AnyPopupId);
+    }
+
     void restore(Graph g) {
         g.base_dir = doc_.graph().base_dir;
         doc_.replace_graph(std::move(g), "Restore autosave");
@@ -677,6 +692,7 @@ private:
     Clock::time_point last_request_at_{};
     std::string title_;
     int frames_ = 0;
+    int quiet_frames_ = 0;  // frames since the last input
     std::vector<double> frame_ms_;
     double first_picture_s_ = -1.0;
     fs::path pending_screenshot_;

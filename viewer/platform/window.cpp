@@ -45,8 +45,9 @@ struct Window::Impl {
     } scripted;
     void apply_scripted_input();
     // Dear ImGui 1.86 reads keys as held-or-not once per frame, so a press and its release that
-    // arrive between two frames (a quick tap while the editor is busy, xdotool) would be lost: a
-    // release of a key pressed since the last frame waits for the next one.
+    // arrive between two frames (a quick tap while the editor is busy, xdotool) would be lost, and
+    // so would a modifier released in the same batch: releases after a press since the last frame
+    // wait for the next one.
     std::vector<int> pressed_since_frame;
     std::vector<std::pair<int, int>> deferred_releases;  // key, mods
     static void on_key(GLFWwindow* w, int key, int scancode, int action, int mods);
@@ -55,8 +56,10 @@ struct Window::Impl {
 void Window::Impl::on_key(GLFWwindow* w, int key, int scancode, int action, int mods) {
     auto* self = static_cast<Impl*>(glfwGetWindowUserPointer(w));
     if (self && action == GLFW_PRESS) self->pressed_since_frame.push_back(key);
-    if (self && action == GLFW_RELEASE &&
-        std::find(self->pressed_since_frame.begin(), self->pressed_since_frame.end(), key) != self->pressed_since_frame.end()) {
+    // Any release after a press since the last frame waits: for the tapped key itself, and for a
+    // modifier let go together with it (xdotool's ctrl+s ends "ctrl up, s up"), so that the frame
+    // sees the chord as it was pressed.
+    if (self && action == GLFW_RELEASE && (!self->pressed_since_frame.empty() || !self->deferred_releases.empty())) {
         self->deferred_releases.emplace_back(key, mods);
         return;
     }
