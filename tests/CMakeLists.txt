@@ -8,16 +8,18 @@ set(sanitizer_report "ERROR: AddressSanitizer;ERROR: LeakSanitizer;WARNING: Thre
 if(PLASMAFLOW_TSAN)
   # The ThreadSanitizer flavour tests what runs on several threads: the executor and its cache (and
   # the input-file hashing threads of provenance),
-  # the ray caster, the GL render thread and the VolumeRender node (scripts/build.sh tsan).
+  # the ray caster, the GL render thread, the VolumeRender node and the editor's live evaluation
+  # (scripts/build.sh tsan).
   file(GLOB tsan_sources CONFIGURE_DEPENDS
     ${CMAKE_CURRENT_SOURCE_DIR}/core/executor_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/core/provenance_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/render_gl/*.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/nodes/VolumeRender_test.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/viewer/evaluator_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
   add_executable(plasmaflow_tsan_tests ${tsan_sources})
-  target_link_libraries(plasmaflow_tsan_tests PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_sanitizer_options
+  target_link_libraries(plasmaflow_tsan_tests PRIVATE plasmaflow_editor_model plasmaflow_nodes plasmaflow_core plasmaflow_sanitizer_options
     nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main plasmaflow_warnings)
   target_compile_definitions(plasmaflow_tsan_tests PRIVATE
     PLASMAFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PLASMAFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

@@ -342,8 +342,10 @@ void draw_canvas(EditorState& s) {
         const float font = ImGui::GetFontSize() * std::clamp(z, 0.6f, 1.6f);
         ImFont* f = ImGui::GetFont();
         const std::string title = id + "  " + b.caption;
+        dl->PushClipRect(b.min, ImVec2(b.max.x - 16 * z, b.min.y + b.header), true);  // long titles end at the box
         dl->AddText(f, font, ImVec2(b.min.x + 8 * z, b.min.y + (b.header - font) * 0.5f), IM_COL32(240, 240, 240, 255),
                     title.c_str());
+        dl->PopClipRect();
         for (const auto& p : b.ins) {
             bool grey = s.drag == EditorState::Drag::Link && s.drag_refusals.count(id + "." + p.key) &&
                         !s.drag_refusals.at(id + "." + p.key).empty();
