@@ -3,13 +3,15 @@
 # against the targets:
 #   - frames/s drawing the editor with a 50-node graph (the cost of a frame, without the wait);
 #   - pictures/s in the output view while orbiting the full 241 x 401 x 401 wakefield (coarse:
-#     32 slices at half resolution), and the time to the 256-slice picture once it rests;
+#     24 slices at 0.4 of the resolution), and the time to the 256-slice picture once it rests;
 #   - a parameter change on the last node of a 5-node chain, to the updated picture on screen,
 #     against that node's own compute time;
 #   - `plasmaflow view lwfa.h5` (the wakefield written as HDF5 + XDMF) to the first picture on
 #     screen, whole process, against ParaView's pvpython opening the same file as a volume
 #     (bench/paraview_view.py), under the same Xvfb.
 # Usage: bench/bench_editor.sh [BUILD_DIR]   (needs xvfb; ParaView from `scripts/setup.sh bench`)
+# (ParaView's XDMF reader is given the absolute path: with a bare file name it looks for
+# "lwfa.xdmflwfa.h5".)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo="$(pwd)"
@@ -88,11 +90,11 @@ t0=$(now)
 "$exe" view lwfa.h5 --size 1400x860 --screenshot view.png --frames 1 --bench-report rview.json > eview.log 2>&1
 t1=$(now)
 ours_wall=$(python3 -c "print($t1 - $t0)")
-ours_first=$(field rview.json first_picture_s)
+ours_first=$(field rview.json first_picture_since_process_start_s)
 pv="n/a"
 if command -v pvpython >/dev/null; then
   t0=$(now)
-  if pvpython "$repo/bench/paraview_view.py" lwfa.xdmf pv.png > pv.log 2>&1; then
+  if pvpython "$repo/bench/paraview_view.py" "$work/lwfa.xdmf" pv.png > pv.log 2>&1; then
     t1=$(now)
     pv=$(python3 -c "print(f'{$t1 - $t0:.2f}')")
   else
@@ -102,9 +104,9 @@ fi
 
 printf '\n| figure | measured | target |\n|---|---|---|\n'
 printf '| editor with a 50-node graph | %.0f frames/s (%.1f ms per frame) | >= 60 frames/s |\n' "$fps50" "$(field r50.json frame_ms_median)"
-printf '| output view orbiting the 241 x 401 x 401 wakefield | %.1f pictures/s (32 slices, half resolution) | >= 20 frames/s |\n' "$orbit"
+printf '| output view orbiting the 241 x 401 x 401 wakefield | %.1f pictures/s (24 slices, 0.4 of the resolution) | >= 20 frames/s |\n' "$orbit"
 printf '| the same view at rest, 256 slices | %.2f s to the refined picture | <= 1 s |\n' "$refine"
 printf '| parameter change on the last of 5 nodes, to the picture | %.3f s, of which the node %.3f s: overhead %.0f ms | < 100 ms + the node |\n' \
   "$change" "$render_s" "$(python3 -c "print(1000*($change - $render_s))")"
-printf '| `plasmaflow view lwfa.h5`, to the first picture | %.2f s on screen (%.2f s whole process, with the screenshot and exit) | < 2 s |\n' "$ours_first" "$ours_wall"
+printf '| `plasmaflow view lwfa.h5`, to the first picture | %.2f s from the process start to the picture on screen (%.2f s whole process, with the screenshot and exit) | < 2 s |\n' "$ours_first" "$ours_wall"
 printf '| ParaView pvpython, lwfa.xdmf as a volume, same Xvfb | %s s whole process | (reference) |\n' "$pv"

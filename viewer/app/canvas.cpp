@@ -314,6 +314,15 @@ void draw_canvas(EditorState& s) {
         draw_link(dl, a->at, end, type_colour(a->type), z);
     }
 
+    // Level of detail: zoomed out, pin labels and the state text are too small to read and cost
+    // most of a frame on a software rasteriser (a triangle pair per glyph); the pins, links, titles
+    // and the state's colour stay.
+    const bool detail = z >= 0.7f;
+    // For the same reason shapes lose their anti-aliased fringes (a third of the triangles) and
+    // their rounded corners when many nodes are small; restored for the panels drawn after.
+    const ImDrawListFlags flags_before = dl->Flags;
+    const float rounding = detail ? 6.0f * z : 0.0f;
+    if (!detail) dl->Flags &= ~(ImDrawListFlags_AntiAliasedFill | ImDrawListFlags_AntiAliasedLines | ImDrawListFlags_AntiAliasedLinesUseTex);
     const std::map<std::string, NodeRunState> states = s.evaluator.states();
     const ImVec2 mouse = ImGui::GetMousePos();
     const float pin_hit2 = (kPinRadius * 2.2f * z) * (kPinRadius * 2.2f * z);
@@ -333,19 +342,20 @@ void draw_canvas(EditorState& s) {
             st = it->second;
         }
         const bool bad = st.kind == NodeRunState::Kind::Failed || st.kind == NodeRunState::Kind::Invalid;
-        dl->AddRectFilled(b.min, b.max, IM_COL32(48, 50, 56, 240), 6.0f * z);
-        dl->AddRectFilled(b.min, ImVec2(b.max.x, b.min.y + b.header), category_colour(b.category), 6.0f * z,
+        dl->AddRectFilled(b.min, b.max, IM_COL32(48, 50, 56, 240), rounding);
+        dl->AddRectFilled(b.min, ImVec2(b.max.x, b.min.y + b.header), category_colour(b.category), rounding,
                           ImDrawFlags_RoundCornersTop);
         ImU32 border = bad ? IM_COL32(235, 60, 60, 255) : selected ? IM_COL32(250, 250, 250, 255) : IM_COL32(20, 20, 24, 255);
-        dl->AddRect(b.min, b.max, border, 6.0f * z, 0, bad || selected ? 2.5f : 1.0f);
+        dl->AddRect(b.min, b.max, border, rounding, 0, bad || selected ? 2.5f : 1.0f);
         if (s.shown.count(id)) dl->AddCircleFilled(ImVec2(b.max.x - 10 * z, b.min.y + b.header * 0.5f), 4.0f * z, IM_COL32(255, 230, 90, 255));
         const float font = ImGui::GetFontSize() * std::clamp(z, 0.6f, 1.6f);
         ImFont* f = ImGui::GetFont();
-        const std::string title = id + "  " + b.caption;
-        dl->PushClipRect(b.min, ImVec2(b.max.x - 16 * z, b.min.y + b.header), true);  // long titles end at the box
+        const std::string title = detail ? id + "  " + b.caption : id;
+        // Long titles end at the box: clipped on the CPU (a clip rectangle per node would be a
+        // draw call per node, which costs a software rasteriser more than the text).
+        const ImVec4 title_clip(b.min.x, b.min.y, b.max.x - 16 * z, b.min.y + b.header);
         dl->AddText(f, font, ImVec2(b.min.x + 8 * z, b.min.y + (b.header - font) * 0.5f), IM_COL32(240, 240, 240, 255),
-                    title.c_str());
-        dl->PopClipRect();
+                    title.c_str(), nullptr, 0.0f, &title_clip);
         for (const auto& p : b.ins) {
             bool grey = s.drag == EditorState::Drag::Link && s.drag_refusals.count(id + "." + p.key) &&
                         !s.drag_refusals.at(id + "." + p.key).empty();
@@ -354,8 +364,9 @@ void draw_canvas(EditorState& s) {
                 dl->AddCircle(p.at, kPinRadius * z, c, 12, 2.0f);
             else
                 dl->AddCircleFilled(p.at, kPinRadius * z, c);
-            dl->AddText(f, font * 0.9f, ImVec2(p.at.x + 10 * z, p.at.y - font * 0.45f),
-                        grey ? IM_COL32(110, 110, 110, 255) : IM_COL32(210, 210, 210, 255), p.key.c_str());
+            if (detail)
+                dl->AddText(f, font * 0.9f, ImVec2(p.at.x + 10 * z, p.at.y - font * 0.45f),
+                            grey ? IM_COL32(110, 110, 110, 255) : IM_COL32(210, 210, 210, 255), p.key.c_str());
             if (distance2(mouse, p.at) < pin_hit2) {
                 hovered_pin = &p;
                 hovered_pin_node = id;
@@ -364,9 +375,11 @@ void draw_canvas(EditorState& s) {
         }
         for (const auto& p : b.outs) {
             dl->AddCircleFilled(p.at, kPinRadius * z, type_colour(p.type));
-            const ImVec2 ts = f->CalcTextSizeA(font * 0.9f, 1e9f, 0.0f, p.key.c_str());
-            dl->AddText(f, font * 0.9f, ImVec2(p.at.x - 10 * z - ts.x, p.at.y - font * 0.45f), IM_COL32(210, 210, 210, 255),
-                        p.key.c_str());
+            if (detail) {
+                const ImVec2 ts = f->CalcTextSizeA(font * 0.9f, 1e9f, 0.0f, p.key.c_str());
+                dl->AddText(f, font * 0.9f, ImVec2(p.at.x - 10 * z - ts.x, p.at.y - font * 0.45f), IM_COL32(210, 210, 210, 255),
+                            p.key.c_str());
+            }
             if (distance2(mouse, p.at) < pin_hit2) {
                 hovered_pin = &p;
                 hovered_pin_node = id;
@@ -390,7 +403,10 @@ void draw_canvas(EditorState& s) {
         ImU32 tc = bad ? IM_COL32(255, 110, 110, 255)
                    : st.kind == NodeRunState::Kind::Cached || st.kind == NodeRunState::Kind::Computed ? IM_COL32(150, 220, 150, 255)
                                                                                                         : IM_COL32(160, 160, 160, 255);
-        dl->AddText(f, font * 0.85f, ImVec2(fmin.x, fmin.y - 1), tc, text);
+        if (detail)
+            dl->AddText(f, font * 0.85f, ImVec2(fmin.x, fmin.y - 1), tc, text);
+        else if (st.kind != NodeRunState::Kind::Running)
+            dl->AddRectFilled(fmin, ImVec2(fmax.x, fmin.y + 3 * z), tc);
         if (mouse.x >= b.min.x && mouse.x <= b.max.x && mouse.y >= b.min.y && mouse.y <= b.max.y) {
             hovered_node = id;
             if (bad && !st.error.empty() && hovered && !hovered_pin) ImGui::SetTooltip("%s", st.error.c_str());
@@ -523,6 +539,7 @@ void draw_canvas(EditorState& s) {
         ImGui::OpenPopup("add_node");
     }
     dl->PopClipRect();
+    dl->Flags = flags_before;
     add_node_menu(s);
     node_menu(s);
     rename_popup(s);

@@ -14,7 +14,9 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
+#include <unistd.h>
 
 #include "core/atomic_file.hpp"
 #include "core/graph_json.hpp"
@@ -35,8 +37,8 @@ using Clock = std::chrono::steady_clock;
 // Below this long without a camera move the view is at rest and refines.
 constexpr double kRestAfterS = 0.15;
 // While the camera moves: this many slices at most, at this fraction of the view's resolution.
-constexpr std::int64_t kMovingSlices = 32;
-constexpr double kMovingResolution = 0.5;
+constexpr std::int64_t kMovingSlices = 24;
+constexpr double kMovingResolution = 0.4;
 
 std::string view_state_json(const EditorState& s) {
     json j;
@@ -143,6 +145,22 @@ int key_code(const std::string& name) {
     return -1;
 }
 
+// Seconds since this process started (its start time in /proc/self/stat against the uptime).
+double process_age_s() {
+    std::ifstream stat("/proc/self/stat"), up("/proc/uptime");
+    std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+    double uptime = 0.0;
+    up >> uptime;
+    const auto close = text.rfind(')');  // the command name may hold spaces
+    if (close == std::string::npos) return -1.0;
+    std::istringstream fields(text.substr(close + 2));
+    std::string f;
+    for (int i = 3; i < 22 && fields >> f; ++i) {}
+    unsigned long long start_ticks = 0;
+    if (!(fields >> start_ticks)) return -1.0;
+    return uptime - static_cast<double>(start_ticks) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
 double median(std::vector<double> v) {
     if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
@@ -181,7 +199,9 @@ public:
             // focus take a frame or two each, and keys typed meanwhile must find them ready.
             const bool animate = evaluator_.busy() || !script_.empty() || !opt_.screenshot.empty() ||
                                  state_.camera_moving || quiet_frames_ < 8;
-            window_.begin_frame(animate ? 1.0 / 60.0 : 0.25);
+            // While a run draws (an orbit's pictures, a refinement), the window itself draws at most
+            // 30 times a second: on a software rasteriser every window frame takes CPU from the picture.
+            window_.begin_frame(!animate ? 0.25 : evaluator_.busy() ? 1.0 / 30.0 : 1.0 / 60.0);
             const auto t0 = Clock::now();  // the frame's own cost, without the wait
             draw();
             Image capture;
@@ -201,11 +221,9 @@ public:
             ++frames_;
             quiet_frames_ = had_input() ? 0 : quiet_frames_ + 1;
             frame_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-            if (first_picture_s_ < 0 && !state_.images.empty())
+            if (first_picture_s_ < 0 && !state_.images.empty()) {
                 first_picture_s_ = std::chrono::duration<double>(Clock::now() - started).count();
-            if (!edit_mark_.empty() && doc_.revision() != edit_mark_revision_) {  // the edit just landed
-                marks_[edit_mark_] = Clock::now();
-                edit_mark_.clear();
+                first_picture_process_s_ = process_age_s();
             }
             if (const std::uint64_t gen = evaluator_.results_generation(); gen != seen_generation_) {
                 seen_generation_ = gen;
@@ -315,7 +333,11 @@ private:
             ImGui::TextColored(ImVec4(0.5f, 0.75f, 1.0f, 1.0f), "running");
             ImGui::SameLine();
         }
-        const auto problems = doc_.problems();
+        if (problems_revision_ != doc_.revision()) {  // validation once per change, not per frame
+            problems_ = doc_.problems();
+            problems_revision_ = doc_.revision();
+        }
+        const Problems& problems = problems_;
         if (!problems.empty()) {
             ImGui::TextColored(ImVec4(1.0f, 0.7f, 0.3f, 1.0f), "%zu problem(s)", problems.size());
             if (ImGui::IsItemHovered()) {
@@ -449,6 +471,18 @@ private:
             state_.run_to_here.clear();
             run_to_here_request_ = 0;
         }
+        // What the request depends on, cheaply: the document's revision and the view's state. The
+        // graph is only flattened and compared when one of them moved.
+        std::string key = std::to_string(doc_.revision()) + "|" + std::to_string(state_.camera_moving) + "|" +
+                          std::to_string(state_.view_width) + "x" + std::to_string(state_.view_height) + "|" + state_.run_to_here;
+        for (const auto& id : state_.shown) key += "|" + id;
+        for (const auto& [id, o] : state_.orbit) key += "|" + id + ":" + std::to_string(o.azimuth) + "," + std::to_string(o.elevation);
+        if (!edit_mark_.empty() && doc_.revision() != edit_mark_revision_) {  // mark-edit: the edit just landed
+            marks_[edit_mark_] = Clock::now();
+            edit_mark_.clear();
+        }
+        if (key == last_request_key_) return;
+        last_request_key_ = std::move(key);
         Problems problems;
         EvaluationRequest r = make_request(state_, problems);
         std::string sig = request_signature(r);
@@ -659,6 +693,7 @@ private:
         j["frame_ms_median"] = median(steady);
         j["fps"] = median(steady) > 0 ? 1000.0 / median(steady) : 0.0;
         j["first_picture_s"] = first_picture_s_;
+        j["first_picture_since_process_start_s"] = first_picture_process_s_;
         j["last_run_s"] = evaluator_.last_run_seconds();
         j["marks_s"] = mark_seconds_;
         if (moving_picture_times_.size() >= 2)
@@ -686,6 +721,9 @@ private:
     std::optional<Graph> offer_restore_;
     bool frame_all_pending_ = false;
     std::string last_signature_;
+    std::string last_request_key_;
+    std::uint64_t problems_revision_ = ~std::uint64_t{0};
+    Problems problems_;
     std::uint64_t request_counter_ = 0;
     std::uint64_t run_to_here_request_ = 0;
     std::uint64_t requested_doc_revision_ = ~std::uint64_t{0};
@@ -694,7 +732,8 @@ private:
     int frames_ = 0;
     int quiet_frames_ = 0;  // frames since the last input
     std::vector<double> frame_ms_;
-    double first_picture_s_ = -1.0;
+    double first_picture_s_ = -1.0;          // since the window's start
+    double first_picture_process_s_ = -1.0;  // since the process's start (exec), 10 ms resolution
     fs::path pending_screenshot_;
     bool screenshot_then_quit_ = false;
     bool screenshot_taken_ = false;
