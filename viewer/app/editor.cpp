@@ -490,7 +490,6 @@ private:
         last_signature_ = std::move(sig);
         r.revision = ++request_counter_;
         if (!state_.run_to_here.empty()) run_to_here_request_ = r.revision;
-        last_request_at_ = Clock::now();
         // Only the camera moved (same document): let the picture in flight finish.
         const bool camera_only = doc_.revision() == requested_doc_revision_ && state_.camera_moving;
         requested_doc_revision_ = doc_.revision();
@@ -727,7 +726,6 @@ private:
     std::uint64_t request_counter_ = 0;
     std::uint64_t run_to_here_request_ = 0;
     std::uint64_t requested_doc_revision_ = ~std::uint64_t{0};
-    Clock::time_point last_request_at_{};
     std::string title_;
     int frames_ = 0;
     int quiet_frames_ = 0;  // frames since the last input

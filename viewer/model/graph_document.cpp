@@ -86,7 +86,7 @@ void GraphDocument::commit(const std::string& name, Graph before, Graph after) {
 
 void GraphDocument::begin_gesture(std::string name) {
     if (gesture_depth_++ == 0) gesture_.reset();
-    (void)name;
+    (void)name;  // the step takes the name of the first command in it ("Set node.key"), which says more
 }
 
 void GraphDocument::end_gesture() {

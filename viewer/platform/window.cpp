@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <cstdlib>
 #include <utility>
-#include <mutex>
 #include <stdexcept>
 #include <vector>
 
