@@ -53,3 +53,8 @@ target_link_libraries(bench_raycast PRIVATE plasmaflow_nodes plasmaflow_render p
 # What provenance costs: ReadHDF5 of 155 MB with and without hashing the file (same run).
 add_executable(bench_provenance provenance_hash.cpp)
 target_link_libraries(bench_provenance PRIVATE plasmaflow_nodes plasmaflow_core HDF5::HDF5 plasmaflow_warnings)
+
+# Data requests: Slice, VolumeRender previews and Crop -> Isosurface with and without the request
+# pass, on one 241 x 401 x 401 file, same run (bench/README.md "Data requests").
+add_executable(bench_requests requests.cpp)
+target_link_libraries(bench_requests PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)

@@ -43,7 +43,7 @@ const char* kUsage =
     "usage:\n"
     "  plasmaflow run GRAPH.json [--set NODE.PARAM=VALUE ...] [--out DIR] [--report FILE]\n"
     "                 [--threads N] [--output NODE ...] [--cache-mb MB] [--iterations A:B:S] [--no-hash]\n"
-    "                 [--allow-writes-anywhere]\n"
+    "                 [--allow-writes-anywhere] [--no-requests] [--preview NODE=F ...]\n"
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
     "  plasmaflow nodes [--markdown]\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
@@ -59,6 +59,9 @@ const char* kUsage =
     "  --allow-writes-anywhere lifts that\n"
     "--no-hash: list the input files in the outputs' provenance without their SHA-256 (which is computed\n"
     "  while the file is read, on a thread of its own)\n"
+    "--preview NODE=F asks NODE's field outputs for samples about F times their full spacing apart (F >= 1;\n"
+    "  a reader before it reads only those); --no-requests runs every node on the whole of its inputs\n"
+    "  (no data requests upstream: the reference the benchmarks compare with)\n"
     "exit codes: 0 ok, 1 a node failed (reproduce: the output differs), 2 bad graph or bad command line,\n"
     "  130 cancelled (Ctrl-C, SIGTERM)\n";
 
@@ -94,6 +97,22 @@ std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std
             r.hash_inputs = false;
         } else if (allow_run_options && s == "--allow-writes-anywhere") {
             r.writes_anywhere = true;
+        } else if (allow_run_options && s == "--no-requests") {
+            r.requests = false;
+        } else if (allow_run_options && s == "--preview") {
+            auto v = value("--preview");
+            if (!v) return need("--preview");
+            const auto eq = v->find('=');
+            double f = 0;
+            std::size_t used = 0;
+            try {
+                if (eq != std::string::npos && eq > 0) f = std::stod(v->substr(eq + 1), &used);
+            } catch (const std::exception&) {
+                used = 0;
+            }
+            if (eq == std::string::npos || eq == 0 || used == 0 || used != v->size() - eq - 1 || !(f >= 1.0) || f > 1e6)
+                return "--preview needs NODE=F with a factor F >= 1 (e.g. read=4), got '" + *v + "'";
+            r.previews[v->substr(0, eq)] = f;
         } else if (allow_run_options && s == "--iterations") {
             auto v = value("--iterations");
             if (!v) return need("--iterations");
@@ -224,6 +243,11 @@ std::optional<Graph> load_for_cli(const RunArgs& r, const NodeRegistry& registry
 int cmd_validate(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err) {
     auto g = load_for_cli(r, registry, err);
     if (!g) return kBadInput;
+    // What only the files' metadata tells (a dimension through a Crop), as a run would find it.
+    if (Problems p = describe_graph(*g, registry); !p.empty()) {
+        print_problems(err, r.graph, p);
+        return kBadInput;
+    }
     out << "ok: " << r.graph << ": " << g->nodes.size() << " nodes, " << g->links.size() << " links\n";
     return kOk;
 }
@@ -374,6 +398,13 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
         opt.cache = &cache;
         opt.provenance = &provenance;
         opt.writes_anywhere = r.writes_anywhere;
+        opt.use_requests = r.requests;
+        opt.output_coarsening = r.previews;
+        for (const auto& [id, f] : r.previews)
+            if (!g->find(id)) {
+                err << "error: " << r.graph << ": --preview: no node '" << id << "' in the graph\n";
+                return kExitBadInput;
+            }
         try {
             result = Executor(registry).run(*g, opt);
         } catch (const UserError& e) {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <optional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,8 @@ struct RunArgs {
     std::vector<std::int64_t> iterations;  // empty = one plain run
     bool hash_inputs = true;               // --no-hash: list input files without their SHA-256
     bool writes_anywhere = false;          // --allow-writes-anywhere: writers may leave --out
+    bool requests = true;                  // --no-requests: every node on the whole of its inputs
+    std::map<std::string, double> previews;  // --preview NODE=F: NODE's fields F times coarser
     std::vector<std::string> command;      // the command line, for the provenance record
     std::optional<std::int64_t> iteration; // the iteration of this run (--iterations)
 };

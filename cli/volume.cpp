@@ -31,13 +31,15 @@ const char* const kVolumeUsage =
     "                    [--method auto|raycast|slicing] [--azimuth DEG] [--elevation DEG]\n"
     "                    [--colormap NAME] [--scale auto|linear|log|symlog] [--range LO:HI]\n"
     "                    [--precision u8|f16|f32] [--compositing preintegrated|point|jittered]\n"
-    "                    [--shading off|on] [--threads N]\n"
+    "                    [--shading off|on] [--detail auto|full|F] [--threads N]\n"
     "                    [--record NAME[/COMPONENT]] [--iteration N | --iterations A:B:S]\n"
     "      renders FILE (no FILE: the built-in wakefield) to OUT.png. An openPMD file, folder or %T\n"
     "      pattern: the charge density, else |E|, else |B|, else the first record that is not constant,\n"
     "      of the last iteration, in SI on its own grid (--record and --iteration choose). Plain HDF5:\n"
     "      the only or largest 3D dataset (--dataset chooses). --iterations A:B:S -o DIR/ writes\n"
-    "      DIR/volume_NNNNNN.png per iteration with one colour range and camera for the series (a movie)\n";
+    "      DIR/volume_NNNNNN.png per iteration with one colour range and camera for the series (a movie).\n"
+    "      --detail: auto (default) reads about one sample per pixel of the image, full every sample,\n"
+    "      F samples about F pixels apart\n";
 
 namespace {
 
@@ -85,7 +87,8 @@ std::optional<std::string> parse(const std::vector<std::string>& a, VolumeArgs& 
         };
         if (s == "-o" || s == "--output" || s == "--dataset" || s == "--size" || s == "--slices" || s == "--method" ||
             s == "--azimuth" || s == "--elevation" || s == "--colormap" || s == "--scale" || s == "--range" || s == "--compositing" || s == "--shading" ||
-            s == "--precision" || s == "--threads" || s == "--record" || s == "--iteration" || s == "--iterations") {
+            s == "--precision" || s == "--threads" || s == "--record" || s == "--iteration" || s == "--iterations" ||
+            s == "--detail") {
             const auto v = value();
             if (!v) return s + " needs a value";
             if (s == "-o" || s == "--output") {
@@ -270,9 +273,9 @@ Endpoint add_openpmd_reader(const OpenPMDPick& pick, const std::string& file, st
     return Endpoint{"magnitude", "magnitude"};
 }
 
-// "grid: 321 x 49 x 49 samples (x, y, z), box 16.3 x 12.2 x 12.2 um": what the picture's box is.
-std::string grid_line(const ScalarField3D& field) {
-    const Grid3& g = field.grid();
+// "grid: 321 x 49 x 49 samples (x, y, z), box 16.3 x 12.2 x 12.2 um": what the picture's box is
+// (the data's grid, from its information when known; `read` the samples read when fewer).
+std::string grid_line(const Grid3& g, const Grid3& read) {
     double extent[3];
     double largest = 0.0;
     for (std::size_t a = 0; a < 3; ++a) {
@@ -283,7 +286,11 @@ std::string grid_line(const ScalarField3D& field) {
     std::string s = "grid: " + std::to_string(g.dims[0]) + " x " + std::to_string(g.dims[1]) + " x " +
                     std::to_string(g.dims[2]) + " samples (x, y, z), box ";
     for (std::size_t a = 0; a < 3; ++a) s += (a ? " x " : "") + render::short_number(extent[a] / unit.factor);
-    return s + " " + unit.name;
+    s += " " + unit.name;
+    if (read.dims != g.dims)
+        s += "; read " + std::to_string(read.dims[0]) + " x " + std::to_string(read.dims[1]) + " x " +
+             std::to_string(read.dims[2]) + " of them (about one per pixel: --detail full reads all)";
+    return s;
 }
 
 }  // namespace
@@ -337,8 +344,12 @@ int render_one(const std::vector<std::string>& args, const VolumeArgs& r, Graph 
         const auto choices = rec->outputs.count("choices") ? std::get_if<std::string>(&rec->outputs.at("choices")) : nullptr;
         out << "range: [" << get("value_lo") << ", " << get("value_hi") << "]\n";
         if (const NodeRecord* src = result.find(shown.node); src && src->outputs.count(shown.key))
-            if (const auto* f = std::get_if<std::shared_ptr<const ScalarField3D>>(&src->outputs.at(shown.key)); f && *f)
-                out << grid_line(**f) << "\n" << "value: " << kernels::value_label(**f) << "\n";
+            if (const auto* f = std::get_if<std::shared_ptr<const ScalarField3D>>(&src->outputs.at(shown.key)); f && *f) {
+                const Grid3* whole = &(*f)->grid();
+                if (auto it = src->output_info.find(shown.key); it != src->output_info.end())
+                    if (const auto* info = std::get_if<FieldInfo>(&it->second)) whole = &info->grid;
+                out << grid_line(*whole, (*f)->grid()) << "\n" << "value: " << kernels::value_label(**f) << "\n";
+            }
         if (choices) out << "chose: " << *choices << "\n";
         for (const auto& w : rec->warnings) out << "warning: " << w << "\n";
     }

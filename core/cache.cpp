@@ -18,8 +18,20 @@ std::optional<OutputCache::Hit> OutputCache::find_with_files(const std::string& 
     return Hit{it->second->outputs, it->second->files};
 }
 
+std::optional<OutputCache::CoveringHit> OutputCache::find_covering(const std::string& base, const FieldRequest& r) {
+    if (base.empty()) return std::nullopt;
+    std::lock_guard lock(mutex_);
+    // A linear scan: a cache holds tens of entries, and a base has few requests.
+    for (auto it = lru_.begin(); it != lru_.end(); ++it) {
+        if (it->base != base || !it->request.covers(r)) continue;
+        lru_.splice(lru_.begin(), lru_, it);
+        return CoveringHit{Hit{it->outputs, it->files}, it->request};
+    }
+    return std::nullopt;
+}
+
 void OutputCache::insert(const std::string& key, ValueMap outputs, std::size_t bytes,
-                         std::vector<InputFileRecord> files) {
+                         std::vector<InputFileRecord> files, std::string base, FieldRequest request) {
     std::lock_guard lock(mutex_);
     if (auto it = index_.find(key); it != index_.end()) {
         used_ -= it->second->bytes;
@@ -34,7 +46,7 @@ void OutputCache::insert(const std::string& key, ValueMap outputs, std::size_t b
         lru_.pop_back();
         ++evictions_;
     }
-    lru_.push_front(Entry{key, std::move(outputs), bytes, std::move(files)});
+    lru_.push_front(Entry{key, std::move(outputs), bytes, std::move(files), std::move(base), request});
     index_[key] = lru_.begin();
     used_ += bytes;
 }

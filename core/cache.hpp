@@ -1,5 +1,8 @@
 // Node output cache: outputs kept under a key made of the node type, its parameter values, the
-// keys of its inputs and (for file readers) the file's identity. Least-recently-used eviction
+// keys of its inputs, (for file readers) the file's identity and the request the outputs were
+// computed for (core/data_request.hpp). The key without the request is the entry's base: an
+// entry computed for a request that covers another one (a bigger box, finer samples) can serve
+// it (find_covering). Least-recently-used eviction
 // under a byte budget. Thread-safe.
 #pragma once
 
@@ -29,7 +32,13 @@ public:
     std::optional<Hit> find_with_files(const std::string& key);
     // Keeps `outputs` unless they alone exceed the budget; evicts least recently used entries.
     void insert(const std::string& key, ValueMap outputs, std::size_t bytes,
-                std::vector<InputFileRecord> files = {});
+                std::vector<InputFileRecord> files = {}, std::string base = {}, FieldRequest request = {});
+    // The most recently used entry of the same base whose request covers `r`, with that request.
+    struct CoveringHit {
+        Hit hit;
+        FieldRequest request;
+    };
+    std::optional<CoveringHit> find_covering(const std::string& base, const FieldRequest& r);
     void clear();
 
     std::size_t budget() const { return budget_; }
@@ -43,6 +52,8 @@ private:
         ValueMap outputs;
         std::size_t bytes;
         std::vector<InputFileRecord> files;
+        std::string base;  // empty: serves only its exact key
+        FieldRequest request;
     };
     mutable std::mutex mutex_;
     std::size_t budget_;

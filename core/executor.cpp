@@ -5,6 +5,7 @@
 #include <oneapi/tbb/task_arena.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <new>
@@ -98,12 +99,16 @@ struct Slot {
     std::vector<std::pair<const Link*, std::size_t>> inbound;  // link, upstream slot
     NodeRecord record;
     std::vector<InputFileRecord> files;  // every input file its outputs depend on (for provenance)
+    NodeDataFlow flow;                   // the information and request passes
+    std::optional<FieldRequest> wanted;  // what its consumers asked, merged (request pass)
+    bool target = false;
+    bool linked_params = false;  // a parameter comes from a link: the hooks are not asked
 };
 
 class Run {
 public:
-    Run(const Graph& graph, const NodeRegistry& registry, const RunOptions& options)
-        : graph_(graph), registry_(registry), options_(options) {}
+    Run(const Graph& graph, const NodeRegistry& registry, const RunOptions& options, bool describe_only = false)
+        : graph_(graph), registry_(registry), options_(options), describe_only_(describe_only) {}
 
     RunResult execute(const std::vector<std::string>& needed) {
         std::unordered_map<std::string_view, std::size_t> index;
@@ -125,7 +130,22 @@ public:
             std::size_t from = index.at(l.from.node);  // ancestors of a needed node are needed
             slots_[to->second].inbound.emplace_back(&l, from);
             edges.emplace(from, to->second);
+            if (!slots_[to->second].type->decl.find_input(l.to.key)) slots_[to->second].linked_params = true;
         }
+        const std::vector<std::string> targets = options_.targets.empty() ? graph_.sinks() : options_.targets;
+        for (const auto& t : targets)
+            if (auto it = index.find(t); it != index.end()) slots_[it->second].target = true;
+        const std::vector<std::size_t> order = topological_order(edges);
+        Problems problems = describe_pass(order);
+        if (describe_only_) {
+            described_problems_ = std::move(problems);
+            return {};
+        }
+        if (!problems.empty()) {
+            std::string more = problems.size() > 1 ? " (and " + std::to_string(problems.size() - 1) + " more)" : "";
+            throw UserError(ErrorCode::BadGraph, "invalid graph: " + problems.front().format() + more);
+        }
+        request_pass(order);
 
         const int threads = options_.threads > 0 ? options_.threads : tbb::info::default_concurrency();
         tbb::task_arena arena(threads);
@@ -153,6 +173,116 @@ public:
     }
 
 private:
+    // Kahn's order of the slots (the graph is acyclic: validated).
+    std::vector<std::size_t> topological_order(const std::set<std::pair<std::size_t, std::size_t>>& edges) const {
+        std::vector<std::vector<std::size_t>> out(slots_.size());
+        std::vector<std::size_t> pending(slots_.size(), 0), order;
+        for (auto [from, to] : edges) {
+            out[from].push_back(to);
+            ++pending[to];
+        }
+        for (std::size_t i = 0; i < slots_.size(); ++i)
+            if (!pending[i]) order.push_back(i);
+        for (std::size_t k = 0; k < order.size(); ++k)
+            for (std::size_t to : out[order[k]])
+                if (--pending[to] == 0) order.push_back(to);
+        return order;
+    }
+
+    ValueMap literal_params(const Slot& s) const {
+        ValueMap params;
+        for (const auto& pd : s.type->decl.params) params[pd.key] = literal_param_value(*s.instance, pd);
+        return params;
+    }
+
+    // Calls a describe or request hook; an exception leaves what it set undone ("unknown"). The
+    // node itself reports the problem (a missing file, a bad box) when it runs.
+    template <class Hook>
+    void call_hook(Slot& s, const Hook& hook, bool describing) {
+        ValueMap inputs, outputs;
+        const ValueMap params = literal_params(s);
+        ComputeContext ctx(s.type->decl, s.record.id, inputs, params, outputs, options_.cancel, nullptr, graph_.base_dir,
+                           options_.output_dir);
+        ctx.attach_dataflow(&s.flow, false);
+        try {
+            hook(ctx);
+        } catch (...) {
+            if (describing) s.flow.output_info.clear();
+            else s.flow.input_requests.clear();
+        }
+    }
+
+    // Information, downstream: each node's inputs get what their upstream outputs said, and a
+    // field whose dimension is known only now (through a Crop, say) is checked against the port
+    // here, before anything runs.
+    Problems describe_pass(const std::vector<std::size_t>& order) {
+        Problems problems;
+        for (std::size_t i : order) {
+            Slot& s = slots_[i];
+            const NodeDecl& decl = s.type->decl;
+            for (const auto& [link, up] : s.inbound) {
+                const PortDecl* in = decl.find_input(link->to.key);
+                if (!in) continue;
+                auto it = slots_[up].flow.output_info.find(link->from.key);
+                if (it == slots_[up].flow.output_info.end()) continue;
+                s.flow.input_info[link->to.key] = it->second;
+                const auto* f = std::get_if<FieldInfo>(&it->second);
+                if (in->dimension && f && f->dimension && *f->dimension != *in->dimension)
+                    problems.push_back(Problem{s.record.id, in->key, {},
+                                               "input '" + in->key + "' expects " + dimension_text(*in->dimension) +
+                                                   " but " + link->from.node + "." + link->from.key + " will give " +
+                                                   dimension_text(*f->dimension) + " (known from the files' metadata)"});
+            }
+            if (decl.describe && !s.linked_params) call_hook(s, decl.describe, true);
+        }
+        return problems;
+    }
+
+    // The grid of a node's first field output, when its information is known.
+    static const Grid3* output_grid(const Slot& s, std::string_view port = {}) {
+        for (const auto& [key, info] : s.flow.output_info)
+            if (port.empty() || key == port)
+                if (const auto* f = std::get_if<FieldInfo>(&info)) return &f->grid;
+        return nullptr;
+    }
+
+    // Requests, upstream: consumers before producers.
+    void request_pass(const std::vector<std::size_t>& order) {
+        for (auto k = order.rbegin(); k != order.rend(); ++k) {
+            Slot& s = slots_[*k];
+            const NodeDecl& decl = s.type->decl;
+            FieldRequest r = FieldRequest::full();
+            if (options_.use_requests) {
+                std::optional<FieldRequest> want = s.wanted;
+                if (s.target) {
+                    auto it = options_.output_requests.find(s.record.id);
+                    const FieldRequest mine = it == options_.output_requests.end() ? FieldRequest::full() : it->second;
+                    want = want ? want->merged(mine) : mine;
+                }
+                r = want.value_or(FieldRequest::full());
+                const Grid3* g = output_grid(s);
+                if (auto c = options_.output_coarsening.find(s.record.id); g && c != options_.output_coarsening.end()) {
+                    // A preview caps the spacing of what everyone downstream gets.
+                    for (int a = 0; a < 3; ++a)
+                        r.max_spacing[a] = std::max(r.max_spacing[a], c->second * std::abs(g->spacing[a]));
+                }
+                if (g) r = normalized(r, *g);
+                else r = FieldRequest::full();  // nothing known to cut: the whole
+            }
+            s.flow.request = r;
+            s.record.request = r;
+            s.record.output_info = s.flow.output_info;
+            if (options_.use_requests && decl.request_inputs && !s.linked_params) call_hook(s, decl.request_inputs, false);
+            for (const auto& [link, up] : s.inbound) {
+                if (!decl.find_input(link->to.key)) continue;
+                auto it = s.flow.input_requests.find(link->to.key);
+                const FieldRequest q = it == s.flow.input_requests.end() ? FieldRequest::full() : it->second;
+                auto& w = slots_[up].wanted;
+                w = w ? w->merged(q) : q;
+            }
+        }
+    }
+
     bool cancelled() const { return options_.cancel && options_.cancel->load(std::memory_order_relaxed); }
 
     void finish(Slot& s) {
@@ -243,6 +373,9 @@ private:
             } catch (...) {  // a hook must not throw; without it the key is still the parameters
             }
         }
+        const std::string base_key = key;
+        const bool by_request = decl.reads_request && !s.flow.request.is_full();
+        if (by_request) key += "|req:" + s.flow.request.key();
         rec.cache_key = digest(key);
         std::vector<InputFileRecord> upstream_files;
         for (const auto& [link, up] : s.inbound) merge_input_files(upstream_files, slots_[up].files);
@@ -257,7 +390,14 @@ private:
         }
         OutputCache* cache = decl.cacheable ? options_.cache : nullptr;
         if (cache) {
-            if (auto hit = cache->find_with_files(key)) {
+            std::optional<OutputCache::Hit> hit = cache->find_with_files(key);
+            if (!hit && by_request)
+                if (auto cover = cache->find_covering(base_key, s.flow.request)) {
+                    // Computed for more than this request: cut to what a fresh run would give.
+                    for (auto& [port, v] : cover->hit.outputs) v = serve_request(v, s.flow.request, output_grid(s, port));
+                    hit = std::move(cover->hit);
+                }
+            if (hit) {
                 rec.outputs = std::move(hit->outputs);
                 rec.files_read = std::move(hit->files);
                 s.files = std::move(upstream_files);
@@ -275,6 +415,7 @@ private:
             ComputeContext ctx(decl, rec.id, inputs, params, outputs, options_.cancel, &events, graph_.base_dir,
                                options_.output_dir);
             ctx.attach_provenance(options_.provenance, &upstream_files, &own_files);
+            ctx.attach_dataflow(&s.flow, true);
             // Hashing starts now, beside the node's own reading of the same files.
             for (const auto& pd : decl.params)
                 if (pd.file_role == FileRole::Input) ctx.note_input_file(ctx.path(pd.key));
@@ -306,7 +447,10 @@ private:
             s.files = std::move(upstream_files);
             merge_input_files(s.files, rec.files_read);
             std::size_t bytes = record_sizes(rec);
-            if (cache) cache->insert(key, rec.outputs, bytes, rec.files_read);
+            if (s.flow.bytes_noted) rec.bytes_read = s.flow.bytes_read;
+            if (cache)
+                cache->insert(key, rec.outputs, bytes, rec.files_read, decl.reads_request ? base_key : std::string(),
+                              decl.reads_request ? s.flow.request : FieldRequest::full());
         }
         finish(s);
     }
@@ -324,7 +468,11 @@ private:
     const Graph& graph_;
     const NodeRegistry& registry_;
     const RunOptions& options_;
+    bool describe_only_ = false;
     std::vector<Slot> slots_;
+
+public:
+    Problems described_problems_;  // describe_only: what the information pass found
 };
 
 }  // namespace
@@ -353,6 +501,31 @@ RunResult Executor::run(const Graph& graph, const RunOptions& options) const {
     return Run(graph, registry_, options).execute(needed);
 }
 
+namespace {
+
+// "full", or the box (null for an unbounded side) and the coarsest spacing asked (0 = finest).
+nlohmann::ordered_json request_json(const FieldRequest& r) {
+    using json = nlohmann::ordered_json;
+    if (r.is_full()) return "full";
+    auto side = [](const Vec3& v) {
+        json a = json::array();
+        for (double x : v) a.push_back(std::isfinite(x) ? json(x) : json(nullptr));
+        return a;
+    };
+    return json{{"box_lo", side(r.box.lo)}, {"box_hi", side(r.box.hi)}, {"max_spacing", r.max_spacing}};
+}
+
+}  // namespace
+
+Problems describe_graph(const Graph& graph, const NodeRegistry& registry, const std::vector<std::string>& targets) {
+    if (Problems invalid = validate_graph(graph, registry); !invalid.empty()) return invalid;
+    RunOptions options;
+    options.targets = targets;
+    Run run(graph, registry, options, true);
+    run.execute(graph.ancestors_of(targets.empty() ? graph.sinks() : targets));
+    return std::move(run.described_problems_);
+}
+
 std::string run_report_json(const RunResult& result) {
     using json = nlohmann::ordered_json;
     json root;
@@ -375,6 +548,16 @@ std::string run_report_json(const RunResult& result) {
             outs[port] = std::move(o);
         }
         jn["outputs"] = std::move(outs);
+        jn["request"] = request_json(n.request);
+        json grids = json::object();
+        for (const auto& [port, v] : n.outputs) {
+            const Grid3* g = nullptr;
+            if (auto f = value_as<ScalarField3D>(v)) g = &f->grid();
+            if (auto f = value_as<VectorField3D>(v)) g = &f->grid();
+            if (g) grids[port] = {{"dims", g->dims}, {"spacing", g->spacing}, {"origin", g->origin}};
+        }
+        if (!grids.empty()) jn["grid"] = std::move(grids);
+        if (n.bytes_read) jn["bytes_read"] = *n.bytes_read;
         if (!n.files_read.empty()) {
             json files = json::array();
             for (const auto& f : n.files_read) {

@@ -1,5 +1,6 @@
-// Runs a validated Graph: demand-driven (only the ancestors of the requested nodes), independent
-// branches in parallel on a TBB flow graph inside a task arena of `threads` workers, outputs from
+// Runs a validated Graph: demand-driven by node (only the ancestors of the requested nodes) and by
+// data (an information pass downstream, then a request pass upstream: each node computes only the
+// box and resolution its consumers need, core/data_request.hpp), independent branches in parallel on a TBB flow graph inside a task arena of `threads` workers, outputs from
 // and into an OutputCache. A failed node stops only its dependants; cancellation stops work
 // between nodes and, through ComputeContext::progress/check_cancelled, inside them.
 #pragma once
@@ -13,6 +14,7 @@
 #include "core/cache.hpp"
 #include "core/graph.hpp"
 #include "core/node_type.hpp"
+#include "core/problems.hpp"
 
 namespace pf {
 
@@ -34,6 +36,9 @@ struct NodeRecord {
     std::map<std::string, std::size_t> output_bytes;
     std::string cache_key;  // hash of the node's key
     std::vector<InputFileRecord> files_read;  // the files this node read (or read when cached)
+    FieldRequest request;  // what the consumers needed of its field outputs (core/data_request.hpp)
+    PortInfoMap output_info;  // what its outputs would be without requests (the information pass)
+    std::optional<std::uint64_t> bytes_read;  // readers: bytes of samples read from files
 };
 
 struct RunResult {
@@ -68,6 +73,14 @@ struct RunOptions {
     // Writers write only inside output_dir (check_output_paths, before anything runs); true lifts
     // that (`--allow-writes-anywhere`). No check when output_dir is empty.
     bool writes_anywhere = false;
+    // The request pass (core/data_request.hpp): false runs every node on the whole of its inputs
+    // (`--no-requests`, the reference the benchmarks compare against).
+    bool use_requests = true;
+    // What the caller needs of a requested node's field outputs (a coarser preview); absent = full.
+    std::map<std::string, FieldRequest> output_requests;
+    // The same as a factor: node id -> its field outputs' samples about F times their full spacing
+    // apart (`--preview NODE=F`). Applies to any node of the run, not only targets.
+    std::map<std::string, double> output_coarsening;
 };
 
 class Executor {
@@ -79,6 +92,11 @@ public:
 private:
     const NodeRegistry& registry_;
 };
+
+// The information pass alone (what a run does before any node computes): each node's outputs'
+// information, and the problems it finds (a physical dimension known only from the files'
+// metadata that an input refuses). Reads file metadata only. `targets` empty = every sink.
+Problems describe_graph(const Graph& graph, const NodeRegistry& registry, const std::vector<std::string>& targets = {});
 
 // The run report as JSON text: per node its status, wall time, cache use and output sizes.
 std::string run_report_json(const RunResult& result);

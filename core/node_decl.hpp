@@ -13,6 +13,8 @@
 
 namespace pf {
 
+class ComputeContext;
+
 struct PortDecl {
     std::string key;    // stable, used in saved graphs
     std::string label;  // display text; may change freely
@@ -67,6 +69,22 @@ struct NodeDecl {
     std::function<std::string(const std::map<std::string, Value, std::less<>>& params,
                               const std::filesystem::path& graph_dir)>
         cache_identity;
+    // Data-driven hooks (core/data_request.hpp), both optional. The executor calls them before any
+    // node computes, with a ComputeContext that holds the parameters and the inputs' information
+    // (ctx.input_info), never the inputs' data. A node with a parameter linked from another
+    // node's output is not asked (its parameters are not known yet). An exception means "unknown".
+    // describe: sets what the outputs will be (ctx.set_output_info); readers read metadata only.
+    // Absent: the outputs' information is unknown.
+    std::function<void(ComputeContext&)> describe;
+    // request_inputs: given ctx.request() (what the consumers need of this node's field outputs),
+    // says what the node needs of each field input (ctx.request_input). Absent, or an input left
+    // unset: the whole field at full resolution.
+    std::function<void(ComputeContext&)> request_inputs;
+    // Compute reads ctx.request() and produces only what it asks (a reader): the cache key then
+    // includes the request, and a cached result for a covering request serves it. Other nodes
+    // see a full request in compute; their outputs follow from their inputs, whose keys already
+    // say what was asked of them (so a potential is not recomputed when a Crop after it moves).
+    bool reads_request = false;
 
     const PortDecl* find_input(std::string_view key) const;
     const PortDecl* find_output(std::string_view key) const;

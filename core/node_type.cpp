@@ -41,6 +41,35 @@ std::string ComputeContext::provenance(const std::filesystem::path& written) con
     return provenance_record(*run_provenance_, node_id_, decl_.type, written, output_dir_, files);
 }
 
+const FieldInfo* ComputeContext::input_info(std::string_view key) const {
+    if (!flow_) return nullptr;
+    auto it = flow_->input_info.find(key);
+    return it == flow_->input_info.end() ? nullptr : std::get_if<FieldInfo>(&it->second);
+}
+
+const FieldRequest& ComputeContext::request() const {
+    static const FieldRequest kFull;  // immutable
+    // In compute, only a node that says it reads the request gets it (its cache key holds it).
+    if (!flow_ || (computing_ && !decl_.reads_request)) return kFull;
+    return flow_->request;
+}
+
+void ComputeContext::set_output_info(std::string_view key, PortInfo info) {
+    if (!decl_.find_output(key)) throw error(ErrorCode::Internal, key, "node has no such output port");
+    if (flow_) flow_->output_info[std::string(key)] = std::move(info);
+}
+
+void ComputeContext::request_input(std::string_view key, FieldRequest r) {
+    if (!decl_.find_input(key)) throw error(ErrorCode::Internal, key, "node has no such input port");
+    if (flow_) flow_->input_requests[std::string(key)] = r;
+}
+
+void ComputeContext::note_bytes_read(std::uint64_t bytes) {
+    if (!flow_) return;
+    flow_->bytes_read += bytes;
+    flow_->bytes_noted = true;
+}
+
 bool ComputeContext::has_input(std::string_view key) const {
     auto it = inputs_.find(key);
     return it != inputs_.end() && !is_empty(it->second);

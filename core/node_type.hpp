@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/data_request.hpp"
 #include "core/errors.hpp"
 #include "core/node_decl.hpp"
 #include "core/provenance.hpp"
@@ -82,6 +83,26 @@ public:
     // Writers: the record to embed in `written`; "" when the run carries no provenance.
     std::string provenance(const std::filesystem::path& written) const;
 
+    // The two passes before compute (core/data_request.hpp). The executor attaches the node's
+    // NodeDataFlow; bare unit tests attach none, and then every input is of unknown information
+    // and every request is full.
+    void attach_dataflow(NodeDataFlow* flow, bool computing) {
+        flow_ = flow;
+        computing_ = computing;
+    }
+    // What the upstream output linked to input `key` said it would be, before any request;
+    // nullptr when unknown or not a field.
+    const FieldInfo* input_info(std::string_view key) const;
+    // What the consumers need of this node's field outputs (full when nobody asked for less; in
+    // compute, full unless the declaration says reads_request).
+    const FieldRequest& request() const;
+    // describe hooks: what output `key` will be.
+    void set_output_info(std::string_view key, PortInfo info);
+    // request hooks: what this node needs of field input `key`.
+    void request_input(std::string_view key, FieldRequest r);
+    // Readers: bytes of samples read from files (summed; the run report's bytes_read).
+    void note_bytes_read(std::uint64_t bytes);
+
     // A UserError naming this node, the port or parameter `key` and optionally a file.
     UserError error(ErrorCode code, std::string_view key, std::string message,
                     std::string file = {}, std::string hint = {}) const;
@@ -101,6 +122,8 @@ private:
     const RunProvenance* run_provenance_ = nullptr;
     const std::vector<InputFileRecord>* upstream_files_ = nullptr;
     InputFileHasher* own_files_ = nullptr;
+    NodeDataFlow* flow_ = nullptr;
+    bool computing_ = false;
 };
 
 using ComputeFn = std::function<void(ComputeContext&)>;

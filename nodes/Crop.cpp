@@ -1,6 +1,7 @@
 // Crop: keeps an axis-aligned box of a scalar field, given in cell indices [begin, end).
 // The result's origin moves to the first kept sample, so physical positions are unchanged.
-// Cost: one copy of the kept samples. Related: Downsample (coarser sampling), ReadHDF5's
+// Cost: one copy of the kept samples. With requests (core/data_request.hpp) its input needs only
+// the box, so a reader before it reads only the box. Related: Downsample (coarser sampling), ReadHDF5's
 // hyperslab parameters (which avoid reading the rest of the file at all).
 #include <algorithm>
 
@@ -8,6 +9,9 @@
 
 namespace pf {
 namespace {
+
+void describe(ComputeContext& ctx);
+void request_inputs(ComputeContext& ctx);
 
 constexpr const char* kField = "field";
 constexpr const char* kBegin = "begin";
@@ -26,6 +30,8 @@ NodeDecl declare() {
         int3_param(kEnd, {-1, -1, -1}, -1, std::nullopt,
                    "one past the last kept index per axis; -1 keeps up to the end"),
     };
+    d.describe = [](ComputeContext& ctx) { describe(ctx); };
+    d.request_inputs = [](ComputeContext& ctx) { request_inputs(ctx); };
     return d;
 }
 
@@ -58,12 +64,10 @@ ScalarField3D crop(const ScalarField3D& in, const Dims3& begin, const Dims3& end
 
 namespace {
 
-void compute(ComputeContext& ctx) {
-    auto field = ctx.input<ScalarField3D>(kField);
-    const Dims3& dims = field->grid().dims;
+// The kept box in cell indices of the whole input field (`dims`), checked.
+void kept_box(const ComputeContext& ctx, const Dims3& dims, Dims3& begin, Dims3& end) {
     const Int3 b = ctx.int3(kBegin);
     const Int3 e = ctx.int3(kEnd);
-    Dims3 begin{}, end{};
     for (std::size_t a = 0; a < 3; ++a) {
         const auto n = static_cast<std::int64_t>(dims[a]);
         const std::int64_t stop = e[a] < 0 ? n : e[a];
@@ -74,9 +78,53 @@ void compute(ComputeContext& ctx) {
         begin[a] = static_cast<std::size_t>(b[a]);
         end[a] = static_cast<std::size_t>(stop);
     }
-    auto cropped = std::make_shared<ScalarField3D>(kernels::crop(*field, begin, end));
-    cropped->set_metadata(field->metadata());  // same quantity: keeps its dimension
-    ctx.set_output(kField, std::shared_ptr<const ScalarField3D>(std::move(cropped)));
+}
+
+// The lattice of the kept cells of a field of grid `g`.
+Grid3 kept_grid(const ComputeContext& ctx, const Grid3& g) {
+    Dims3 begin{}, end{};
+    kept_box(ctx, g.dims, begin, end);
+    SampleSelection s;
+    for (std::size_t a = 0; a < 3; ++a) {
+        s.begin[a] = begin[a];
+        s.count[a] = end[a] - begin[a];
+    }
+    return selected_grid(g, s);
+}
+
+void describe(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) return;
+    FieldInfo out = *in;
+    out.grid = kept_grid(ctx, in->grid);
+    ctx.set_output_info(kField, out);
+}
+
+// Needs only the kept box, at the resolution its consumers need.
+void request_inputs(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) return;
+    FieldRequest r = ctx.request();
+    r.box = r.box.intersected(bounds_of(kept_grid(ctx, in->grid)));
+    ctx.request_input(kField, r);
+}
+
+void compute(ComputeContext& ctx) {
+    auto field = ctx.input<ScalarField3D>(kField);
+    // The indices refer to the whole input (its information). What arrived may be less (only the
+    // box, a coarser stride: the request pass) or more (another consumer needed more), so the box
+    // is found by position.
+    const FieldInfo* whole = ctx.input_info(kField);
+    if (!whole) {
+        Dims3 begin{}, end{};
+        kept_box(ctx, field->grid().dims, begin, end);
+        auto cropped = std::make_shared<ScalarField3D>(kernels::crop(*field, begin, end));
+        cropped->set_metadata(field->metadata());  // same quantity: keeps its dimension
+        return ctx.set_output(kField, std::shared_ptr<const ScalarField3D>(std::move(cropped)));
+    }
+    FieldRequest keep;
+    keep.box = bounds_of(kept_grid(ctx, whole->grid));
+    ctx.set_output(kField, restrict_field(field, select_samples(field->grid(), keep)));
 }
 
 }  // namespace

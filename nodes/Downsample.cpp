@@ -30,6 +30,8 @@ constexpr const char* kStride = "stride";
 constexpr const char* kAverage = "average";
 constexpr const char* kIgnoreNonfinite = "ignore_nonfinite";
 
+void describe(ComputeContext& ctx);
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "Downsample";
@@ -45,6 +47,8 @@ NodeDecl declare() {
         bool_param(kIgnoreNonfinite, false,
                    "average: leave NaN/Inf samples out of a block's mean (a block with none gives NaN)"),
     };
+    // No request hook: blocks are anchored at the input's first sample, so it asks for all of it.
+    d.describe = describe;
     return d;
 }
 
@@ -106,6 +110,20 @@ std::vector<T> downsample(const SampleArray<T>& src, const Grid3& g, const Grid3
 }  // namespace kernels
 
 namespace {
+
+Dims3 factors(const ComputeContext& ctx) {
+    const Int3 f = ctx.int3(kFactor);
+    return {static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2])};
+}
+
+void describe(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) return;
+    FieldInfo out = *in;
+    Dims3 k = factors(ctx);
+    out.grid = kernels::downsampled_grid(in->grid, k, ctx.string(kMethod) == kAverage);
+    ctx.set_output_info(kField, out);
+}
 
 void compute(ComputeContext& ctx) {
     auto field = ctx.input<ScalarField3D>(kField);

@@ -11,6 +11,7 @@
 // order 2 takes 0.057 s and order 4 0.075 s, of which ~0.04 s is faulting in the 465 MB of output
 // (bench/README.md "Gradient"). Parallel over x-slabs in 8 passes (progress, cancellation between).
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -26,6 +27,9 @@
 
 namespace pf {
 namespace {
+
+void describe(ComputeContext& ctx);
+void request_inputs(ComputeContext& ctx);
 
 constexpr const char* kField = "field";
 constexpr const char* kGradient = "gradient";
@@ -49,6 +53,8 @@ NodeDecl declare() {
                    "accuracy order of the differences: central inside, one-sided of the same order at the edges"),
         bool_param(kNegate, true, "output -grad field (the electric field of a potential) instead of grad field"),
     };
+    d.describe = [](ComputeContext& ctx) { describe(ctx); };
+    d.request_inputs = [](ComputeContext& ctx) { request_inputs(ctx); };
     return d;
 }
 
@@ -183,6 +189,35 @@ std::string gradient_unit(const std::string& unit) { return (unit.empty() ? std:
 }  // namespace kernels
 
 namespace {
+
+// The same grid, three components.
+void describe(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) return;
+    FieldInfo out = *in;
+    out.vector = true;
+    out.name = ctx.boolean(kNegate) ? "E" : "grad_" + in->name;
+    out.unit = kernels::gradient_unit(in->unit);
+    if (out.dimension) out.dimension = out.dimension->over(dimension::length());
+    ctx.set_output_info(kGradient, out);
+}
+
+// The box asked for plus the stencil's reach (ghost cells: order / 2 samples at the spacing it
+// will be read at), so that every sample asked for gets the interior stencil it gets on the whole
+// field and the same value; the resolution passes through.
+void request_inputs(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) return;
+    FieldRequest r = ctx.request();
+    const double reach = ctx.string(kOrder) == kOrder4 ? 2.0 : 1.0;
+    Vec3 margin{};
+    for (std::size_t a = 0; a < 3; ++a) {
+        const double h = std::abs(in->grid.spacing[a]);
+        margin[a] = reach * std::max(h, h * std::floor(r.max_spacing[a] / h + 1e-6));
+    }
+    r.box = r.box.grown(margin);
+    ctx.request_input(kField, r);
+}
 
 void compute(ComputeContext& ctx) {
     auto field = ctx.input<ScalarField3D>(kField);

@@ -13,6 +13,8 @@
 // (every k-th sample), compute_normals. Cells touching NaN/Inf are skipped (one warning). Parallel
 // over x-slabs, deterministic. 241 x 401 x 401 float32 wake, 2 cores, iso -1e6 C/m^3: 0.21 s for
 // 953k triangles (stride 2: 0.021 s, 237k; 4: 0.003 s, 59k), plus 0.04 s for mode auto's histogram.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -34,6 +36,8 @@ constexpr const char* kAuto = "auto";
 constexpr const char* kStride = "stride";
 constexpr const char* kComputeNormals = "compute_normals";
 constexpr const char* kScalarName = "value";
+
+void request_inputs(ComputeContext& ctx);
 
 NodeDecl declare() {
     NodeDecl d;
@@ -61,7 +65,34 @@ NodeDecl declare() {
         integer_param(kStride, 1, 1, std::nullopt, "use every stride-th sample per axis, for a fast preview"),
         bool_param(kComputeNormals, true, "per-vertex normals from the field's gradient"),
     };
+    d.request_inputs = request_inputs;
     return d;
+}
+
+// stride k: only every k-th sample is used, so only those are asked for (a reader reads only
+// them); the colour field is asked the same so that the two stay on one grid.
+void request_inputs(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    const auto k = static_cast<double>(ctx.integer(kStride));
+    if (!in || k <= 1) return;
+    FieldRequest r;
+    for (std::size_t a = 0; a < 3; ++a) r.max_spacing[a] = k * std::abs(in->grid.spacing[a]);
+    ctx.request_input(kField, r);
+    ctx.request_input(kColorField, r);
+}
+
+// The stride left to apply to what arrived: 1 when the samples already are every k-th one.
+std::size_t stride_left(const ComputeContext& ctx, const ScalarField3D& field) {
+    const auto k = static_cast<std::size_t>(ctx.integer(kStride));
+    const FieldInfo* whole = ctx.input_info(kField);
+    if (!whole || k <= 1) return k;
+    std::size_t left = k;
+    for (std::size_t a = 0; a < 3; ++a) {
+        if (field.grid().dims[a] <= 1) continue;  // an axis of one sample says nothing
+        const double ratio = std::abs(whole->grid.spacing[a] * static_cast<double>(k) / field.grid().spacing[a]);
+        left = std::min(left, static_cast<std::size_t>(std::max(1.0, std::floor(ratio + 1e-6))));
+    }
+    return left;
 }
 
 void compute(ComputeContext& ctx) {
@@ -73,7 +104,7 @@ void compute(ComputeContext& ctx) {
     const double iso = ctx.string(kMode) == kAuto ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
     kernels::IsosurfaceOptions opt;
     opt.iso = iso;
-    opt.stride = static_cast<std::size_t>(ctx.integer(kStride));
+    opt.stride = stride_left(ctx, *field);
     opt.normals = ctx.boolean(kComputeNormals);
     opt.color = color.get();
     if (color) opt.scalar_name = color->name().empty() ? std::string(kColorField) : color->name();

@@ -23,6 +23,16 @@ namespace {
 constexpr const char* kField = "field";
 constexpr const char* kMagnitude = "magnitude";
 
+// Pointwise: the same grid, and what is asked of |v| is asked of v.
+void describe(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) return;
+    FieldInfo out = *in;
+    out.vector = false;
+    out.name = "|" + in->name + "|";
+    ctx.set_output_info(kMagnitude, out);
+}
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "Magnitude";
@@ -31,6 +41,8 @@ NodeDecl declare() {
     d.doc = "Length |v| of each vector of a vector field, as a scalar field (overflow-safe).";
     d.inputs = {port(kField, ValueType::VectorField3D, "vector field, e.g. E", "V/m")};
     d.outputs = {port(kMagnitude, ValueType::ScalarField3D, "|v|, named |<name>|, same unit and precision", "V/m")};
+    d.describe = describe;
+    d.request_inputs = [](ComputeContext& ctx) { ctx.request_input(kField, ctx.request()); };
     return d;
 }
 

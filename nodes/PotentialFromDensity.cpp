@@ -29,6 +29,19 @@ constexpr const char* kPrecision = "precision";
 constexpr const char* kMethod = "method";
 constexpr const char* kNonfinite = "nonfinite";
 constexpr const char* kFftEffort = "fft_effort";
+constexpr const char* kResolution = "resolution";
+
+// The same grid. A global operator: every sample of the density contributes to every sample of
+// the potential, so it asks for the whole density (the default request).
+void describe(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kDensity);
+    if (!in) return;
+    FieldInfo out = *in;
+    out.name = "phi";
+    out.unit = "V";
+    out.dimension = dimension::potential();
+    ctx.set_output_info(kPotential, out);
+}
 
 NodeDecl declare() {
     NodeDecl d;
@@ -58,9 +71,20 @@ NodeDecl declare() {
                    "(free boundary only)"),
         enum_param(kNonfinite, "error", {"error", "zero"},
                    "NaN/Inf in the density: error naming the first bad voxel, or treat as zero charge with a warning"),
+        enum_param(kResolution, "full", {"full", "follow"},
+                   "full: always solve on every sample of the density; follow: when the consumers need only coarser "
+                   "samples (a preview, a strided isosurface, --preview), ask the density for those and solve on them "
+                   "(a global operator: the whole box either way)"),
         enum_param(kFftEffort, "estimate", {"estimate", "measure"},
                    "FFTW planning: estimate (instant) or measure (faster transforms; minutes per new size, then "
                    "kept as wisdom in ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM)"),
+    };
+    d.describe = describe;
+    d.request_inputs = [](ComputeContext& ctx) {
+        if (ctx.string(kResolution) != "follow") return;  // the default: the whole density
+        FieldRequest r;
+        r.max_spacing = ctx.request().max_spacing;
+        ctx.request_input(kDensity, r);
     };
     return d;
 }

@@ -35,6 +35,8 @@ constexpr const char* kMaxMemory = "max_memory_mb";
 constexpr const char* kField = "field";
 constexpr const char* kShape = "shape";
 
+void describe(ComputeContext& ctx);
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "ReadHDF5";
@@ -43,6 +45,8 @@ NodeDecl declare() {
     d.doc = "Reads a 3D dataset (optionally a strided hyperslab of it) from an HDF5 file as a scalar field.";
     d.outputs = {port(kField, ValueType::ScalarField3D, "the samples read, with spacing and origin in metres"),
                  port(kShape, ValueType::Int3, "shape of the whole dataset in the file (before the hyperslab)")};
+    d.describe = describe;
+    d.reads_request = true;  // reads only what is asked: a hyperslab and stride
     d.params = {
         path_param(kFile, "", FileRole::Input,
                    "HDF5 file to read (relative paths: from the graph's folder); empty = the built-in synthetic "
@@ -261,22 +265,98 @@ SampleBuffer read_field(ComputeContext& ctx, hid_t ds, const kernels::Hyperslab&
     });
 }
 
-// No file: the built-in dataset, so a saved graph runs with nothing to download. The hyperslab,
-// precision and memory limit apply as they would to a file; dataset, spacing and origin do not.
-void read_builtin(ComputeContext& ctx) {
+// The read as the parameters alone ask it, before any request: the whole field this node gives.
+struct ReadPlan {
+    kernels::Hyperslab slab;  // from offset/count/stride
+    Grid3 grid;               // of the samples the slab holds
+    Precision precision = Precision::Float32;
+    std::size_t file_bytes_per_sample = 4;
+    Dims3 shape{0, 0, 0};     // of the whole dataset
+    std::string name, unit;
+};
+
+// The built-in dataset's plan (no file). Dataset, spacing and origin do not apply.
+ReadPlan plan_builtin(const ComputeContext& ctx) {
     const kernels::WakefieldParams params;  // SyntheticWakefield's defaults
-    kernels::Hyperslab slab;
+    const Grid3 g = kernels::wakefield_geometry(params).grid;
+    ReadPlan plan;
     std::string bad_key, why;
-    if (!kernels::plan_hyperslab(params.dims, ctx.int3(kOffset), ctx.int3(kCount), ctx.int3(kStride), slab, bad_key, why))
+    if (!kernels::plan_hyperslab(g.dims, ctx.int3(kOffset), ctx.int3(kCount), ctx.int3(kStride), plan.slab, bad_key, why))
         throw ctx.error(ErrorCode::BadParameter, bad_key, "built-in wakefield: " + why);
-    const Precision precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
-    check_memory(ctx, slab, precision, "the built-in wakefield", {});
+    plan.precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
+    plan.grid = kernels::hyperslab_grid(plan.slab, g.spacing, g.origin);
+    plan.shape = g.dims;
+    plan.name = "rho";
+    plan.unit = "C/m^3";
+    return plan;
+}
+
+// Opens the file's dataset and plans the read from its metadata (nothing of the samples is read).
+ReadPlan plan_file(ComputeContext& ctx, const h5::File& f, h5::Dataset& ds, const fs::path& fpath, std::string& path) {
+    const std::string file = fpath.string();
+    ds = choose_dataset(ctx, f, fpath, path);
+    ReadPlan plan;
+    plan.shape = dims_of(ctx, ds, path, file);
+    plan.precision = choose_precision(ctx, ds, fpath, path);
+    if (auto t = h5::numeric_type(ds, nullptr)) plan.file_bytes_per_sample = t->bytes;
+    std::string bad_key, why;
+    if (!kernels::plan_hyperslab(plan.shape, ctx.int3(kOffset), ctx.int3(kCount), ctx.int3(kStride), plan.slab, bad_key, why))
+        throw ctx.error(bad_key == kDataset ? ErrorCode::BadFile : ErrorCode::BadParameter, bad_key, path + ": " + why, file);
+    Vec3 spacing, origin;
+    sampling(ctx, ds, fpath, path, spacing, origin);
+    plan.grid = kernels::hyperslab_grid(plan.slab, spacing, origin);
+    plan.name = h5::for_key(ctx, kDataset, [&] {
+        return h5::read_string_attribute(ds, "name", fpath).value_or(h5::base_name(path));
+    });
+    plan.unit = h5::for_key(ctx, kDataset, [&] { return h5::read_string_attribute(ds, "unit", fpath); }).value_or("");
+    return plan;
+}
+
+// The part of the planned slab that the request needs (a sub-box and a coarser stride of it) and
+// the lattice of its samples.
+struct RequestedRead {
+    kernels::Hyperslab slab;
+    Grid3 grid;
+};
+RequestedRead requested_read(const ReadPlan& plan, const FieldRequest& request) {
+    if (request.is_full()) return {plan.slab, plan.grid};
+    const SampleSelection sel = select_samples(plan.grid, request);
+    RequestedRead r;
+    for (std::size_t a = 0; a < 3; ++a) {
+        r.slab.offset[a] = plan.slab.offset[a] + sel.begin[a] * plan.slab.stride[a];
+        r.slab.stride[a] = plan.slab.stride[a] * sel.stride[a];
+        r.slab.count[a] = sel.count[a];
+    }
+    r.grid = selected_grid(plan.grid, sel);
+    return r;
+}
+
+void describe(ComputeContext& ctx) {
+    h5::Silence silence;
+    const fs::path fpath = ctx.path(kFile);
+    ReadPlan plan;
+    if (fpath.empty()) {
+        plan = plan_builtin(ctx);
+    } else {
+        h5::File f = h5::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
+        h5::Dataset ds;
+        std::string path;
+        plan = plan_file(ctx, f, ds, fpath, path);
+    }
+    ctx.set_output_info(kField, FieldInfo{plan.grid, plan.precision, plan.name, plan.unit, std::nullopt, false});
+}
+
+// No file: the built-in dataset, so a saved graph runs with nothing to download. The hyperslab,
+// precision, request and memory limit apply as they would to a file.
+void read_builtin(ComputeContext& ctx) {
+    const ReadPlan plan = plan_builtin(ctx);
+    const kernels::Hyperslab slab = requested_read(plan, ctx.request()).slab;
+    check_memory(ctx, slab, plan.precision, "the built-in wakefield", {});
     auto full = std::make_shared<const ScalarField3D>(
-        kernels::wakefield_rho(params, precision, [&](double f) { ctx.progress(0.9 * f); }));
+        kernels::wakefield_rho(kernels::WakefieldParams{}, plan.precision, [&](double f) { ctx.progress(0.9 * f); }));
     const Grid3& g = full->grid();
-    const Int3 shape{static_cast<std::int64_t>(g.dims[0]), static_cast<std::int64_t>(g.dims[1]),
-                     static_cast<std::int64_t>(g.dims[2])};
-    ctx.set_output(kShape, shape);
+    ctx.set_output(kShape, Int3{static_cast<std::int64_t>(g.dims[0]), static_cast<std::int64_t>(g.dims[1]),
+                                static_cast<std::int64_t>(g.dims[2])});
     if (slab.count == g.dims) {  // the whole grid: no copy
         ctx.set_output(kField, full);
         return ctx.progress(1.0);
@@ -303,28 +383,20 @@ void compute(ComputeContext& ctx) {
     const std::string file = fpath.string();
     ctx.progress(0.0);
     h5::File f = h5::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
+    h5::Dataset ds;
     std::string path;
-    h5::Dataset ds = choose_dataset(ctx, f, fpath, path);
-    const Dims3 dims = dims_of(ctx, ds, path, file);
-    const Precision precision = choose_precision(ctx, ds, fpath, path);
-    kernels::Hyperslab slab;
-    std::string bad_key, why;
-    if (!kernels::plan_hyperslab(dims, ctx.int3(kOffset), ctx.int3(kCount), ctx.int3(kStride), slab, bad_key, why))
-        throw ctx.error(bad_key == kDataset ? ErrorCode::BadFile : ErrorCode::BadParameter, bad_key, path + ": " + why, file);
-    check_memory(ctx, slab, precision, path, file);
-    Vec3 spacing, origin;
-    sampling(ctx, ds, fpath, path, spacing, origin);
-    const std::string name = h5::for_key(ctx, kDataset, [&] {
-        return h5::read_string_attribute(ds, "name", fpath).value_or(h5::base_name(path));
-    });
-    const std::string unit = h5::for_key(ctx, kDataset, [&] { return h5::read_string_attribute(ds, "unit", fpath); })
-                                 .value_or("");
+    const ReadPlan plan = plan_file(ctx, f, ds, fpath, path);
+    // Only what the consumers need (core/data_request.hpp); the parameters' slab when they need it all.
+    const RequestedRead want = requested_read(plan, ctx.request());
+    const kernels::Hyperslab& slab = want.slab;
+    check_memory(ctx, slab, plan.precision, path, file);
     ctx.progress(0.05);
-    SampleBuffer samples = read_field(ctx, ds, slab, precision, path, fpath);
-    const Grid3 grid = kernels::hyperslab_grid(slab, spacing, origin);
-    ctx.set_output(kField, std::make_shared<const ScalarField3D>(grid, std::move(samples), name, unit));
-    ctx.set_output(kShape, Int3{static_cast<std::int64_t>(dims[0]), static_cast<std::int64_t>(dims[1]),
-                                static_cast<std::int64_t>(dims[2])});
+    SampleBuffer samples = read_field(ctx, ds, slab, plan.precision, path, fpath);
+    ctx.note_bytes_read(static_cast<std::uint64_t>(slab.count[0] * slab.count[1] * slab.count[2]) *
+                        plan.file_bytes_per_sample);
+    ctx.set_output(kField, std::make_shared<const ScalarField3D>(want.grid, std::move(samples), plan.name, plan.unit));
+    ctx.set_output(kShape, Int3{static_cast<std::int64_t>(plan.shape[0]), static_cast<std::int64_t>(plan.shape[1]),
+                                static_cast<std::int64_t>(plan.shape[2])});
     ctx.progress(1.0);
 }
 

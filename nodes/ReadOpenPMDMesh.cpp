@@ -35,6 +35,8 @@ constexpr const char* kVector = "vector";
 std::map<std::string, UnitDimension> output_dimensions(const std::map<std::string, Value, std::less<>>& params,
                                                        const std::filesystem::path& graph_dir);
 
+void describe(ComputeContext& ctx);
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "ReadOpenPMDMesh";
@@ -69,6 +71,8 @@ NodeDecl declare() {
                                     "largest selection read; larger ones are refused before reading"));
     d.output_dimensions = output_dimensions;
     d.cache_identity = on::selected_identity;
+    d.describe = describe;
+    d.reads_request = true;  // reads only what is asked: a hyperslab and stride
     return d;
 }
 
@@ -108,6 +112,59 @@ std::map<std::string, UnitDimension> output_dimensions(const std::map<std::strin
     return {{kField, *m.dimension}, {kVector, *m.dimension}};
 }
 
+// The read as the parameters ask it.
+opmd::MeshRequest mesh_request(const ComputeContext& ctx) {
+    opmd::MeshRequest req;
+    req.offset = ctx.int3(kOffset);
+    req.count = ctx.int3(kCount);
+    req.stride = ctx.int3(kStride);
+    req.precision = ctx.string(kPrecision);
+    req.max_bytes = ctx.number(kMaxMemory) * 1048576.0;
+    req.theta_output = ctx.string(kThetaOutput);
+    req.theta_samples = ctx.integer(kThetaSamples);
+    return req;
+}
+
+// The component whose grid stands for the output: the chosen one, or a vector's first.
+std::string grid_component(const opmd::MeshInfo& m, const std::string& component) {
+    if (m.scalar || !component.empty()) return component;
+    for (const char* n : {"x", "y", "z"})
+        if (m.find(n)) return n;
+    return component;
+}
+
+// Metadata only: the grid of the samples the parameters select (cartesian meshes; a thetaMode
+// mesh's grid depends on its modes, so it stays unknown and gets no requests).
+void describe(ComputeContext& ctx) {
+    h5::Silence silence;
+    auto sel = on::open_selected(ctx);
+    std::vector<std::string> warnings;
+    const auto meshes = opmd::list_meshes(sel.series, *sel.iteration, warnings);
+    const auto& mesh = choose(meshes, ctx.string(kRecord), *sel.iteration, sel.series.source);
+    const std::string& component = ctx.string(kComponent);
+    const std::string c = grid_component(mesh, component);
+    const auto g = opmd::mesh_component_grid(mesh, c, mesh_request(ctx));
+    if (!g) return;
+    const bool vector = !mesh.scalar && component.empty();
+    FieldInfo info{*g, std::nullopt, mesh.scalar || vector ? mesh.name : mesh.name + "_" + c,
+                   mesh.dimension ? dimension_unit_text(*mesh.dimension) : "", mesh.dimension, vector};
+    ctx.set_output_info(vector ? kVector : kField, info);
+}
+
+// The parameters' selection narrowed to what the consumers need (core/data_request.hpp).
+void apply_request(const ComputeContext& ctx, const opmd::MeshInfo& mesh, const std::string& component,
+                   opmd::MeshRequest& req) {
+    if (ctx.request().is_full()) return;
+    const auto g = opmd::mesh_component_grid(mesh, grid_component(mesh, component), req);
+    if (!g) return;
+    const SampleSelection s = select_samples(*g, ctx.request());
+    for (std::size_t a = 0; a < 3; ++a) {
+        req.offset[a] += static_cast<std::int64_t>(s.begin[a]) * req.stride[a];
+        req.stride[a] *= static_cast<std::int64_t>(s.stride[a]);
+        req.count[a] = static_cast<std::int64_t>(s.count[a]);
+    }
+}
+
 void compute(ComputeContext& ctx) {
     h5::Silence silence;
     ctx.progress(0.0);
@@ -117,17 +174,13 @@ void compute(ComputeContext& ctx) {
     const auto& mesh = on::for_key(ctx, kRecord, [&]() -> const opmd::MeshInfo& {
         return choose(meshes, ctx.string(kRecord), *sel.iteration, sel.series.source);
     });
-    opmd::MeshRequest req;
-    req.offset = ctx.int3(kOffset);
-    req.count = ctx.int3(kCount);
-    req.stride = ctx.int3(kStride);
-    req.precision = ctx.string(kPrecision);
-    req.max_bytes = ctx.number(kMaxMemory) * 1048576.0;
-    req.theta_output = ctx.string(kThetaOutput);
-    req.theta_samples = ctx.integer(kThetaSamples);
+    const std::string& component = ctx.string(kComponent);
+    opmd::MeshRequest req = mesh_request(ctx);
+    on::for_key(ctx, kRecord, [&] { apply_request(ctx, mesh, component, req); });
+    std::uint64_t bytes_read = 0;
+    req.bytes_read = &bytes_read;
     req.progress = [&](double f) { ctx.progress(f); };
     req.check_cancelled = [&] { ctx.check_cancelled(); };
-    const std::string& component = ctx.string(kComponent);
     on::for_key(ctx, kRecord, [&] {
         auto stamp = [&](auto& field) {
             FieldMetadata meta = field.metadata();
@@ -145,6 +198,7 @@ void compute(ComputeContext& ctx) {
             ctx.set_output(kVector, std::shared_ptr<const VectorField3D>(std::move(v)));
         }
     });
+    ctx.note_bytes_read(bytes_read);
     on::warn_unique(ctx, warnings);
     on::set_iteration_outputs(ctx, *sel.iteration);
     ctx.progress(1.0);

@@ -31,6 +31,11 @@ constexpr const char* kMiddle = "middle";
 constexpr const char* kPixels = "pixels_per_sample";
 constexpr const char* kBackground = "background";
 constexpr const char* kAnnotate = "annotate";
+constexpr const char* kRead = "read";
+constexpr const char* kPlane = "plane";
+constexpr const char* kWholeField = "field";
+
+void request_inputs(ComputeContext& ctx);
 
 NodeDecl declare() {
     NodeDecl d;
@@ -54,22 +59,25 @@ NodeDecl declare() {
         integer_param(kPixels, 0, 0, 64, "pixels per sample side; 0 = the most that keeps the longer side <= 1024 px (at least 1)"),
         vec3_param(kBackground, {0.0, 0.0, 0.0}, 0.0, 1.0, "", "margin colour (r, g, b in 0..1)"),
         bool_param(kAnnotate, true, "draw the axes with SI-scaled ticks and the colour bar"),
+        enum_param(kRead, kPlane, {kPlane, kWholeField},
+                   "plane: ask the input for only the one or two sample planes the slice needs (a reader reads only "
+                   "them; auto colours come from the slice); field: the whole field (auto colours from all of it, "
+                   "one scale for slices at any position)"),
     };
     for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
+    d.request_inputs = request_inputs;
     return d;
 }
 
-void compute(ComputeContext& ctx) {
-    auto field = ctx.input<ScalarField3D>(kField);
-    const Grid3& g = field->grid();
-    if (g.size() == 0) throw ctx.error(ErrorCode::BadInput, kField, "the field has no samples");
+std::size_t normal_axis(const ComputeContext& ctx) {
     const std::string& axis_name = ctx.string(kAxis);
-    const std::size_t axis = axis_name == "x" ? 0 : axis_name == "y" ? 1 : 2;
-    const std::size_t ha = axis == 0 ? 1 : 0;  // horizontal image axis
-    const std::size_t va = axis == 2 ? 1 : 2;  // vertical image axis
-    const std::size_t n = g.dims[axis];
+    return axis_name == "x" ? 0 : axis_name == "y" ? 1 : 2;
+}
 
-    // The plane: a fractional sample index along the axis.
+// The plane as a fractional sample index along the axis of the whole field's grid `g`.
+double plane_index(const ComputeContext& ctx, const Grid3& g, std::size_t axis) {
+    const std::string& axis_name = ctx.string(kAxis);
+    const std::size_t n = g.dims[axis];
     double f = 0.5 * static_cast<double>(n - 1);
     const std::string& where = ctx.string(kWhere);
     if (where == kIndex) {
@@ -88,9 +96,37 @@ void compute(ComputeContext& ctx) {
                                 plain_to_string(g.origin[axis] + static_cast<double>(n - 1) * g.spacing[axis]) + "] m");
         f = std::clamp(f, 0.0, static_cast<double>(n - 1));
     }
-    const auto i0 = std::min(static_cast<std::size_t>(std::floor(f)), n - 1);
+    return f;
+}
+
+// Only the planes around the slice's position, the whole of them (read = plane).
+void request_inputs(ComputeContext& ctx) {
+    const FieldInfo* whole = ctx.input_info(kField);
+    if (!whole || whole->grid.size() == 0 || ctx.string(kRead) != kPlane) return;
+    const std::size_t axis = normal_axis(ctx);
+    const double p = whole->grid.origin[axis] + plane_index(ctx, whole->grid, axis) * whole->grid.spacing[axis];
+    FieldRequest r;
+    r.box.lo[axis] = r.box.hi[axis] = p;  // the neighbours interpolated between: floor and ceil
+    ctx.request_input(kField, r);
+}
+
+void compute(ComputeContext& ctx) {
+    auto field = ctx.input<ScalarField3D>(kField);
+    const Grid3& g = field->grid();
+    if (g.size() == 0) throw ctx.error(ErrorCode::BadInput, kField, "the field has no samples");
+    const std::size_t axis = normal_axis(ctx);
+    const std::size_t ha = axis == 0 ? 1 : 0;  // horizontal image axis
+    const std::size_t va = axis == 2 ? 1 : 2;  // vertical image axis
+    // The position refers to the whole field (its information); what arrived may be only the
+    // planes around it (the request pass), so the plane is found in it by position.
+    const FieldInfo* whole_info = ctx.input_info(kField);
+    const Grid3& whole = whole_info && whole_info->grid.size() ? whole_info->grid : g;
+    const double at = whole.origin[axis] + plane_index(ctx, whole, axis) * whole.spacing[axis];
+    const std::size_t n = g.dims[axis];
+    const double f = n > 1 ? std::clamp((at - g.origin[axis]) / g.spacing[axis], 0.0, static_cast<double>(n - 1)) : 0.0;
+    const auto i0 = std::min(static_cast<std::size_t>(std::floor(f + 1e-9)), n - 1);
     const std::size_t i1 = std::min(i0 + 1, n - 1);
-    const double w = f - static_cast<double>(i0);
+    const double w = std::max(0.0, f - static_cast<double>(i0));
 
     const render::TransferSpec spec = kernels::colour_spec(ctx, *field);
     const render::TransferFunction tf = render::build_transfer_function(spec);
@@ -140,7 +176,7 @@ void compute(ComputeContext& ctx) {
         ctx.check_cancelled();
     }
 
-    const double position = g.origin[axis] + f * g.spacing[axis];
+    const double position = at;
     if (annotate) {
         const char* names = "xyz";
         auto axis_ticks = [&](std::size_t a, bool horizontal) {
@@ -170,7 +206,7 @@ void compute(ComputeContext& ctx) {
         };
         axis_ticks(ha, true);
         axis_ticks(va, false);
-        const render::SiUnit pu = render::si_length_unit(std::max(static_cast<double>(n - 1), 1.0) * g.spacing[axis]);
+        const render::SiUnit pu = render::si_length_unit(std::max(static_cast<double>(whole.dims[axis]) - 1.0, 1.0) * whole.spacing[axis]);
         const std::string title = std::string(1, names[axis]) + " = " + render::short_number(position / pu.factor) + " " + pu.name;
         render::draw_text(*img, title, left + static_cast<long>(plot_w) / 2 - render::text_width(title, s) / 2, 6 * s, style);
         const long bar_h = std::max<long>(static_cast<long>(plot_h) * 2 / 3, 16);

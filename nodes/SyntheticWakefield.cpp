@@ -50,6 +50,8 @@ constexpr const char* kParticlesPerSpecies = "particles_per_species";
 constexpr double kMaxParticles = 50e6;            // electrons + protons
 constexpr double kMaxGridBytes = 16.0 * (1ull << 30);
 
+void describe(ComputeContext& ctx);
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "SyntheticWakefield";
@@ -98,15 +100,30 @@ NodeDecl declare() {
         integer_param(kParticlesPerSpecies, 200000, 0, 1e9,
                       "macro-particles per species (electrons, protons); 0 gives empty particle sets"),
     };
+    d.describe = describe;
     return d;
 }
 
-void compute(ComputeContext& ctx) {
+// The defaults with the grid of the parameters dims and box_size.
+kernels::WakefieldParams grid_params(const ComputeContext& ctx) {
     kernels::WakefieldParams p;
     const Int3 dims = ctx.int3(kDims);
     for (std::size_t a = 0; a < 3; ++a) p.dims[a] = static_cast<std::size_t>(dims[a]);
     const Vec3 box = ctx.vec3(kBoxSize);
     for (std::size_t a = 0; a < 3; ++a) p.cell_size[a] = box[a] / static_cast<double>(p.dims[a]);
+    return p;
+}
+
+// The grid from dims and box_size alone.
+void describe(ComputeContext& ctx) {
+    const kernels::WakefieldParams p = grid_params(ctx);
+    const Precision precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
+    ctx.set_output_info(kRho, FieldInfo{kernels::wakefield_geometry(p).grid, precision, "rho", "C/m^3",
+                                        dimension::charge_density(), false});
+}
+
+void compute(ComputeContext& ctx) {
+    kernels::WakefieldParams p = grid_params(ctx);
     p.density = ctx.number(kDensity);
     p.bubble_radius = ctx.vec3(kBubbleRadius);
     p.sheath_density_factor = ctx.number(kSheathDensityFactor);

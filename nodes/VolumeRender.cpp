@@ -70,6 +70,9 @@ constexpr const char* kMethod = "method";
 constexpr const char* kAuto = "auto";
 constexpr const char* kSlicing = "slicing";
 constexpr const char* kRaycast = "raycast";
+constexpr const char* kDetail = "detail";
+
+void request_inputs(ComputeContext& ctx);
 
 NodeDecl declare() {
     NodeDecl d;
@@ -130,9 +133,65 @@ NodeDecl declare() {
         vec3_param(kMeshColour, {0.85, 0.85, 0.85}, 0.0, 1.0, "", "constant mesh colour (r, g, b in 0..1)"),
         enum_param(kMethod, kAuto, {kAuto, kSlicing, kRaycast},
                    "renderer: raycast (CPU), slicing (OpenGL 3D texture, headless); auto picks the faster here"),
+        string_param(kDetail, kAuto,
+                     "what to ask of the field (a reader reads only that): full = every sample; auto = the part in "
+                     "view (fit = box) at about one sample per pixel; a number F = samples about F pixels apart "
+                     "(2 = coarser, 0.5 = finer than auto). The pixel size is taken at the centre of the box with "
+                     "the box fitted in view; fit = visible zooms closer, so its samples look coarser than that"),
     };
     for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
+    d.request_inputs = request_inputs;
     return d;
+}
+
+// detail as pixels per sample spacing; 0 = full.
+double detail_pixels(const ComputeContext& ctx) {
+    const std::string& d = ctx.string(kDetail);
+    if (d == "full") return 0.0;
+    if (d == kAuto) return 1.0;
+    double f = 0.0;
+    std::size_t used = 0;
+    try {
+        f = std::stod(d, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    if (used != d.size() || !(f > 0.0) || !std::isfinite(f) || f > 1e3)
+        throw ctx.error(ErrorCode::BadParameter, kDetail, "'" + d + "' is not full, auto or a number of pixels in (0, 1000]");
+    return f;
+}
+
+render::OrbitView orbit_view_of(const ComputeContext& ctx);
+
+// The part of the box in view at about `detail` pixels per sample (core/data_request.hpp). The
+// camera is the one compute builds when fit = box; with fit = visible it depends on the data (the
+// region the transfer function shows), which is not known yet: the whole box is asked, and the
+// spacing is taken with the box fitted in view.
+void request_inputs(ComputeContext& ctx) {
+    const double px = detail_pixels(ctx);
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in || px == 0.0 || in->grid.size() == 0) return;
+    Vec3 lo, hi;
+    render::field_box(in->grid, lo, hi);
+    const double w = static_cast<double>(ctx.integer(kWidth)), h = static_cast<double>(ctx.integer(kHeight));
+    const render::Camera cam = render::orbit_camera(lo, hi, orbit_view_of(ctx), w / h);
+    FieldRequest r;
+    Vec3 vlo, vhi;
+    if (ctx.string(kFit) == "box") {
+        if (render::visible_part(cam, w / h, lo, hi, vlo, vhi)) {
+            r.box.lo = vlo;
+            r.box.hi = vhi;
+            r.box = r.box.grown(in->grid.spacing);  // the neighbours trilinear sampling reads
+        }
+    }
+    // One pixel's size at the distance of the box centre.
+    Vec3 centre{};
+    for (int a = 0; a < 3; ++a) centre[a] = 0.5 * (lo[a] + hi[a]);
+    const Vec3 d{centre[0] - cam.eye[0], centre[1] - cam.eye[1], centre[2] - cam.eye[2]};
+    const double depth = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double pixel = 2.0 * depth * std::tan(0.5 * cam.fov_y_deg * 3.14159265358979323846 / 180.0) / h;
+    r.max_spacing = {px * pixel, px * pixel, px * pixel};
+    ctx.request_input(kField, r);
 }
 
 // A colour table for a vertex scalar of lines or a mesh: the sequential (viridis-like) map over the p1..p99 range of
@@ -223,6 +282,10 @@ render::UpAxis up_axis_of(const std::string& name) {
     return name == "x" ? render::UpAxis::X : name == "y" ? render::UpAxis::Y : render::UpAxis::Z;
 }
 
+render::OrbitView orbit_view_of(const ComputeContext& ctx) {
+    return {ctx.number(kAzimuth), ctx.number(kElevation), ctx.number(kDistance), up_axis_of(ctx.string(kUpAxis))};
+}
+
 void compute(ComputeContext& ctx) {
     auto field = ctx.input<ScalarField3D>(kField);
     const Grid3& g = field->grid();
@@ -232,9 +295,14 @@ void compute(ComputeContext& ctx) {
     if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2)
         ctx.warn("the field is less than 2 samples thick on some axis: its box has no volume and nothing is drawn");
 
+    detail_pixels(ctx);  // checks the parameter
     render::TransferSpec spec = kernels::colour_spec(ctx, *field);
+    // The box of the whole field (its information): what arrived may be only the part in view,
+    // or coarser samples that end short of the last one (the request pass); the camera, the
+    // opacity length and the box overlay stay those of the whole field.
     Vec3 lo, hi;
-    render::field_box(g, lo, hi);
+    const FieldInfo* whole = ctx.input_info(kField);
+    render::field_box(whole && whole->grid.size() ? whole->grid : g, lo, hi);
     const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                                       (hi[2] - lo[2]) * (hi[2] - lo[2]));
     spec.opacity_scale = ctx.number(kOpacityScale);
@@ -247,8 +315,7 @@ void compute(ComputeContext& ctx) {
     scene.transfer = render::build_transfer_function(spec);
     scene.width = static_cast<std::size_t>(ctx.integer(kWidth));
     scene.height = static_cast<std::size_t>(ctx.integer(kHeight));
-    const render::OrbitView view{ctx.number(kAzimuth), ctx.number(kElevation), ctx.number(kDistance),
-                                 up_axis_of(ctx.string(kUpAxis))};
+    const render::OrbitView view = orbit_view_of(ctx);
     Vec3 fit_lo = lo, fit_hi = hi;
     const bool fit_visible = ctx.string(kFit) == "visible" &&
                              kernels::visible_region(*field, scene.transfer, 0.02, fit_lo, fit_hi);

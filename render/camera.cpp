@@ -1,5 +1,7 @@
 // Camera, orbit, matrices and projection helpers of the rendering contract (render/scene.hpp).
 #include <algorithm>
+#include <array>
+#include <vector>
 #include <cmath>
 #include <numbers>
 
@@ -79,6 +81,73 @@ CameraFrame camera_frame(const Camera& cam) {
     f.right = unit(right);
     f.up = cross(f.right, f.forward);
     return f;
+}
+
+bool visible_part(const Camera& cam, double aspect, const Vec3& box_min, const Vec3& box_max, Vec3& vis_min,
+                  Vec3& vis_max) {
+    const CameraFrame f = camera_frame(cam);
+    const double ty = std::tan(0.5 * cam.fov_y_deg * deg), tx = ty * std::max(aspect, 1e-6);
+    // The frustum as planes n . (p - eye) >= c (the far plane is ignored: everything is nearer).
+    struct Plane {
+        Vec3 n;
+        double c;
+    };
+    auto comb = [](const Vec3& a, double wa, const Vec3& b, double wb) {
+        return Vec3{a[0] * wa + b[0] * wb, a[1] * wa + b[1] * wb, a[2] * wa + b[2] * wb};
+    };
+    const std::array<Plane, 5> planes{{{f.forward, cam.near_m},
+                                       {comb(f.forward, tx, f.right, -1), 0},
+                                       {comb(f.forward, tx, f.right, 1), 0},
+                                       {comb(f.forward, ty, f.up, -1), 0},
+                                       {comb(f.forward, ty, f.up, 1), 0}}};
+    auto side = [&](const Plane& pl, const Vec3& p) { return dot(pl.n, sub(p, cam.eye)) - pl.c; };
+    bool any = false;
+    auto take = [&](const Vec3& p) {
+        for (int a = 0; a < 3; ++a) {
+            vis_min[a] = any ? std::min(vis_min[a], p[a]) : p[a];
+            vis_max[a] = any ? std::max(vis_max[a], p[a]) : p[a];
+        }
+        any = true;
+    };
+    // Each face of the box clipped by every plane (Sutherland-Hodgman): the part of the box's
+    // surface in view. With the near plane's corners inside the box, that bounds the part in view.
+    for (int axis = 0; axis < 3; ++axis)
+        for (int hi = 0; hi < 2; ++hi) {
+            const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+            std::vector<Vec3> poly;
+            for (int k = 0; k < 4; ++k) {
+                Vec3 p{};
+                p[static_cast<std::size_t>(axis)] = hi ? box_max[static_cast<std::size_t>(axis)] : box_min[static_cast<std::size_t>(axis)];
+                const bool bu = k == 1 || k == 2, bv = k >= 2;
+                p[static_cast<std::size_t>(u)] = bu ? box_max[static_cast<std::size_t>(u)] : box_min[static_cast<std::size_t>(u)];
+                p[static_cast<std::size_t>(v)] = bv ? box_max[static_cast<std::size_t>(v)] : box_min[static_cast<std::size_t>(v)];
+                poly.push_back(p);
+            }
+            for (const Plane& pl : planes) {
+                std::vector<Vec3> out;
+                for (std::size_t k = 0; k < poly.size(); ++k) {
+                    const Vec3& a = poly[k];
+                    const Vec3& b = poly[(k + 1) % poly.size()];
+                    const double da = side(pl, a), db = side(pl, b);
+                    if (da >= 0) out.push_back(a);
+                    if ((da >= 0) != (db >= 0)) out.push_back(comb(a, 1.0 - da / (da - db), b, da / (da - db)));
+                }
+                poly = std::move(out);
+                if (poly.empty()) break;
+            }
+            for (const Vec3& p : poly) take(p);
+        }
+    const double near = cam.near_m;
+    for (int sx = -1; sx <= 1; sx += 2)
+        for (int sy = -1; sy <= 1; sy += 2) {
+            Vec3 p = comb(cam.eye, 1.0, f.forward, near);
+            p = comb(p, 1.0, f.right, sx * near * tx);
+            p = comb(p, 1.0, f.up, sy * near * ty);
+            bool inside = true;
+            for (std::size_t a = 0; a < 3; ++a) inside = inside && p[a] >= box_min[a] && p[a] <= box_max[a];
+            if (inside) take(p);
+        }
+    return any;
 }
 
 Mat4 view_matrix(const Camera& cam) {

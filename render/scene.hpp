@@ -99,6 +99,10 @@ double fit_distance(double radius, double fov_y_deg, double aspect);
 
 // The box of a field's samples: [origin, origin + (dims-1) * spacing].
 void field_box(const Grid3& grid, Vec3& box_min, Vec3& box_max);
+// The bounding box of the part of [box_min, box_max] inside the camera's view (its frustum beyond
+// the near plane); false when no part is in view.
+bool visible_part(const Camera& cam, double aspect, const Vec3& box_min, const Vec3& box_max, Vec3& vis_min,
+                  Vec3& vis_max);
 
 Mat4 view_matrix(const Camera& cam);                    // world -> eye (camera looks along -z)
 Mat4 projection_matrix(const Camera& cam, double aspect);  // eye -> clip (gluPerspective)

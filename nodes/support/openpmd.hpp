@@ -90,6 +90,7 @@ struct ComponentInfo {
     double unit_si = 1.0;
     std::vector<double> position;     // in HDF5 dim order (spatial dims only)
     std::string dtype;                // "float32", ... or "constant"
+    std::size_t bytes = 0;            // per sample in the file; 0 for constants
 };
 
 struct MeshInfo {
@@ -137,7 +138,12 @@ struct MeshRequest {
     std::int64_t theta_samples = 0;
     std::function<void(double)> progress;
     std::function<void()> check_cancelled;
+    std::uint64_t* bytes_read = nullptr;  // when set, the bytes of samples read are added to it
 };
+
+// The grid read_mesh_component would give, from the metadata alone; nullopt for thetaMode (its
+// grid depends on the modes' data) and for what it would refuse.
+std::optional<Grid3> mesh_component_grid(const MeshInfo& mesh, const std::string& component, const MeshRequest& request);
 
 // Reads one component as a scalar field in SI (unitSI applied; dimension and metadata set).
 ScalarField3D read_mesh_component(const MeshInfo& mesh, const std::string& component, const MeshRequest& request,

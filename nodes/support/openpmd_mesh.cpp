@@ -133,6 +133,7 @@ template <class T>
 std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap& am, const Slab& s,
                         const MeshRequest& r) {
     const std::size_t n = s.count[0] * s.count[1] * s.count[2];
+    if (r.bytes_read && !c.constant) *r.bytes_read += static_cast<std::uint64_t>(n) * (c.bytes ? c.bytes : sizeof(T));
     std::vector<T> out(n);
     if (c.constant) {
         std::fill(out.begin(), out.end(), static_cast<T>(c.value * c.unit_si));
@@ -291,7 +292,38 @@ void check_theta_request(const MeshRequest& r, const MeshInfo& m) {
                         ErrorContext{{}, {}, "offset", m.file.string(), {}});
 }
 
+// The lattice of a slab of a cartesian component: spacing times stride, origin at the slab's first
+// sample (staggering `position` included); axes the mesh lacks (2D) get one sample at the
+// smallest spacing.
+Grid3 cartesian_grid(const MeshInfo& m, const AxisMap& am, const Slab& s, const std::vector<double>& pos) {
+    const std::size_t rank = am.axis_of_dim.size();
+    Grid3 g;
+    g.dims = s.count;
+    double smallest = 0;
+    for (std::size_t h = 0; h < rank; ++h) {
+        const auto a = static_cast<std::size_t>(am.axis_of_dim[h]);
+        const double d = m.grid_spacing[h] * m.grid_unit_si;
+        if (!(d > 0) || !std::isfinite(d)) throw mesh_error(m, "gridSpacing " + numbers_text(m.grid_spacing) + " is not positive");
+        g.spacing[a] = d * static_cast<double>(s.stride[a]);
+        g.origin[a] = (m.grid_global_offset[h] + pos[h] * m.grid_spacing[h]) * m.grid_unit_si +
+                      static_cast<double>(s.offset[a]) * d;
+        smallest = smallest == 0 ? d : std::min(smallest, d);
+    }
+    for (std::size_t a = 0; a < 3; ++a)
+        if (std::find(am.axis_of_dim.begin(), am.axis_of_dim.end(), static_cast<int>(a)) == am.axis_of_dim.end())
+            g.spacing[a] = smallest > 0 ? smallest : 1.0;
+    return g;
+}
+
 }  // namespace
+
+std::optional<Grid3> mesh_component_grid(const MeshInfo& m, const std::string& component, const MeshRequest& r) {
+    if (m.geometry != "cartesian") return std::nullopt;
+    const ComponentInfo& c = component_of(m, component);
+    const AxisMap am = cartesian_axes(m, c);
+    std::vector<std::string> warnings;
+    return cartesian_grid(m, am, plan(am.dims, r), position_of(m, c, am.axis_of_dim.size(), warnings));
+}
 
 ScalarField3D read_mesh_component(const MeshInfo& m, const std::string& component, const MeshRequest& r,
                                   std::vector<std::string>& warnings) {
@@ -327,23 +359,8 @@ ScalarField3D read_mesh_component(const MeshInfo& m, const std::string& componen
     const bool f32 = want_float32(c, r);
     const std::size_t n = s.count[0] * s.count[1] * s.count[2];
     check_size(n, f32, r, m.name, m.file);
-    const std::size_t rank = am.axis_of_dim.size();
-    const std::vector<double> pos = position_of(m, c, rank, warnings);
-    Grid3 g;
-    g.dims = s.count;
-    double smallest = 0;
-    for (std::size_t h = 0; h < rank; ++h) {
-        const auto a = static_cast<std::size_t>(am.axis_of_dim[h]);
-        const double d = m.grid_spacing[h] * m.grid_unit_si;
-        if (!(d > 0) || !std::isfinite(d)) throw mesh_error(m, "gridSpacing " + numbers_text(m.grid_spacing) + " is not positive");
-        g.spacing[a] = d * static_cast<double>(s.stride[a]);
-        g.origin[a] = (m.grid_global_offset[h] + pos[h] * m.grid_spacing[h]) * m.grid_unit_si +
-                      static_cast<double>(s.offset[a]) * d;
-        smallest = smallest == 0 ? d : std::min(smallest, d);
-    }
-    for (std::size_t a = 0; a < 3; ++a)  // axes the mesh lacks (2D): one sample, the smallest spacing
-        if (std::find(am.axis_of_dim.begin(), am.axis_of_dim.end(), static_cast<int>(a)) == am.axis_of_dim.end())
-            g.spacing[a] = smallest > 0 ? smallest : 1.0;
+    const std::vector<double> pos = position_of(m, c, am.axis_of_dim.size(), warnings);
+    const Grid3 g = cartesian_grid(m, am, s, pos);
     if (r.progress) r.progress(0.1);
     SampleBuffer samples;
     if (f32) {

@@ -354,6 +354,7 @@ ComponentInfo read_component(hid_t f, const std::string& path, const std::string
         auto t = h5::numeric_type(d, &what);
         if (!t) throw h5::file_error(ErrorCode::BadFile, path + " holds " + what + " data, not numbers", file);
         c.dtype = t->name;
+        c.bytes = t->bytes;
     } else {
         auto value = h5::read_double_attribute(obj, "value", file);
         auto shape = h5::read_number_array_attribute(obj, "shape", file);

@@ -174,7 +174,7 @@ TEST(VolumeOpenPMD, SmileiChargeDensityMatchesTheCommittedImage) {
     auto picture = [&](const std::string& azimuth) {
         const fs::path png = dir / ("rho" + azimuth + ".png");
         const CliResult r = cli({"volume", smilei.string(), "-o", png.string(), "--size", "320x240", "--method", "raycast",
-                                 "--slices", "128", "--azimuth", azimuth});
+                                 "--slices", "128", "--azimuth", azimuth, "--detail", "full"});
         EXPECT_EQ(r.code, 0) << r.err;
         return render::read_png(png);
     };

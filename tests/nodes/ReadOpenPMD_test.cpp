@@ -464,7 +464,7 @@ TEST(ReadOpenPMDMesh, Draft2AttributesAreAccepted) {
     EXPECT_NE(all.find("2.0 draft"), std::string::npos) << all;
 }
 
-TEST(OpenPMDDimensions, CheckedAgainAtRunTimeWhenValidationCannotKnow) {
+TEST(OpenPMDDimensions, CaughtBeforeAnythingRunsWhenOnlyTheFileKnowsThem) {
     TempDir dir;
     const fs::path p = vector_file(dir);  // E: an electric field
     Graph g;
@@ -474,14 +474,21 @@ TEST(OpenPMDDimensions, CheckedAgainAtRunTimeWhenValidationCannotKnow) {
     g.links.push_back({{"read", "field"}, {"crop", "field"}});
     g.links.push_back({{"crop", "field"}, {"potential", "density"}});
     ASSERT_TRUE(validate_graph(g, registry()).empty());
+    // The information pass reads the file's unitDimension and carries it through Crop.
+    const Problems problems = describe_graph(g, registry());
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0].node_id, "potential");
+    EXPECT_EQ(problems[0].key, "density");
+    const std::string want = "input 'density' expects C/m^3 (L^-3 T I) but crop.field will give V/m (L M T^-3 I^-1)";
+    EXPECT_NE(problems[0].message.find(want), std::string::npos) << problems[0].message;
     RunOptions opt;
-    RunResult r = Executor(registry()).run(g, opt);
-    const NodeRecord* pot = r.find("potential");
-    ASSERT_TRUE(pot);
-    EXPECT_EQ(pot->status, NodeStatus::Failed);
-    EXPECT_NE(pot->error.find("input 'density' expects C/m^3 (L^-3 T I) but crop.field gives V/m (L M T^-3 I^-1)"),
-              std::string::npos)
-        << pot->error;
+    try {
+        Executor(registry()).run(g, opt);
+        ADD_FAILURE() << "ran";
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.code(), ErrorCode::BadGraph);
+        EXPECT_NE(e.format().find(want), std::string::npos) << e.format();
+    }
 }
 
 TEST(OpenPMDCache, IterationAndFileAreInTheKey) {
