@@ -173,6 +173,27 @@ SampleSelection select_samples(const Grid3& g, const FieldRequest& r) {
     return s;
 }
 
+SampleSelection samples_inside(const Grid3& g, const Box3& box) {
+    FieldRequest cover;
+    cover.box = box;
+    SampleSelection s = select_samples(g, cover);
+    for (int a = 0; a < 3; ++a) {
+        if (s.count[a] == 0) continue;
+        // Drop an end sample that lies outside the box (select_samples snaps outward).
+        auto outside = [&](std::size_t i) {
+            const double p = g.origin[a] + static_cast<double>(i) * g.spacing[a];
+            const double tol = kSnap * std::abs(g.spacing[a]);
+            return p < box.lo[a] - tol || p > box.hi[a] + tol;
+        };
+        while (s.count[a] > 1 && outside(s.begin[a])) {
+            ++s.begin[a];
+            --s.count[a];
+        }
+        while (s.count[a] > 1 && outside(s.begin[a] + s.count[a] - 1)) --s.count[a];
+    }
+    return s;
+}
+
 Grid3 selected_grid(const Grid3& g, const SampleSelection& s) {
     Grid3 out;
     for (int a = 0; a < 3; ++a) {

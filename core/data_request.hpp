@@ -104,6 +104,10 @@ struct SampleSelection {
     std::size_t size() const { return count[0] * count[1] * count[2]; }
 };
 SampleSelection select_samples(const Grid3& g, const FieldRequest& r);
+// Every sample of `g` inside `box` (stride 1; the edges with the same round-off tolerance); the
+// nearest samples when none is inside (never nothing). What a crop keeps, where select_samples
+// gives what covers a box.
+SampleSelection samples_inside(const Grid3& g, const Box3& box);
 // The lattice of the selected samples.
 Grid3 selected_grid(const Grid3& g, const SampleSelection& s);
 

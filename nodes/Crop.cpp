@@ -122,9 +122,7 @@ void compute(ComputeContext& ctx) {
         cropped->set_metadata(field->metadata());  // same quantity: keeps its dimension
         return ctx.set_output(kField, std::shared_ptr<const ScalarField3D>(std::move(cropped)));
     }
-    FieldRequest keep;
-    keep.box = bounds_of(kept_grid(ctx, whole->grid));
-    ctx.set_output(kField, restrict_field(field, select_samples(field->grid(), keep)));
+    ctx.set_output(kField, restrict_field(field, samples_inside(field->grid(), bounds_of(kept_grid(ctx, whole->grid)))));
 }
 
 }  // namespace

@@ -491,6 +491,47 @@ TEST(OpenPMDDimensions, CaughtBeforeAnythingRunsWhenOnlyTheFileKnowsThem) {
     }
 }
 
+// Requests (core/data_request.hpp) through the axis resolution: a Fortran-order file whose
+// labels are not x, y, z; the box and the stride land on the right samples.
+TEST(OpenPMDRequests, ReadsOnlyTheBoxAndStrideAskedWithTheSameSamples) {
+    TempDir dir;
+    MeshSpec m;
+    m.order = "F";
+    m.labels = {"x", "y", "z"};  // F: HDF5 dims reversed (z, y, x)
+    m.dims = {14, 10, 12};
+    m.spacing = {1, 2, 3};
+    m.offset = {10, 20, 30};
+    m.position = {0.5, 0, 0};
+    const fs::path p = mesh_file(dir, m);
+    Graph g;
+    g.nodes.push_back({"read", "ReadOpenPMDMesh", {{"file", p.string()}}});
+    g.nodes.push_back({"crop", "Crop", {{"begin", Int3{2, 3, 4}}, {"end", Int3{6, 7, 9}}}});
+    g.links.push_back({{"read", "field"}, {"crop", "field"}});
+    RunOptions with, without;
+    without.use_requests = false;
+    const RunResult a = Executor(registry()).run(g, with), b = Executor(registry()).run(g, without);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a.find("read")->bytes_read.value_or(0), 4u * 4 * 5 * 8);  // float64 in the file
+    EXPECT_EQ(b.find("read")->bytes_read.value_or(0), 12u * 10 * 14 * 8);
+    auto fa = value_as<ScalarField3D>(a.find("crop")->outputs.at("field"));
+    auto fb = value_as<ScalarField3D>(b.find("crop")->outputs.at("field"));
+    ASSERT_EQ(fa->grid(), fb->grid());
+    for (std::size_t i = 0; i < fa->size(); ++i) ASSERT_EQ(fa->value(i), fb->value(i));
+    // A preview of the reader at twice the spacing is its stride [2, 2, 2].
+    Graph only;
+    only.nodes.push_back({"read", "ReadOpenPMDMesh", {{"file", p.string()}}});
+    RunOptions preview;
+    preview.output_coarsening["read"] = 2.0;
+    const RunResult c = Executor(registry()).run(only, preview);
+    only.nodes[0].params["stride"] = Int3{2, 2, 2};
+    const RunResult d = Executor(registry()).run(only, without);
+    ASSERT_TRUE(c.ok() && d.ok());
+    auto fc = value_as<ScalarField3D>(c.find("read")->outputs.at("field"));
+    auto fd = value_as<ScalarField3D>(d.find("read")->outputs.at("field"));
+    ASSERT_EQ(fc->grid(), fd->grid());
+    for (std::size_t i = 0; i < fc->size(); ++i) ASSERT_EQ(fc->value(i), fd->value(i));
+}
+
 TEST(OpenPMDCache, IterationAndFileAreInTheKey) {
     TempDir dir;
     const fs::path p = series_file(dir);
