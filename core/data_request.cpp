@@ -154,11 +154,16 @@ SampleSelection select_samples(const Grid3& g, const FieldRequest& r) {
         if (r.max_spacing[a] > 0 && std::isfinite(r.max_spacing[a]))
             stride = static_cast<std::size_t>(std::max(1.0, std::floor(r.max_spacing[a] / h + kSnap)));
         stride = std::min(stride, n);
-        // Fractional sample indices of the box edges (the spacing may be negative).
+        // Fractional sample indices of the box edges (the spacing may be negative). A degenerate
+        // grid or box (zero or non-finite spacing, NaN edges) selects the whole axis.
+        const double last = static_cast<double>(n - 1);
         double f0 = (r.box.lo[a] - g.origin[a]) / g.spacing[a];
         double f1 = (r.box.hi[a] - g.origin[a]) / g.spacing[a];
+        if (!(std::abs(g.spacing[a]) > 0) || !std::isfinite(g.spacing[a]) || std::isnan(f0) || std::isnan(f1)) {
+            f0 = 0;
+            f1 = last;
+        }
         if (f0 > f1) std::swap(f0, f1);
-        const double last = static_cast<double>(n - 1);
         const double lo = std::clamp(std::floor(f0 + kSnap), 0.0, last);
         const double hi = std::clamp(std::ceil(f1 - kSnap), lo, last);
         std::size_t i0 = static_cast<std::size_t>(lo);
@@ -260,6 +265,10 @@ SampleSelection selection_in_cached(const Grid3& g, const FieldRequest& r, const
         bool exact = true;
         for (int a = 0; a < 3 && exact; ++a) {
             const double h = full->spacing[a];
+            if (!(std::abs(h) > 0) || !std::isfinite(h)) {
+                exact = false;
+                break;
+            }
             const double step = g.spacing[a] / h;              // g's stride in full samples
             const double first = (g.origin[a] - full->origin[a]) / h;  // g's first sample, in full samples
             const auto s = static_cast<std::int64_t>(std::llround(step));

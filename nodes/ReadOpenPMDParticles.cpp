@@ -33,6 +33,8 @@ constexpr const char* kMaxMemory = "max_memory_mb";
 constexpr const char* kParticles = "particles";
 constexpr const char* kTotal = "total";
 
+void describe(ComputeContext& ctx);
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "ReadOpenPMDParticles";
@@ -61,15 +63,13 @@ NodeDecl declare() {
     d.params.push_back(number_param(kMaxMemory, 8192, 1, std::nullopt, "MiB",
                                     "largest read; larger ones are refused before reading"));
     d.cache_identity = on::selected_identity;
+    d.describe = describe;
     return d;
 }
 
-void compute(ComputeContext& ctx) {
-    h5::Silence silence;
-    ctx.progress(0.0);
-    auto sel = on::open_selected(ctx);
-    std::vector<std::string> warnings;
-    const auto species = on::for_key(ctx, kSpecies, [&] { return opmd::list_species(sel.series, *sel.iteration, warnings); });
+// The species named by the parameter, or the iteration's only one.
+const opmd::SpeciesInfo& choose_species(const ComputeContext& ctx, const std::vector<opmd::SpeciesInfo>& species,
+                                        const on::Selected& sel) {
     std::string names;
     for (const auto& s : species) names += (names.empty() ? "" : ", ") + s.name;
     const std::string& want = ctx.string(kSpecies);
@@ -83,6 +83,32 @@ void compute(ComputeContext& ctx) {
                                       : "no species '" + want + "' in iteration " + std::to_string(sel.iteration->number)) +
                             " (species: " + (names.empty() ? "none" : names) + ")",
                         sel.series.source);
+    return *chosen;
+}
+
+// From the metadata: at most the species' count after the stride and the random subset (the box
+// and momentum ranges may keep fewer), within the box when one is set.
+void describe(ComputeContext& ctx) {
+    h5::Silence silence;
+    auto sel = on::open_selected(ctx);
+    std::vector<std::string> warnings;
+    const auto species = opmd::list_species(sel.series, *sel.iteration, warnings);
+    const opmd::SpeciesInfo& chosen = choose_species(ctx, species, sel);
+    const auto stride = static_cast<std::uint64_t>(ctx.integer(kStride));
+    ParticleInfo info;
+    info.count = (chosen.count + stride - 1) / stride;
+    if (ctx.integer(kRandomCount) > 0) info.count = std::min<std::uint64_t>(info.count, static_cast<std::uint64_t>(ctx.integer(kRandomCount)));
+    if (ctx.boolean(kUseBox)) info.bounds = Box3{ctx.vec3(kBoxMin), ctx.vec3(kBoxMax)};
+    ctx.set_output_info(kParticles, info);
+}
+
+void compute(ComputeContext& ctx) {
+    h5::Silence silence;
+    ctx.progress(0.0);
+    auto sel = on::open_selected(ctx);
+    std::vector<std::string> warnings;
+    const auto species = on::for_key(ctx, kSpecies, [&] { return opmd::list_species(sel.series, *sel.iteration, warnings); });
+    const opmd::SpeciesInfo* chosen = &choose_species(ctx, species, sel);
     opmd::ParticleRequest q;
     q.stride = static_cast<std::uint64_t>(ctx.integer(kStride));
     q.random_count = ctx.integer(kRandomCount);

@@ -59,7 +59,8 @@ NodeDecl declare() {
     d.category = "Sources";
     d.doc = "Deterministic laser-wakefield-like charge density (bubble, sheath, injected bunch) and particles, SI units.";
     d.outputs = {
-        port(kRho, ValueType::ScalarField3D, "charge density e (n_ion - n_e), named rho", "C/m^3"),
+        with_dimension(port(kRho, ValueType::ScalarField3D, "charge density e (n_ion - n_e), named rho", "C/m^3"),
+                       dimension::charge_density()),
         port(kElectrons, ValueType::Particles, "sheath and bunch electrons (bunch first); weight = real electrons"),
         port(kProtons, ValueType::Particles, "background ions, uniform in the box, thermal momenta"),
         port(kPlasmaWavelength, ValueType::Number, "plasma wavelength 2 pi c / omega_p of the background", "m"),
@@ -114,12 +115,14 @@ kernels::WakefieldParams grid_params(const ComputeContext& ctx) {
     return p;
 }
 
-// The grid from dims and box_size alone.
+// The grid from dims and box_size alone; particle_per_species particles of each species in the box.
 void describe(ComputeContext& ctx) {
     const kernels::WakefieldParams p = grid_params(ctx);
     const Precision precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
-    ctx.set_output_info(kRho, FieldInfo{kernels::wakefield_geometry(p).grid, precision, "rho", "C/m^3",
-                                        dimension::charge_density(), false});
+    const kernels::WakefieldGeometry geo = kernels::wakefield_geometry(p);
+    ctx.set_output_info(kRho, FieldInfo{geo.grid, precision, "rho", "C/m^3", dimension::charge_density(), false});
+    const auto count = static_cast<std::uint64_t>(ctx.integer(kParticlesPerSpecies));
+    for (const char* species : {kElectrons, kProtons}) ctx.set_output_info(species, ParticleInfo{count, Box3{geo.box_lo, geo.box_hi}});
 }
 
 void compute(ComputeContext& ctx) {
@@ -161,6 +164,7 @@ void compute(ComputeContext& ctx) {
     auto rho = kernels::wakefield_rho(p, precision, stage(0.0, 0.8));
     auto electrons = kernels::wakefield_electrons(p, count, stage(0.8, 0.9));
     auto protons = kernels::wakefield_protons(p, count, stage(0.9, 1.0));
+    rho.set_dimension(dimension::charge_density());  // as the port declares
     ctx.set_output(kRho, std::make_shared<const ScalarField3D>(std::move(rho)));
     ctx.set_output(kElectrons, std::make_shared<const Particles>(std::move(electrons)));
     ctx.set_output(kProtons, std::make_shared<const Particles>(std::move(protons)));

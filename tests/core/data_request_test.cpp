@@ -294,6 +294,25 @@ TEST(DataRequest, MovingACropAfterAGlobalOperatorDoesNotRecomputeIt) {
     EXPECT_EQ(output<ScalarField3D>(moved, "crop", "field")->grid().dims, (Dims3{8, 12, 12}));
 }
 
+TEST(DataRequest, TheRunRecordKeepsWhatEachOutputWasToBe) {
+    const Graph g = graph_from(R"("nodes": [
+        {"id": "wake", "type": "SyntheticWakefield", "params": {"dims": [8, 10, 12], "particles_per_species": 25}},
+        {"id": "crop", "type": "Crop", "params": {"begin": [1, 2, 3], "end": [5, 6, 7]}}],
+        "links": [{"from": "wake.rho", "to": "crop.field"}])");
+    const RunResult r = run(g, true, nullptr, {"crop", "wake"});
+    const auto& wake = node(r, "wake").output_info;
+    const auto* rho = std::get_if<FieldInfo>(&wake.at("rho"));
+    ASSERT_TRUE(rho);
+    EXPECT_EQ(rho->grid, output<ScalarField3D>(r, "wake", "rho")->grid());  // said before, true after
+    EXPECT_EQ(rho->dimension, output<ScalarField3D>(r, "wake", "rho")->dimension());
+    const auto* electrons = std::get_if<ParticleInfo>(&wake.at("electrons"));
+    ASSERT_TRUE(electrons);
+    EXPECT_EQ(electrons->count, output<Particles>(r, "wake", "electrons")->count());
+    const auto* crop = std::get_if<FieldInfo>(&node(r, "crop").output_info.at("field"));
+    ASSERT_TRUE(crop);
+    EXPECT_EQ(crop->grid, output<ScalarField3D>(r, "crop", "field")->grid());
+}
+
 TEST(DataRequest, OutputRequestsAskATargetForACoarserPreview) {
     TempDir dir;
     const fs::path file = write_file(dir);
