@@ -1,7 +1,9 @@
 // Slice: an axis-aligned 2D slice of a scalar field as an image with a colormap, axes with
 // SI-scaled ticks and a colour bar — the view physicists look at most. Colours use the same
-// defaults from the data as VolumeRender (computed over the whole field, so slices at different
-// positions share one scale): robust range, diverging map for both signs, log/symlog for many decades.
+// defaults from the data as VolumeRender (robust range, diverging map for both signs, log/symlog
+// for many decades), computed over the one or two planes shown (read = plane, the default: the
+// input is asked for only those, so a reader reads one plane) or over the whole field (read =
+// field: slices at different positions share one scale).
 // Orientation: axis z shows x to the right and y up; axis y shows x right, z up; axis x shows y
 // right, z up (the highest coordinate at the top row). Each sample is a square of
 // pixels_per_sample pixels (nearest: the cells are shown as they are, no smoothing); a position
@@ -128,7 +130,15 @@ void compute(ComputeContext& ctx) {
     const std::size_t i1 = std::min(i0 + 1, n - 1);
     const double w = std::max(0.0, f - static_cast<double>(i0));
 
-    const render::TransferSpec spec = kernels::colour_spec(ctx, *field);
+    // Auto colours from the planes shown (read = plane), so that they do not depend on how much of
+    // the field the upstream node gave; or from all of it (read = field: one scale everywhere).
+    std::shared_ptr<const ScalarField3D> colour_source = field;
+    if (ctx.string(kRead) == kPlane) {
+        FieldRequest planes;
+        planes.box.lo[axis] = planes.box.hi[axis] = at;
+        colour_source = restrict_field(field, select_samples(g, planes));
+    }
+    const render::TransferSpec spec = kernels::colour_spec(ctx, *colour_source);
     const render::TransferFunction tf = render::build_transfer_function(spec);
     const std::size_t nh = g.dims[ha], nv = g.dims[va];
     std::size_t pps = static_cast<std::size_t>(ctx.integer(kPixels));

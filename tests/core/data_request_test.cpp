@@ -116,13 +116,13 @@ TEST(DataRequest, ReaderThenCropReadsOnlyTheCropsBox) {
         }
 }
 
+// Auto colours included: they come from the planes shown, whatever the reader gave.
 TEST(DataRequest, SliceReadsAboutOnePlaneAndDrawsTheSamePicture) {
     TempDir dir;
     const fs::path file = write_file(dir);
     for (const std::string where : {R"("where": "middle")", R"("where": "position", "position": 7.3)"}) {
         const Graph g = graph_from(R"("nodes": [)" + reader(file) + R"(,
-            {"id": "slice", "type": "Slice", "params": {"axis": "z", )" + where + R"(,
-             "range": "manual", "range_lo": -1, "range_hi": 60, "colormap": "sequential", "scale": "linear"}}],
+            {"id": "slice", "type": "Slice", "params": {"axis": "z", )" + where + R"(}}],
             "links": [{"from": "read.field", "to": "slice.field"}])");
         const RunResult with = run(g, true), without = run(g, false);
         EXPECT_LE(node(with, "read").bytes_read.value_or(0), 2u * 20 * 24 * 4) << where;

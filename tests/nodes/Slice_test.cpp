@@ -41,10 +41,12 @@ TEST(Slice, ImageShowsTheSliceWithAxesAndDivergingColours) {
 }
 
 TEST(Slice, PositionBetweenPlanesInterpolates) {
-    // Axis x at 2.5 um: halfway between values -2 and -1 -> -1.5, a colour between theirs.
+    // Axis x at 2.5 um: halfway between values -2 and -1 -> -1.5, a colour between theirs (on the
+    // whole field's colour scale, read = field, so that the three slices share it).
     auto at = [&](const char* where, double pos, std::int64_t idx) {
         auto r = run_node("Slice", {{"field", ramp()}}, {{"axis", std::string("x")}, {"where", std::string(where)}, {"position", pos},
-                                                        {"index", idx}, {"annotate", false}, {"pixels_per_sample", std::int64_t{1}}});
+                                                        {"index", idx}, {"annotate", false}, {"pixels_per_sample", std::int64_t{1}},
+                                                        {"read", std::string("field")}});
         return r.get<Image>("image")->rgba;
     };
     const auto a = at("index", 0, 2), b = at("index", 0, 3), mid = at("position", 2.5e-6, 0);
