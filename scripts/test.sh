@@ -33,18 +33,27 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   scripts/build.sh tsan
   stage "tsan tests"
   ctest --test-dir build-tsan --output-on-failure -j "$jobs"
-  stage "fuzz build (clang, libFuzzer: the graph loader, validator and --set parser)"
+  stage "fuzz build (clang, libFuzzer: the graph loader, validator and --set parser; the PLY/OBJ/OFF readers)"
   scripts/build.sh fuzz
   stage "fuzz run (PLASMAFLOW_FUZZ_SECONDS=${PLASMAFLOW_FUZZ_SECONDS:-60} per target; a crash or sanitizer report fails)"
-  mkdir -p build-fuzz/corpus/graph_json
-  if ! build-fuzz/tests/fuzz/fuzz_graph_json -max_total_time="${PLASMAFLOW_FUZZ_SECONDS:-60}" -timeout=10 \
-      -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix=build-fuzz/ build-fuzz/corpus/graph_json graphs/ \
-      > build-fuzz/fuzz_graph_json.log 2>&1; then
-    tail -n 60 build-fuzz/fuzz_graph_json.log
-    echo "fuzz_graph_json found a failing input (build-fuzz/crash-*): add it as a regression test" >&2
-    exit 1
-  fi
-  grep -E "^#[0-9]+[[:space:]]+DONE|stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_graph_json.log
+  # Seeds: the example graphs for the loader; meshes written by the release build for the readers.
+  mkdir -p build-fuzz/corpus/graph_json build-fuzz/corpus/mesh build-fuzz/seeds/mesh
+  build/cli/plasmaflow run tests/fuzz/seed_meshes.json --out build-fuzz/seeds/mesh >/dev/null
+  fuzz() {  # target, corpus folder, seed folders...
+    local target=$1 corpus=$2
+    shift 2
+    if ! "build-fuzz/tests/fuzz/$target" -max_total_time="${PLASMAFLOW_FUZZ_SECONDS:-60}" -timeout=10 \
+        -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="build-fuzz/$target-" "$corpus" "$@" \
+        > "build-fuzz/$target.log" 2>&1; then
+      tail -n 60 "build-fuzz/$target.log"
+      echo "$target found a failing input (build-fuzz/$target-crash-*): add it as a regression test" >&2
+      exit 1
+    fi
+    echo "$target:"
+    grep -E "^#[0-9]+[[:space:]]+DONE|stat::number_of_executed_units|stat::peak_rss_mb" "build-fuzz/$target.log"
+  }
+  fuzz fuzz_graph_json build-fuzz/corpus/graph_json graphs/
+  fuzz fuzz_mesh_read build-fuzz/corpus/mesh build-fuzz/seeds/mesh tests/fuzz/seeds
 fi
 stage "end"
 echo "all tests passed"

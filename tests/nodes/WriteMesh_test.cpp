@@ -191,6 +191,25 @@ void expect_bad_file(const TempDir& dir, const std::string& name, const std::str
     EXPECT_NE(text.find(words), std::string::npos) << text;
 }
 
+// The fuzzer's hand-made seeds and every input it ever found failing (tests/fuzz/seeds/): each
+// reads, or fails with a UserError naming the file (under ASan in CI: no crash, no report).
+TEST(ReadMesh, FuzzSeedsAndFoundInputsReadOrFailCleanly) {
+    const fs::path seeds = fs::path(PLASMAFLOW_SOURCE_DIR) / "tests/fuzz/seeds";
+    std::size_t files = 0;
+    for (const auto& entry : fs::directory_iterator(seeds)) {
+        SCOPED_TRACE(entry.path().string());
+        ++files;
+        try {
+            const TriangleMesh m = kernels::read_mesh(entry.path(), std::uint64_t{64} << 20);
+            for (const auto& t : m.triangles)
+                for (auto v : t) ASSERT_LT(v, m.vertices.size());
+        } catch (const UserError& e) {
+            EXPECT_NE(e.format().find(entry.path().filename().string()), std::string::npos) << e.format();
+        }
+    }
+    EXPECT_GE(files, 4u);
+}
+
 TEST(ReadMesh, AMissingFileIsOneLineNamingTheParameterAndFile) {
     TempDir dir;
     const auto text = read_error(dir / "none.ply", ErrorCode::FileNotFound);
