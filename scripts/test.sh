@@ -38,7 +38,8 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   stage "fuzz run (PLASMAFLOW_FUZZ_SECONDS=${PLASMAFLOW_FUZZ_SECONDS:-60} per target; a crash or sanitizer report fails)"
   # Seeds: the example graphs for the loader; meshes written by the release build for the readers.
   mkdir -p build-fuzz/corpus/graph_json build-fuzz/corpus/mesh build-fuzz/seeds/mesh
-  build/cli/plasmaflow run tests/fuzz/seed_meshes.json --out build-fuzz/seeds/mesh >/dev/null
+  build/cli/plasmaflow run tests/fuzz/seed_meshes.json --out build-fuzz/seeds/mesh > build-fuzz/seeds.log 2>&1 ||
+    { cat build-fuzz/seeds.log; exit 1; }
   fuzz() {  # target, corpus folder, seed folders...
     local target=$1 corpus=$2
     shift 2
