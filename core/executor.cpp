@@ -110,6 +110,9 @@ public:
     Run(const Graph& graph, const NodeRegistry& registry, const RunOptions& options, bool describe_only = false)
         : graph_(graph), registry_(registry), options_(options), describe_only_(describe_only) {}
 
+    // describe_only: what the information pass found (execute returns before running anything).
+    Problems take_described_problems() { return std::move(described_problems_); }
+
     RunResult execute(const std::vector<std::string>& needed) {
         std::unordered_map<std::string_view, std::size_t> index;
         std::unordered_map<std::string_view, const NodeInstance*> by_id;  // lookups in O(1)
@@ -470,8 +473,6 @@ private:
     const RunOptions& options_;
     bool describe_only_ = false;
     std::vector<Slot> slots_;
-
-public:
     Problems described_problems_;  // describe_only: what the information pass found
 };
 
@@ -523,7 +524,7 @@ Problems describe_graph(const Graph& graph, const NodeRegistry& registry, const 
     options.targets = targets;
     Run run(graph, registry, options, true);
     run.execute(graph.ancestors_of(targets.empty() ? graph.sinks() : targets));
-    return std::move(run.described_problems_);
+    return run.take_described_problems();
 }
 
 std::string run_report_json(const RunResult& result) {
