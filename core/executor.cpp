@@ -234,7 +234,7 @@ private:
                     problems.push_back(Problem{s.record.id, in->key, {},
                                                "input '" + in->key + "' expects " + dimension_text(*in->dimension) +
                                                    " but " + link->from.node + "." + link->from.key + " will give " +
-                                                   dimension_text(*f->dimension) + " (known from the files' metadata)"});
+                                                   dimension_text(*f->dimension) + " (known before running, from what the nodes before it say they will produce)"});
             }
             if (decl.describe && !s.linked_params) call_hook(s, decl.describe, true);
         }
