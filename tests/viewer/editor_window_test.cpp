@@ -57,16 +57,32 @@ public:
                 ::execlp("Xvfb", "Xvfb", d.c_str(), "-screen", "0", "1600x1000x24", "-nolisten", "tcp", static_cast<char*>(nullptr));
                 ::_exit(127);
             }
+            // Ours only when the lock names our server: with tests in parallel (ctest -j), another
+            // test's Xvfb can take the number first, and its socket appears while ours is still
+            // starting (then to fail on the lock); using that display, this test would lose its X
+            // connection when the other test ends and stops its server.
             const fs::path socket = "/tmp/.X11-unix/X" + std::to_string(n);
-            for (int i = 0; i < 100 && !fs::exists(socket); ++i) {
+            const fs::path lock = "/tmp/.X" + std::to_string(n) + "-lock";
+            auto lock_holder = [&] {
+                std::ifstream f(lock);
+                long holder = -1;
+                f >> holder;
+                return f ? holder : -1L;
+            };
+            bool ours = false;
+            for (int i = 0; i < 100; ++i) {
                 int status = 0;
-                if (::waitpid(pid_, &status, WNOHANG) == pid_) {  // lost a race for the number
+                if (::waitpid(pid_, &status, WNOHANG) == pid_) {  // lost the race for the number
                     pid_ = -1;
+                    break;
+                }
+                if (fs::exists(socket) && lock_holder() == static_cast<long>(pid_)) {
+                    ours = true;
                     break;
                 }
                 std::this_thread::sleep_for(std::chrono::milliseconds(100));
             }
-            if (pid_ > 0 && fs::exists(socket)) {
+            if (ours) {
                 display_ = ":" + std::to_string(n);
                 return;
             }
