@@ -35,35 +35,6 @@ NodeDecl declare() {
     return d;
 }
 
-}  // namespace
-
-namespace kernels {
-
-// Returns nullopt-like empty dims on an empty box; callers check the box first.
-ScalarField3D crop(const ScalarField3D& in, const Dims3& begin, const Dims3& end) {
-    const Grid3& g = in.grid();
-    Grid3 out;
-    for (std::size_t a = 0; a < 3; ++a) {
-        out.dims[a] = end[a] - begin[a];
-        out.spacing[a] = g.spacing[a];
-        out.origin[a] = g.origin[a] + static_cast<double>(begin[a]) * g.spacing[a];
-    }
-    SampleBuffer samples = in.visit([&](const auto& src) -> SampleBuffer {
-        std::remove_cvref_t<decltype(src)> dst(out.size());
-        for (std::size_t i = 0; i < out.dims[0]; ++i)
-            for (std::size_t j = 0; j < out.dims[1]; ++j) {
-                const auto* row = &src[g.index(begin[0] + i, begin[1] + j, begin[2])];
-                std::copy(row, row + out.dims[2], &dst[out.index(i, j, 0)]);
-            }
-        return dst;
-    });
-    return ScalarField3D(out, std::move(samples), in.name(), in.unit());
-}
-
-}  // namespace kernels
-
-namespace {
-
 // The kept box in cell indices of the whole input field (`dims`), checked.
 void kept_box(const ComputeContext& ctx, const Dims3& dims, Dims3& begin, Dims3& end) {
     const Int3 b = ctx.int3(kBegin);
@@ -114,15 +85,9 @@ void compute(ComputeContext& ctx) {
     // The indices refer to the whole input (its information). What arrived may be less (only the
     // box, a coarser stride: the request pass) or more (another consumer needed more), so the box
     // is found by position.
-    const FieldInfo* whole = ctx.input_info(kField);
-    if (!whole) {
-        Dims3 begin{}, end{};
-        kept_box(ctx, field->grid().dims, begin, end);
-        auto cropped = std::make_shared<ScalarField3D>(kernels::crop(*field, begin, end));
-        cropped->set_metadata(field->metadata());  // same quantity: keeps its dimension
-        return ctx.set_output(kField, std::shared_ptr<const ScalarField3D>(std::move(cropped)));
-    }
-    ctx.set_output(kField, restrict_field(field, samples_inside(field->grid(), bounds_of(kept_grid(ctx, whole->grid)))));
+    const FieldInfo* info = ctx.input_info(kField);
+    const Grid3& whole = info ? info->grid : field->grid();
+    ctx.set_output(kField, restrict_field(field, samples_inside(field->grid(), bounds_of(kept_grid(ctx, whole)))));
 }
 
 }  // namespace

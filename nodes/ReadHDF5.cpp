@@ -361,18 +361,7 @@ void read_builtin(ComputeContext& ctx) {
         ctx.set_output(kField, full);
         return ctx.progress(1.0);
     }
-    const Grid3 grid = kernels::hyperslab_grid(slab, g.spacing, g.origin);
-    SampleBuffer samples = full->visit([&](const auto& src) -> SampleBuffer {
-        std::remove_cvref_t<decltype(src)> dst(grid.size());
-        for (std::size_t i = 0; i < grid.dims[0]; ++i)
-            for (std::size_t j = 0; j < grid.dims[1]; ++j)
-                for (std::size_t k = 0; k < grid.dims[2]; ++k)
-                    dst[grid.index(i, j, k)] = src[g.index(slab.offset[0] + i * slab.stride[0],
-                                                           slab.offset[1] + j * slab.stride[1],
-                                                           slab.offset[2] + k * slab.stride[2])];
-        return dst;
-    });
-    ctx.set_output(kField, std::make_shared<const ScalarField3D>(grid, std::move(samples), full->name(), full->unit()));
+    ctx.set_output(kField, restrict_field(full, SampleSelection{slab.offset, slab.count, slab.stride}));
     ctx.progress(1.0);
 }
 
