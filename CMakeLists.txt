@@ -31,6 +31,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of input files (provenance)
 find_package(PNG REQUIRED)
+find_package(OpenCL REQUIRED)  # the opencl backend (PoCL on CPUs, any GPU driver); VkFFT for its FFTs
 # CGAL (header-only, with GMP/MPFR for exact fallbacks) for alpha shapes; TBB for Parallel_tag.
 find_package(CGAL REQUIRED)
 include(CGAL_TBB_support)

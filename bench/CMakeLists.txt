@@ -58,3 +58,8 @@ target_link_libraries(bench_provenance PRIVATE plasmaflow_nodes plasmaflow_core 
 # pass, on one 241 x 401 x 401 file, same run (bench/README.md "Data requests").
 add_executable(bench_requests requests.cpp)
 target_link_libraries(bench_requests PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
+
+# The OpenCL backend (PoCL here, any GPU elsewhere) vs the CPU path: the potential at the paper's
+# Table 3 sizes and the full grid, with and without transfers, and potential + gradient (same run).
+add_executable(bench_opencl opencl.cpp ${PROJECT_SOURCE_DIR}/tests/support/node_harness.cpp)
+target_link_libraries(bench_opencl PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)

@@ -24,6 +24,9 @@
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
+#include "nodes/support/opencl/cl_runtime.hpp"
+
+#include <nlohmann/json.hpp>
 #include "nodes/support/openpmd.hpp"
 #include "nodes/support/software_versions.hpp"
 
@@ -46,6 +49,7 @@ const char* kUsage =
     "                 [--allow-writes-anywhere] [--no-requests] [--preview NODE=F ...]\n"
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
     "  plasmaflow nodes [--markdown]\n"
+    "  plasmaflow devices [--json]   (the OpenCL devices the backend=opencl/auto nodes can use)\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
     "  plasmaflow provenance FILE [--json] [--graph OUT.json]   (what made an output: graph, inputs, software)\n"
     "  plasmaflow reproduce FILE [--out DIR] [--threads N]      (rerun it and compare with FILE)\n"
@@ -446,6 +450,66 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
     return kExitNodeFailed;
 }
 
+// The OpenCL devices: what `device` and $PLASMAFLOW_OPENCL_DEVICE can name, and which one `auto`
+// would take. No device is not an error (exit 0): the CPU backend needs none.
+int cmd_devices(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    bool as_json = false;
+    for (std::size_t i = 1; i < args.size(); ++i) {
+        if (args[i] == "--json") {
+            as_json = true;
+        } else {
+            err << "error: devices: unknown option '" << args[i] << "'\n" << kUsage;
+            return kBadInput;
+        }
+    }
+    std::string problem;
+    const auto devices = opencl::list_devices(&problem);
+    std::unique_ptr<opencl::DeviceInfo> chosen;
+    try {
+        chosen = opencl::find_device("", true);
+    } catch (const opencl::Error& e) {
+        err << "error: $PLASMAFLOW_OPENCL_DEVICE: " << e.what() << "\n";
+        return kBadInput;
+    }
+    const auto mib = [](std::uint64_t b) { return std::to_string(b / (1024 * 1024)) + " MiB"; };
+    if (as_json) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const auto& d : devices)
+            j.push_back({{"id", std::to_string(d.platform_index) + ":" + std::to_string(d.device_index)},
+                         {"platform", d.platform},
+                         {"device", d.name},
+                         {"type", d.type},
+                         {"version", d.version},
+                         {"compute_units", d.compute_units},
+                         {"global_memory_bytes", d.global_memory},
+                         {"max_allocation_bytes", d.max_allocation},
+                         {"fp64", d.fp64},
+                         {"auto", chosen && chosen->platform_index == d.platform_index &&
+                                      chosen->device_index == d.device_index}});
+        out << nlohmann::json{{"devices", j}, {"problem", problem}}.dump(2) << "\n";
+        return kOk;
+    }
+    if (devices.empty()) {
+        out << "no OpenCL device: " << problem << "\n";
+        return kOk;
+    }
+    out << "id   type  platform / device                                                      memory      max alloc   "
+           "fp64  units\n";
+    for (const auto& d : devices) {
+        std::string name = d.platform + " / " + d.name;
+        if (name.size() > 70) name = name.substr(0, 67) + "...";
+        char line[256];
+        std::snprintf(line, sizeof line, "%zu:%-2zu %-5s %-70s %-11s %-11s %-5s %zu\n", d.platform_index,
+                      d.device_index, d.type.c_str(), name.c_str(), mib(d.global_memory).c_str(),
+                      mib(d.max_allocation).c_str(), d.fp64 ? "yes" : "no", d.compute_units);
+        out << line;
+    }
+    out << "backend=auto uses: "
+        << (chosen ? chosen->label() : std::string("the CPU (no OpenCL GPU; backend=opencl takes the first device)"))
+        << "\nchoose with a node's `device` parameter or PLASMAFLOW_OPENCL_DEVICE ('P:D' or part of the name)\n";
+    return kOk;
+}
+
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
             const std::atomic<bool>* cancel) {
     NodeRegistry registry;
@@ -468,6 +532,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         out << (markdown ? node_docs_markdown(registry) : node_docs_text(registry));
         return kOk;
     }
+    if (cmd == "devices") return cmd_devices(args, out, err);
     if (cmd == "inspect") return cmd_inspect(args, out, err);
     if (cmd == "edit") return cmd_edit(std::vector<std::string>(args.begin() + 1, args.end()), registry, out, err);
     if (cmd == "view") return cmd_view(std::vector<std::string>(args.begin() + 1, args.end()), registry, out, err);

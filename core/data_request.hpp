@@ -123,6 +123,13 @@ std::shared_ptr<const VectorField3D> restrict_field(const std::shared_ptr<const 
 // field's own grid does.
 Value serve_request(const Value& cached, const FieldRequest& r, const Grid3* full_grid);
 
+// Copies of samples between the host and a device (the OpenCL backend) made while one node ran.
+struct DeviceTransfers {
+    std::uint64_t to_device = 0, to_device_bytes = 0;
+    std::uint64_t to_host = 0, to_host_bytes = 0;
+    bool any() const { return to_device || to_host; }
+};
+
 // A node's view of the two passes, kept by the executor and reached through ComputeContext.
 struct NodeDataFlow {
     PortInfoMap input_info;   // per linked input port: what the upstream output said it will be
@@ -131,6 +138,7 @@ struct NodeDataFlow {
     std::map<std::string, FieldRequest, std::less<>> input_requests;  // set by the request hook
     std::uint64_t bytes_read = 0;  // readers: bytes of samples read from files
     bool bytes_noted = false;
+    DeviceTransfers transfers;  // copies made by this node (input() to the host, device nodes to the device)
 };
 
 }  // namespace pf

@@ -1,12 +1,16 @@
 // Data that flows on ports. Heavy objects travel as std::shared_ptr<const T>: one producer,
 // many readers, never copied on the way (a node that changes data makes a new object).
 //
+// A field's samples may live in an accelerator's memory (the OpenCL backend) instead: such a field
+// is copied to the host the first time a host node reads it (see DeviceSamples below).
+//
 // Field layout: axis 0 is x, axis 1 is y, axis 2 is z; storage is C order (axis 2 fastest),
 // the order HDF5, numpy and openPMD's dataOrder "C" use, so a (nx, ny, nz) dataset maps 1:1.
 // All lengths are metres (SI).
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <map>
@@ -83,9 +87,45 @@ private:
     mutable std::map<std::string, std::shared_ptr<const void>> values_;
 };
 
+// Samples held by a device (an OpenCL buffer): core knows only this interface, the backend
+// implements it. Immutable like host samples; freed when the last field holding them goes.
+class DeviceSamples {
+public:
+    virtual ~DeviceSamples() = default;
+    virtual Precision precision() const = 0;
+    virtual std::size_t count() const = 0;
+    virtual std::string device_name() const = 0;
+    // The samples, copied to host memory. Called at most once per field (see DeviceResident).
+    virtual SampleBuffer download() const = 0;
+};
+
+// Device samples and their host copy, made on first use, shared by copies of the field (so a
+// copy that changes only metadata does not copy the samples back twice). Thread-safe.
+class DeviceResident {
+public:
+    explicit DeviceResident(std::shared_ptr<const DeviceSamples> device);
+    const std::shared_ptr<const DeviceSamples>& device() const { return device_; }
+    bool on_host() const { return ready_.load(std::memory_order_acquire); }
+    // Makes the host copy if there is none yet; true when this call made it.
+    bool ensure_host() const;
+    const SampleBuffer& host() const {
+        ensure_host();
+        return host_;
+    }
+
+private:
+    std::shared_ptr<const DeviceSamples> device_;
+    mutable std::once_flag once_;
+    mutable std::atomic<bool> ready_{false};
+    mutable SampleBuffer host_;
+};
+
 class ScalarField3D {
 public:
     ScalarField3D(Grid3 grid, SampleBuffer samples, std::string name = {}, std::string unit = {});
+    // Samples on a device: the host copy is made when samples() is first called.
+    ScalarField3D(Grid3 grid, std::shared_ptr<const DeviceSamples> samples, std::string name = {},
+                  std::string unit = {});
 
     const Grid3& grid() const { return grid_; }
     const std::string& name() const { return name_; }
@@ -97,9 +137,16 @@ public:
     double value(std::size_t i, std::size_t j, std::size_t k) const {
         return value(grid_.index(i, j, k));
     }
-    const SampleBuffer& samples() const { return samples_; }
+    // Host samples (copied from the device first for a device-resident field).
+    const SampleBuffer& samples() const { return resident_ ? resident_->host() : samples_; }
     template <class F>
-    decltype(auto) visit(F&& f) const { return std::visit(std::forward<F>(f), samples_); }
+    decltype(auto) visit(F&& f) const { return std::visit(std::forward<F>(f), samples()); }
+    // The device copy, or nullptr for a field made on the host.
+    std::shared_ptr<const DeviceSamples> device_samples() const { return resident_ ? resident_->device() : nullptr; }
+    // True when samples() would copy from the device; ensure_host() makes that copy now and says
+    // whether it did (the executor counts copies per node).
+    bool host_pending() const { return resident_ && !resident_->on_host(); }
+    bool ensure_host() const { return resident_ && resident_->ensure_host(); }
 
     const std::optional<UnitDimension>& dimension() const { return meta_.dimension; }
     const FieldMetadata& metadata() const { return meta_; }
@@ -111,6 +158,7 @@ private:
     Grid3 grid_;
     DerivedValues derived_;
     SampleBuffer samples_;
+    std::shared_ptr<const DeviceResident> resident_;
     std::string name_;
     std::string unit_;
     FieldMetadata meta_;
@@ -121,6 +169,9 @@ class VectorField3D {
 public:
     VectorField3D(Grid3 grid, std::array<SampleBuffer, 3> components, std::string name = {},
                   std::string unit = {});
+    // Components on a device (see ScalarField3D).
+    VectorField3D(Grid3 grid, std::array<std::shared_ptr<const DeviceSamples>, 3> components, std::string name = {},
+                  std::string unit = {});
 
     const Grid3& grid() const { return grid_; }
     const std::string& name() const { return name_; }
@@ -128,8 +179,18 @@ public:
     Precision precision() const;
     std::size_t size() const { return grid_.size(); }
     std::size_t byte_size() const;
-    const SampleBuffer& component(int c) const { return components_[static_cast<std::size_t>(c)]; }
+    const SampleBuffer& component(int c) const {
+        const auto i = static_cast<std::size_t>(c);
+        return resident_[i] ? resident_[i]->host() : components_[i];
+    }
     Vec3 value(std::size_t linear_index) const;
+    std::shared_ptr<const DeviceSamples> device_component(int c) const {
+        const auto& r = resident_[static_cast<std::size_t>(c)];
+        return r ? r->device() : nullptr;
+    }
+    bool host_pending() const { return resident_[0] && !resident_[0]->on_host(); }
+    // Copies every component to the host if not there yet; true when this call copied any.
+    bool ensure_host() const;
 
     const std::optional<UnitDimension>& dimension() const { return meta_.dimension; }
     const FieldMetadata& metadata() const { return meta_; }
@@ -139,6 +200,7 @@ public:
 private:
     Grid3 grid_;
     std::array<SampleBuffer, 3> components_;
+    std::array<std::shared_ptr<const DeviceResident>, 3> resident_;
     std::string name_;
     std::string unit_;
     FieldMetadata meta_;

@@ -451,6 +451,7 @@ private:
             merge_input_files(s.files, rec.files_read);
             std::size_t bytes = record_sizes(rec);
             if (s.flow.bytes_noted) rec.bytes_read = s.flow.bytes_read;
+            rec.transfers = s.flow.transfers;
             if (cache)
                 cache->insert(key, rec.outputs, bytes, rec.files_read, decl.reads_request ? base_key : std::string(),
                               decl.reads_request ? s.flow.request : FieldRequest::full());
@@ -559,6 +560,9 @@ std::string run_report_json(const RunResult& result) {
         }
         if (!grids.empty()) jn["grid"] = std::move(grids);
         if (n.bytes_read) jn["bytes_read"] = *n.bytes_read;
+        if (n.transfers.any())
+            jn["transfers"] = {{"to_device", {{"copies", n.transfers.to_device}, {"bytes", n.transfers.to_device_bytes}}},
+                               {"to_host", {{"copies", n.transfers.to_host}, {"bytes", n.transfers.to_host_bytes}}}};
         if (!n.files_read.empty()) {
             json files = json::array();
             for (const auto& f : n.files_read) {

@@ -39,6 +39,7 @@ struct NodeRecord {
     FieldRequest request;  // what the consumers needed of its field outputs (core/data_request.hpp)
     PortInfoMap output_info;  // what its outputs would be without requests (the information pass)
     std::optional<std::uint64_t> bytes_read;  // readers: bytes of samples read from files
+    DeviceTransfers transfers;  // host <-> device copies this node made (OpenCL backend)
 };
 
 struct RunResult {

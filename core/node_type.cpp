@@ -70,6 +70,18 @@ void ComputeContext::note_bytes_read(std::uint64_t bytes) {
     flow_->bytes_noted = true;
 }
 
+void ComputeContext::note_copy_to_device(std::uint64_t bytes) const {
+    if (!flow_) return;
+    ++flow_->transfers.to_device;
+    flow_->transfers.to_device_bytes += bytes;
+}
+
+void ComputeContext::note_copy_to_host(std::uint64_t bytes) const {
+    if (!flow_) return;
+    ++flow_->transfers.to_host;
+    flow_->transfers.to_host_bytes += bytes;
+}
+
 bool ComputeContext::has_input(std::string_view key) const {
     auto it = inputs_.find(key);
     return it != inputs_.end() && !is_empty(it->second);

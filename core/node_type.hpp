@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/data_request.hpp"
@@ -38,17 +39,27 @@ public:
     const NodeDecl& decl() const { return decl_; }
     const std::string& node_id() const { return node_id_; }
 
-    // Inputs: empty when an optional port is not linked.
+    // Inputs: empty when an optional port is not linked. A field whose samples are on a device
+    // (the OpenCL backend) is copied to the host here, and the copy is counted for this node;
+    // device_input gives it as it is (for nodes that run on the device).
     bool has_input(std::string_view key) const;
     template <class T>
     std::shared_ptr<const T> input(std::string_view key) const {
-        auto p = value_as<T>(input_value(key));
-        if (!p) throw error(ErrorCode::BadInput, key, "input is not connected");
+        auto p = device_input<T>(key);
+        on_host(*p);
         return p;
     }
     template <class T>
     std::shared_ptr<const T> optional_input(std::string_view key) const {
-        return value_as<T>(input_value(key));
+        auto p = value_as<T>(input_value(key));
+        if (p) on_host(*p);
+        return p;
+    }
+    template <class T>
+    std::shared_ptr<const T> device_input(std::string_view key) const {
+        auto p = value_as<T>(input_value(key));
+        if (!p) throw error(ErrorCode::BadInput, key, "input is not connected");
+        return p;
     }
     const Value& input_value(std::string_view key) const;
 
@@ -102,6 +113,9 @@ public:
     void request_input(std::string_view key, FieldRequest r);
     // Readers: bytes of samples read from files (summed; the run report's bytes_read).
     void note_bytes_read(std::uint64_t bytes);
+    // Device nodes: a copy of samples from the host to a device (the run report's transfers;
+    // copies back to the host are counted by input()).
+    void note_copy_to_device(std::uint64_t bytes) const;
 
     // A UserError naming this node, the port or parameter `key` and optionally a file.
     UserError error(ErrorCode code, std::string_view key, std::string message,
@@ -109,6 +123,12 @@ public:
 
 private:
     const Value& param(std::string_view key) const;
+    template <class T>
+    void on_host(const T& v) const {
+        if constexpr (std::is_same_v<T, ScalarField3D> || std::is_same_v<T, VectorField3D>)
+            if (v.ensure_host()) note_copy_to_host(v.byte_size());
+    }
+    void note_copy_to_host(std::uint64_t bytes) const;
 
     const NodeDecl& decl_;
     std::string node_id_;

@@ -45,9 +45,17 @@ add_library(plasmaflow_cgal STATIC ${cgal_sources})
 target_include_directories(plasmaflow_cgal PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_cgal PUBLIC plasmaflow_core PRIVATE CGAL::CGAL CGAL::TBB_support plasmaflow_warnings)
 
+# The OpenCL backend (support/opencl/): its own library; cl_fft.cpp alone includes VkFFT's
+# 32k-line header (~30 s to compile).
+file(GLOB opencl_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/opencl/*.cpp)
+add_library(plasmaflow_opencl STATIC ${opencl_sources})
+target_include_directories(plasmaflow_opencl PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(plasmaflow_opencl PUBLIC CL_TARGET_OPENCL_VERSION=300)
+target_link_libraries(plasmaflow_opencl PUBLIC plasmaflow_core OpenCL::OpenCL PRIVATE plasmaflow_fftw plasmaflow_warnings)
+
 add_library(plasmaflow_nodes STATIC ${node_sources} ${support_sources} ${generated})
 target_include_directories(plasmaflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core
+target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core plasmaflow_opencl
   PRIVATE plasmaflow_cgal HDF5::HDF5 plasmaflow_fftw PNG::PNG nlohmann_json::nlohmann_json plasmaflow_warnings)
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render)
 if(TARGET plasmaflow_render_gl)

@@ -21,6 +21,7 @@
 
 #include "core/node_type.hpp"
 #include "nodes/support/fft.hpp"
+#include "nodes/support/opencl/cl_spectral.hpp"
 #include "nodes/support/poisson.hpp"
 
 namespace pf {
@@ -46,6 +47,8 @@ NodeDecl declare() {
                    "transform precision and output storage: float32 ~2x faster, relative error ~1e-6"),
         enum_param(kFftEffort, "estimate", {"estimate", "measure"},
                    "FFTW planning: estimate (instant) or measure (faster transforms, slow first plan, kept as wisdom)"),
+        opencl::backend_param(),
+        opencl::device_param(),
     };
     return d;
 }
@@ -179,14 +182,23 @@ void compute(ComputeContext& ctx) {
         }
     const fft::Effort effort = fft::effort_from_name(ctx.string(kFftEffort));
     const auto check = [&] { ctx.check_cancelled(); };
+    std::string unit = f->unit();
+    if (!g->unit().empty()) unit = unit.empty() ? g->unit() : unit + " " + g->unit();
+    if (auto device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx)) {
+        const Precision p = ctx.string(kPrecision) == "float32" ? Precision::Float32 : Precision::Float64;
+        opencl::SpectralStats stats;
+        auto samples = opencl::run_on_device(ctx, [&] { return opencl::convolve(device, *f, *g, p, check, &stats); });
+        for (const std::size_t b : stats.uploads) ctx.note_copy_to_device(b);
+        ctx.progress(1.0);
+        ctx.set_output(kResult, std::make_shared<const ScalarField3D>(f->grid(), std::move(samples), f->name(), unit));
+        return;
+    }
     SampleBuffer out;
     if (ctx.string(kPrecision) == "float32")
         out = kernels::fft_convolve<float>(*f, *g, effort, check);
     else
         out = kernels::fft_convolve<double>(*f, *g, effort, check);
     ctx.progress(1.0);
-    std::string unit = f->unit();
-    if (!g->unit().empty()) unit = unit.empty() ? g->unit() : unit + " " + g->unit();
     ctx.set_output(kResult, std::make_shared<const ScalarField3D>(f->grid(), std::move(out), f->name(), unit));
 }
 

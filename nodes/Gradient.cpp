@@ -24,6 +24,7 @@
 
 #include "core/node_type.hpp"
 #include "core/sample_memory.hpp"
+#include "nodes/support/opencl/cl_runtime.hpp"
 
 namespace pf {
 namespace {
@@ -52,6 +53,8 @@ NodeDecl declare() {
         enum_param(kOrder, kOrder2, {kOrder2, kOrder4},
                    "accuracy order of the differences: central inside, one-sided of the same order at the edges"),
         bool_param(kNegate, true, "output -grad field (the electric field of a potential) instead of grad field"),
+        opencl::backend_param(),
+        opencl::device_param(),
     };
     d.describe = [](ComputeContext& ctx) { describe(ctx); };
     d.request_inputs = [](ComputeContext& ctx) { request_inputs(ctx); };
@@ -183,6 +186,80 @@ std::array<SampleArray<T>, 3> gradient(const SampleArray<T>& src, const Grid3& g
     return out;
 }
 
+// The same stencils on an OpenCL device: one work-item per sample, the three derivatives from
+// per-position stencil tables built on the host by gradient_axis (so both backends apply the same
+// weights in the same order; sums in double where the device has it).
+constexpr const char* kGradientSource = R"CLC(
+#ifdef HAVE_FP64
+typedef double acc_t;
+#else
+typedef float acc_t;
+#endif
+// st: per position of every axis (x positions, then y, then z) 9 ints: count, a[4], b[4]; w: 4 weights.
+inline REAL derivative(__global const REAL* f, long at, long stride, __global const int* st, __global const acc_t* w,
+                       ulong pos) {
+    __global const int* s = st + 9 * pos;
+    acc_t acc = 0;
+    for (int t = 0; t < s[0]; ++t)
+        acc += w[4 * pos + t] * ((acc_t)f[at + s[1 + t] * stride] - (acc_t)f[at + s[5 + t] * stride]);
+    return (REAL)acc;
+}
+__kernel void gradient(__global const REAL* f, __global REAL* gx, __global REAL* gy, __global REAL* gz,
+                       __global const int* st, __global const acc_t* w, ulong nx, ulong ny, ulong nz) {
+    const ulong id = get_global_id(0);
+    if (id >= nx * ny * nz) return;
+    const ulong k = id % nz, j = (id / nz) % ny, i = id / (ny * nz);
+    const long at = (long)id;
+    gx[id] = derivative(f, at, (long)(ny * nz), st, w, i);
+    gy[id] = derivative(f, at, (long)nz, st, w, nx + j);
+    gz[id] = derivative(f, at, 1, st, w, nx + ny + k);
+}
+)CLC";
+
+// -grad (sign -1) or grad of a field on `device`; the components stay there.
+std::array<std::shared_ptr<const DeviceSamples>, 3> gradient_on_device(const std::shared_ptr<opencl::Device>& device,
+                                                                        const opencl::DeviceArray& f, const Grid3& g,
+                                                                        int order, double sign) {
+    opencl::Device& d = *device;
+    const Precision p = f.precision;
+    d.require(p, "the field's precision");
+    std::vector<cl_int> st;
+    std::vector<double> w;
+    for (std::size_t a = 0; a < 3; ++a) {
+        const GradientAxis ax = gradient_axis(g.dims[a], g.spacing[a], order, sign);
+        for (std::size_t q = 0; q < g.dims[a]; ++q) {
+            const GradientStencil& s = ax.at.empty() ? GradientStencil{} : ax.at[q];
+            st.push_back(s.count);
+            for (int t = 0; t < 4; ++t) st.push_back(s.terms[static_cast<std::size_t>(t)].a);
+            for (int t = 0; t < 4; ++t) st.push_back(s.terms[static_cast<std::size_t>(t)].b);
+            for (int t = 0; t < 4; ++t) w.push_back(s.terms[static_cast<std::size_t>(t)].w);
+        }
+    }
+    auto lock = d.lock();
+    opencl::Buffer stb(d, st.size() * sizeof(cl_int), "the gradient stencils");
+    d.write(stb, st.data(), st.size() * sizeof(cl_int));
+    const bool fp64 = d.info().fp64;
+    opencl::Buffer wb(d, w.size() * (fp64 ? sizeof(double) : sizeof(float)), "the gradient weights");
+    if (fp64) {
+        d.write(wb, w.data(), w.size() * sizeof(double));
+    } else {
+        std::vector<float> wf(w.begin(), w.end());
+        d.write(wb, wf.data(), wf.size() * sizeof(float));
+    }
+    const std::size_t n = g.size(), bytes = n * (p == Precision::Float32 ? sizeof(float) : sizeof(double));
+    std::array<opencl::Buffer, 3> out{opencl::Buffer(d, bytes, "a gradient component"),
+                                      opencl::Buffer(d, bytes, "a gradient component"),
+                                      opencl::Buffer(d, bytes, "a gradient component")};
+    opencl::Kernel k(d, d.program("gradient", kGradientSource, d.real_options(p)), "gradient");
+    k.arg(*f.buffer).arg(out[0]).arg(out[1]).arg(out[2]).arg(stb).arg(wb);
+    k.arg(cl_ulong(g.dims[0])).arg(cl_ulong(g.dims[1])).arg(cl_ulong(g.dims[2]));
+    k.enqueue(n);
+    d.finish();
+    std::array<std::shared_ptr<const DeviceSamples>, 3> comps;
+    for (std::size_t c = 0; c < 3; ++c) comps[c] = opencl::keep_on_device(device, std::move(out[c]), n, p);
+    return comps;
+}
+
 // "V" -> "V/m", "" -> "1/m", "C/m^3" -> "C/m^3/m".
 std::string gradient_unit(const std::string& unit) { return (unit.empty() ? std::string("1") : unit) + "/m"; }
 
@@ -220,9 +297,25 @@ void request_inputs(ComputeContext& ctx) {
 }
 
 void compute(ComputeContext& ctx) {
-    auto field = ctx.input<ScalarField3D>(kField);
     const int order = ctx.string(kOrder) == kOrder4 ? 4 : 2;
     const bool negate = ctx.boolean(kNegate);
+    const std::string name = negate ? "E" : "grad_" + ctx.device_input<ScalarField3D>(kField)->name();
+    if (auto device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx)) {
+        auto field = ctx.device_input<ScalarField3D>(kField);
+        auto comps = opencl::run_on_device(ctx, [&] {
+            return kernels::gradient_on_device(device, opencl::on_device(*device, *field, ctx), field->grid(), order,
+                                               negate ? -1.0 : 1.0);
+        });
+        auto gradient = std::make_shared<VectorField3D>(field->grid(), std::move(comps), name,
+                                                        kernels::gradient_unit(field->unit()));
+        FieldMetadata meta = field->metadata();
+        if (meta.dimension) meta.dimension = meta.dimension->over(dimension::length());
+        gradient->set_metadata(std::move(meta));
+        ctx.progress(1.0);
+        ctx.set_output(kGradient, std::shared_ptr<const VectorField3D>(std::move(gradient)));
+        return;
+    }
+    auto field = ctx.input<ScalarField3D>(kField);
     auto between = [&](double done) {
         ctx.check_cancelled();
         ctx.progress(done);
@@ -231,7 +324,6 @@ void compute(ComputeContext& ctx) {
         auto g = kernels::gradient(src, field->grid(), order, negate ? -1.0 : 1.0, 8, between);
         return std::array<SampleBuffer, 3>{std::move(g[0]), std::move(g[1]), std::move(g[2])};
     });
-    const std::string name = negate ? "E" : "grad_" + field->name();
     auto gradient = std::make_shared<VectorField3D>(field->grid(), std::move(comps), name,
                                                     kernels::gradient_unit(field->unit()));
     FieldMetadata meta = field->metadata();  // keeps e.g. the openPMD iteration it came from

@@ -16,6 +16,7 @@
 
 #include "core/node_type.hpp"
 #include "core/sample_memory.hpp"
+#include "nodes/support/opencl/cl_runtime.hpp"
 
 namespace pf {
 namespace {
@@ -41,6 +42,7 @@ NodeDecl declare() {
     d.doc = "Length |v| of each vector of a vector field, as a scalar field (overflow-safe).";
     d.inputs = {port(kField, ValueType::VectorField3D, "vector field, e.g. E", "V/m")};
     d.outputs = {port(kMagnitude, ValueType::ScalarField3D, "|v|, named |<name>|, same unit and precision", "V/m")};
+    d.params = {opencl::backend_param(), opencl::device_param()};
     d.describe = describe;
     d.request_inputs = [](ComputeContext& ctx) { ctx.request_input(kField, ctx.request()); };
     return d;
@@ -86,11 +88,57 @@ SampleArray<T> vector_magnitude(const SampleArray<T>& x, const SampleArray<T>& y
     return out;
 }
 
+// The same on an OpenCL device: squares summed in double where the device has it (then the
+// float32 result equals the CPU's); otherwise, and outside double's safe range, hypot, which
+// neither overflows nor underflows.
+constexpr const char* kMagnitudeSource = R"CLC(
+__kernel void magnitude(__global const REAL* x, __global const REAL* y, __global const REAL* z, __global REAL* out,
+                        ulong n) {
+    const ulong id = get_global_id(0);
+    if (id >= n) return;
+#ifdef HAVE_FP64
+    const double a = x[id], b = y[id], c = z[id];
+    const double s = a * a + b * b + c * c;
+    out[id] = (REAL)((s > 0x1p-900 && s < 0x1p900) ? sqrt(s) : hypot(hypot(a, b), c));
+#else
+    out[id] = hypot(hypot(x[id], y[id]), z[id]);
+#endif
+}
+)CLC";
+
+std::shared_ptr<const DeviceSamples> magnitude_on_device(const std::shared_ptr<opencl::Device>& device,
+                                                         const std::array<opencl::DeviceArray, 3>& v, std::size_t n) {
+    opencl::Device& d = *device;
+    const Precision p = v[0].precision;
+    d.require(p, "the field's precision");
+    auto lock = d.lock();
+    opencl::Buffer out(d, n * (p == Precision::Float32 ? sizeof(float) : sizeof(double)), "the magnitude");
+    opencl::Kernel k(d, d.program("magnitude", kMagnitudeSource, d.real_options(p)), "magnitude");
+    k.arg(*v[0].buffer).arg(*v[1].buffer).arg(*v[2].buffer).arg(out).arg(cl_ulong(n));
+    k.enqueue(n);
+    d.finish();
+    return opencl::keep_on_device(device, std::move(out), n, p);
+}
+
 }  // namespace kernels
 
 namespace {
 
 void compute(ComputeContext& ctx) {
+    if (auto device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx)) {
+        auto field = ctx.device_input<VectorField3D>(kField);
+        auto samples = opencl::run_on_device(ctx, [&] {
+            std::array<opencl::DeviceArray, 3> v;
+            for (int c = 0; c < 3; ++c) v[static_cast<std::size_t>(c)] = opencl::on_device(*device, *field, c, ctx);
+            return kernels::magnitude_on_device(device, v, field->size());
+        });
+        auto magnitude = std::make_shared<ScalarField3D>(field->grid(), std::move(samples), "|" + field->name() + "|",
+                                                         field->unit());
+        magnitude->set_dimension(field->dimension());
+        ctx.progress(1.0);
+        ctx.set_output(kMagnitude, std::shared_ptr<const ScalarField3D>(std::move(magnitude)));
+        return;
+    }
     auto field = ctx.input<VectorField3D>(kField);
     auto between = [&](double done) {
         ctx.check_cancelled();

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "core/node_type.hpp"
+#include "nodes/support/opencl/cl_spectral.hpp"
 #include "nodes/support/poisson.hpp"
 
 namespace pf {
@@ -78,6 +79,8 @@ NodeDecl declare() {
         enum_param(kFftEffort, "estimate", {"estimate", "measure"},
                    "FFTW planning: estimate (instant) or measure (faster transforms; minutes per new size, then "
                    "kept as wisdom in ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM)"),
+        opencl::backend_param(),
+        opencl::device_param(),
     };
     d.describe = describe;
     d.request_inputs = [](ComputeContext& ctx) {
@@ -127,8 +130,23 @@ void compute(ComputeContext& ctx) {
         ctx.warn("input 'density': " + what + " treated as zero charge");
     }
     poisson::Hooks hooks{[&] { return ctx.cancelled(); }, [&](double f) { ctx.progress(f); }};
+    std::shared_ptr<opencl::Device> device;
+    if (opt.method == poisson::Method::Direct) {
+        if (ctx.string(opencl::kBackendParam) == "opencl")
+            throw ctx.error(ErrorCode::BadParameter, kMethod, "method 'direct' runs on the CPU only: use backend cpu or auto");
+    } else {
+        device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx);
+    }
     try {
-        auto potential = std::make_shared<ScalarField3D>(poisson::potential(*rho, opt, hooks));
+        std::shared_ptr<ScalarField3D> potential;
+        if (device) {
+            opencl::SpectralStats stats;
+            auto samples = opencl::run_on_device(ctx, [&] { return opencl::potential(device, *rho, opt, hooks, &stats); });
+            for (const std::size_t b : stats.uploads) ctx.note_copy_to_device(b);
+            potential = std::make_shared<ScalarField3D>(rho->grid(), std::move(samples), "V", "V");
+        } else {
+            potential = std::make_shared<ScalarField3D>(poisson::potential(*rho, opt, hooks));
+        }
         FieldMetadata meta = rho->metadata();  // keeps e.g. the openPMD iteration it came from
         meta.dimension = dimension::potential();
         potential->set_metadata(std::move(meta));

@@ -16,6 +16,9 @@ stage() {  # prints how long the previous stage took, then names the next
 
 stage "setup"
 scripts/setup.sh
+# PoCL (the OpenCL tests' device) caches compiled kernels; keep them in the build tree, writable.
+export POCL_CACHE_DIR="${POCL_CACHE_DIR:-$PWD/build/pocl-cache}"
+mkdir -p "$POCL_CACHE_DIR"
 stage "release build"
 scripts/build.sh release
 stage "release tests"
