@@ -8,7 +8,9 @@
 // keyed by its samples' hash, dims and padded size) while kernel and grid stay the same.
 // Accuracy: float64 ~1e-15, float32 ~1e-6 relative to max |result| (tests, vs a direct sum).
 // Cost: ~2 (3 without the cached kernel) real 3D FFTs of the padded size. Related:
-// PotentialFromDensity (the Coulomb kernel, pruned transforms).
+// PotentialFromDensity (the Coulomb kernel, pruned transforms). backend=opencl: VkFFT transforms and
+// our complex multiply on an OpenCL device (nodes/support/opencl/cl_spectral.cpp), the result left
+// there; equal to the CPU to 2e-5 (float32) / 1e-12 (float64) of max |result|.
 #include <cmath>
 #include <complex>
 #include <list>

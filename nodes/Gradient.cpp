@@ -10,6 +10,8 @@
 // whose stencils hold them (not an error here). Knob: order; on 241 x 401 x 401 float32, 2 threads,
 // order 2 takes 0.057 s and order 4 0.075 s, of which ~0.04 s is faulting in the 465 MB of output
 // (bench/README.md "Gradient"). Parallel over x-slabs in 8 passes (progress, cancellation between).
+// backend=opencl: the same stencil tables on an OpenCL device (kGradientSource), a field already on
+// the device taken where it is and the result left there; equal to the CPU to 1e-14 relative.
 #include <algorithm>
 #include <cmath>
 #include <array>

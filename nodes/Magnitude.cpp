@@ -5,6 +5,7 @@
 // range (every sample of physical data), otherwise the components scaled by a power of two near
 // the largest one first (1e300, 1e-300 and denormal components stay exact to round-off).
 // NaN gives NaN; an infinite component gives +Inf (as IEEE hypot). Cost: one parallel pass.
+// backend=opencl: one work-item per sample on an OpenCL device, input and result left there.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

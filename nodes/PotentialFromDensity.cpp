@@ -12,6 +12,10 @@
 // to 1e-13 (float64) / 2e-6 (float32). Cost, 241x401x401 float32 free (padded 486x810x810): 2.3 s
 // CPU (1.2-1.5 s wall on 2 cores), 2.2 s CPU more the first time (kernel spectrum), peak RSS 1.2 GB.
 // method=direct: O(N^2) TBB sum, the reference (free only). float32 above 3e38 V: error.
+// backend=opencl (or auto on a GPU): the same three boundaries and two kernels on an OpenCL device
+// (nodes/support/opencl/cl_spectral.cpp: VkFFT, our Green's function and multiply kernels); the
+// potential stays on the device for the next device node. Agrees with the CPU to 2e-5 (float32) and
+// 1e-11 (float64) of max V (tests/nodes/OpenCLBackend_test.cpp).
 #include <cmath>
 #include <string>
 

@@ -7,10 +7,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <tuple>
 
 #include "core/executor.hpp"
 #include "core/graph_json.hpp"
 #include "nodes/support/opencl/cl_runtime.hpp"
+#include "nodes/support/poisson.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
@@ -98,6 +100,61 @@ TEST(OpenCLBackend, PotentialMatchesTheCpuForEveryBoundaryKernelAndPrecision) {
                     EXPECT_EQ(dev->precision(), cpu->precision());
                     EXPECT_LT(rel_diff(*dev, *cpu), std::string(precision) == "float32" ? 2e-5 : 1e-11);
                 }
+}
+
+// The potential issue's analytic cases, on the device: a Gaussian charge (erf(r / sqrt(2) s) / r),
+// a single Fourier mode (periodic) and a single sine mode (dirichlet), exact but for round-off.
+TEST(OpenCLBackend, PotentialMatchesTheAnalyticCases) {
+    REQUIRE_OPENCL();
+    const bool fp64 = opencl::find_device("", false)->fp64;
+    const char* precision = fp64 ? "float64" : "float32";
+    constexpr double kPi = poisson::kPi, sigma = 1e-6, q = 1e-15;
+    const std::size_t n = 48;
+    const double h = 10 * sigma / static_cast<double>(n);
+    auto x = [&](std::size_t i) { return (static_cast<double>(i) + 0.5) * h - 5 * sigma; };
+    auto rho = make_field({n, n, n}, [&](auto i, auto j, auto k) {
+        const double r2 = x(i) * x(i) + x(j) * x(j) + x(k) * x(k);
+        return q / (std::pow(2 * kPi, 1.5) * sigma * sigma * sigma) * std::exp(-0.5 * r2 / (sigma * sigma));
+    }, {h, h, h}, {x(0), x(0), x(0)});
+    for (const char* kernel : {"point", "integrated"}) {
+        auto V = potential(rho, "opencl", {{"kernel", kernel}, {"precision", precision}});
+        double err = 0, vmax = 0;
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::size_t j = 0; j < n; ++j)
+                for (std::size_t k = 0; k < n; ++k) {
+                    const double r = std::sqrt(x(i) * x(i) + x(j) * x(j) + x(k) * x(k));
+                    const double e = poisson::kCoulomb * q * std::erf(r / (std::sqrt(2.0) * sigma)) / r;
+                    err = std::max(err, std::abs(V->value(i, j, k) - e));
+                    vmax = std::max(vmax, std::abs(e));
+                }
+        EXPECT_LT(err / vmax, 2.5e-3) << kernel;  // the discretisation error at 48^3, as on the CPU
+    }
+    const Dims3 np{16, 8, 12};
+    const Vec3 hp{1e-6, 2e-6, 1e-6};
+    auto mode_field = make_field(np, [&](auto i, auto, auto k) {
+        return std::cos(2 * kPi * static_cast<double>(i) / 16.0) * std::sin(2 * kPi * 2 * static_cast<double>(k) / 12.0);
+    }, hp);
+    const double k2p = std::pow(2 * kPi / 16e-6, 2) + std::pow(4 * kPi / 12e-6, 2);
+    auto Vp = potential(mode_field, "opencl", {{"boundary", "periodic"}, {"precision", precision}});
+    const Dims3 nd{9, 5, 7};
+    const Vec3 hd{1e-3, 1e-3, 2e-3};
+    auto sine = [&](std::size_t a, std::size_t i, int m) {
+        return std::sin(kPi * m * static_cast<double>(i + 1) / static_cast<double>(nd[a] + 1));
+    };
+    auto sine_field = make_field(nd, [&](auto i, auto j, auto k) { return sine(0, i, 1) * sine(1, j, 2) * sine(2, k, 3); }, hd);
+    double k2d = 0;
+    for (std::size_t a = 0; a < 3; ++a)
+        k2d += std::pow(kPi * static_cast<double>(a + 1) / ((static_cast<double>(nd[a]) + 1) * hd[a]), 2);
+    auto Vd = potential(sine_field, "opencl", {{"boundary", "dirichlet"}, {"precision", precision}});
+    for (const auto& [V, src, k2] : {std::tuple{Vp, mode_field, k2p}, std::tuple{Vd, sine_field, k2d}}) {
+        double err = 0, vmax = 0;
+        for (std::size_t i = 0; i < V->size(); ++i) {
+            const double e = src->value(i) / (poisson::kEps0 * k2);
+            err = std::max(err, std::abs(V->value(i) - e));
+            vmax = std::max(vmax, std::abs(e));
+        }
+        EXPECT_LT(err / vmax, fp64 ? 1e-11 : 1e-5);
+    }
 }
 
 TEST(OpenCLBackend, PotentialAtExtremeMagnitudesAndZero) {
