@@ -274,6 +274,23 @@ bool selects_iterations(const NodeDecl& d) {
            std::find(by->options.begin(), by->options.end(), "iteration") != by->options.end();
 }
 
+// backend=auto on a machine without an OpenCL GPU ran on the CPU: one line says so (the nodes
+// themselves stay silent, so a run of many such nodes gets one notice, not one per node).
+void note_auto_backend(const Graph& g, const RunResult& result, const NodeRegistry& registry, std::ostream& err) {
+    for (const auto& n : result.nodes) {
+        if (n.status != NodeStatus::Computed) continue;
+        const NodeType* t = registry.find(n.type);
+        if (!t || !t->decl.find_param(opencl::kBackendParam)) continue;
+        std::string backend = "auto";
+        if (const NodeInstance* inst = g.find(n.id))
+            if (auto it = inst->params.find(opencl::kBackendParam); it != inst->params.end())
+                if (const auto* s = std::get_if<std::string>(&it->second)) backend = *s;
+        if (backend != "auto") continue;
+        if (!opencl::find_device("", true)) err << "note: " << opencl::auto_fallback_notice() << "\n";
+        return;
+    }
+}
+
 int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, std::ostream& err,
             const std::atomic<bool>* cancel) {
     std::vector<std::string> node_pointers;
@@ -416,6 +433,7 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
             return kExitBadInput;
         }
     }
+    note_auto_backend(*g, result, registry, err);
     for (const auto& n : result.nodes)
         if (!n.error.empty() && n.status != NodeStatus::Failed) err << "error: " << n.error << "\n";
     if (!r.report.empty()) {

@@ -176,6 +176,9 @@ bool inside(const Vec3& p, const Vec3& lo, const Vec3& hi) {
 }
 
 // Traces from `seed` (where the field is s0) along sign * F, within the length and step budgets.
+// The OpenCL kernel in nodes/FieldLines.cpp repeats this operation for operation: change both.
+// The step factor's (.)^(1/4) is sqrt(sqrt(.)), correctly rounded everywhere (pow is not: PoCL's
+// differs from glibc's in the last bit, enough for the step controller to take other steps).
 template <class T>
 void trace_half(const Sampler<T>& field, const Vec3& seed, const Sample& s0, double sign, double max_length,
                 std::size_t max_steps, const FieldLineOptions& opt, const TraceConsts& k, const End* other,
@@ -217,7 +220,7 @@ void trace_half(const Sampler<T>& field, const Vec3& seed, const Sample& s0, dou
             for (int j = 0; j < 7; ++j) e = add(e, hh * kE[j], kk[j]);
             err = std::sqrt(dot(e, e));
             if (err > opt.tolerance * hh && hh > hmin * (1 + 1e-9)) {
-                h = std::max(hmin, hh * std::max(0.2, 0.9 * std::pow(opt.tolerance * hh / err, 0.25)));
+                h = std::max(hmin, hh * std::max(0.2, 0.9 * std::sqrt(std::sqrt(opt.tolerance * hh / err))));
                 continue;  // rejected
             }
         } else {
@@ -272,7 +275,7 @@ void trace_half(const Sampler<T>& field, const Vec3& seed, const Sample& s0, dou
         y = yn;
         f0 = fn;
         if (adaptive) {
-            const double grow = err > 0 ? 0.9 * std::pow(opt.tolerance * hh / err, 0.25) : 5.0;
+            const double grow = err > 0 ? 0.9 * std::sqrt(std::sqrt(opt.tolerance * hh / err)) : 5.0;
             h = std::clamp(hh * std::clamp(grow, 0.2, 5.0), hmin, hmax);
         }
     }

@@ -2,14 +2,22 @@
 // drawn with probability proportional to |F|) and the parallel tracing of the lines
 // dx/ds = F/|F| (arc length s in metres) by RK45 (Dormand-Prince) or RK4 through a trilinear
 // interpolation of the components. See nodes/FieldLines.cpp for the stopping rules.
+// The OpenCL versions (trace_field_lines_on_device, field_line_max_magnitude_on_device) are
+// defined in nodes/FieldLines.cpp, next to their OpenCL C source.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <vector>
 
 #include "core/data_types.hpp"
+
+namespace pf::opencl {
+class Device;
+struct DeviceArray;
+}  // namespace pf::opencl
 
 namespace pf::kernels {
 
@@ -59,5 +67,17 @@ std::vector<Vec3> field_line_random_seeds(const VectorField3D& f, std::size_t co
 // give no line. Returns no lines when cancelled; callers check.
 Polylines trace_field_lines(const VectorField3D& f, const std::vector<Vec3>& seeds, const FieldLineOptions& opt,
                             const FieldLinePhases& ph, FieldLineStats* stats = nullptr);
+
+// The same lines traced on an OpenCL device, one work-item per seed, from the components `c`
+// (device arrays of the samples of grid `g`, one precision): the same vertices, magnitudes,
+// seeds and stats as trace_field_lines (see nodes/FieldLines.cpp for the agreement). Cancellation
+// and progress between batches of seeds. Throws opencl::Error (TooLarge when one line's vertices
+// exceed the device's largest allocation) on a device failure.
+Polylines trace_field_lines_on_device(opencl::Device& device, const std::array<opencl::DeviceArray, 3>& c,
+                                      const Grid3& g, const std::vector<Vec3>& seeds, const FieldLineOptions& opt,
+                                      const FieldLinePhases& ph, FieldLineStats* stats = nullptr);
+// field_line_max_magnitude of `n` samples on a device.
+double field_line_max_magnitude_on_device(opencl::Device& device, const std::array<opencl::DeviceArray, 3>& c,
+                                          std::size_t n);
 
 }  // namespace pf::kernels

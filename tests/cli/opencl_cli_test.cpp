@@ -75,7 +75,7 @@ TEST(OpenCLCli, WithoutAnyPlatformAutoRunsOnTheCpuAndSaysSoOnceAndOpenclIsAClear
     write_graph(dir / "auto.json", "auto");
     p = run(dir, none, "run " + (dir / "auto.json").string() + " --out " + dir.path().string());
     EXPECT_EQ(p.code, 0) << p.err;
-    const std::string notice = "backend auto: no OpenCL GPU (no OpenCL platform is installed";
+    const std::string notice = "note: backend auto: no OpenCL GPU (no OpenCL platform is installed";
     const auto first = p.err.find(notice);
     EXPECT_NE(first, std::string::npos) << p.err;
     EXPECT_EQ(p.err.find(notice, first + 1), std::string::npos) << "the notice is printed once: " << p.err;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
@@ -291,12 +290,13 @@ std::string Device::real_options(Precision p) const {
 }
 
 cl_program Device::program(const std::string& name, const std::string& source, const std::string& options) {
-    const std::string key = name + '\n' + options + '\n' + source;
-    std::lock_guard lock(programs_mutex_);
-    if (auto it = programs_.find(key); it != programs_.end()) return it->second.get();
     std::string text = source;
+    // Before the cache: a forced failure must fail even when the program was built already.
     if (const char* fail = std::getenv("PLASMAFLOW_OPENCL_FAIL_BUILD"); fail && name == fail)
         text = "#error forced build failure ($PLASMAFLOW_OPENCL_FAIL_BUILD=" + name + ")\n" + text;
+    const std::string key = name + '\n' + options + '\n' + text;
+    std::lock_guard lock(programs_mutex_);
+    if (auto it = programs_.find(key); it != programs_.end()) return it->second.get();
     const std::string full = (info_.fp64 ? "#pragma OPENCL EXTENSION cl_khr_fp64 : enable\n" : "") + text;
     const char* src = full.c_str();
     cl_int s = CL_SUCCESS;
@@ -473,13 +473,7 @@ std::shared_ptr<Device> choose_backend(const std::string& backend, const std::st
     try {
         if (backend == "auto") {
             auto gpu = find_device(device_spec, true);
-            if (!gpu) {
-                // Once per process, on stderr: a CPU-only machine is the common case, not a
-                // problem of any one node (so not a node warning on every run).
-                static std::once_flag once;
-                std::call_once(once, [] { std::fprintf(stderr, "plasmaflow: %s\n", auto_fallback_notice().c_str()); });
-                return nullptr;
-            }
+            if (!gpu) return nullptr;  // the CLI and the editor say so (auto_fallback_notice)
             return Device::open(*gpu);
         }
         return Device::open(*find_device(device_spec, false));

@@ -226,9 +226,9 @@ std::shared_ptr<const DeviceSamples> keep_on_device(std::shared_ptr<Device> devi
                                                     Precision precision);
 
 // The three values of a node's `backend` parameter and the `device` one, resolved: nullptr
-// means the CPU. auto: the named (or first) GPU when there is one, else the CPU, with a one-line
-// notice (auto_fallback_notice) on stderr, once per process. opencl: the named (or first) device
-// of any type, or an error naming the `device` parameter.
+// means the CPU. auto: the named (or first) GPU when there is one, else the CPU (silently here:
+// the CLI prints auto_fallback_notice once per run, not once per node). opencl: the named (or
+// first) device of any type, or an error naming the `device` parameter.
 std::shared_ptr<Device> choose_backend(const std::string& backend, const std::string& device_spec,
                                        ComputeContext& ctx);
 // "backend auto: no OpenCL GPU (only CPU devices: ...), so ... run on the CPU ...".
