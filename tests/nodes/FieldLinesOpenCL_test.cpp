@@ -72,24 +72,7 @@ private:
 // F(position) sampled on the grid, float64 or float32.
 std::shared_ptr<const VectorField3D> vfield(Dims3 dims, Vec3 spacing, Vec3 origin, const VecFn& f,
                                             bool f32 = false) {
-    Grid3 g{dims, spacing, origin};
-    std::array<std::vector<double>, 3> c;
-    for (auto& v : c) v.resize(g.size());
-    for (std::size_t i = 0; i < dims[0]; ++i)
-        for (std::size_t j = 0; j < dims[1]; ++j)
-            for (std::size_t k = 0; k < dims[2]; ++k) {
-                const Vec3 p{origin[0] + i * spacing[0], origin[1] + j * spacing[1], origin[2] + k * spacing[2]};
-                const Vec3 v = f(p);
-                for (std::size_t a = 0; a < 3; ++a) c[a][g.index(i, j, k)] = v[a];
-            }
-    std::array<SampleBuffer, 3> s;
-    for (std::size_t a = 0; a < 3; ++a) {
-        if (f32)
-            s[a] = std::vector<float>(c[a].begin(), c[a].end());
-        else
-            s[a] = c[a];
-    }
-    return std::make_shared<const VectorField3D>(g, std::move(s), "E", "V/m");
+    return make_vector_field(dims, spacing, origin, f, f32);
 }
 
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }

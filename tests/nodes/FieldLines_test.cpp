@@ -21,17 +21,7 @@ using VecFn = std::function<Vec3(const Vec3&)>;
 
 // A float64 vector field F(position) sampled on the grid.
 std::shared_ptr<const VectorField3D> vfield(Dims3 dims, Vec3 spacing, Vec3 origin, const VecFn& f) {
-    Grid3 g{dims, spacing, origin};
-    std::array<std::vector<double>, 3> c;
-    for (auto& v : c) v.resize(g.size());
-    for (std::size_t i = 0; i < dims[0]; ++i)
-        for (std::size_t j = 0; j < dims[1]; ++j)
-            for (std::size_t k = 0; k < dims[2]; ++k) {
-                const Vec3 p{origin[0] + i * spacing[0], origin[1] + j * spacing[1], origin[2] + k * spacing[2]};
-                const Vec3 v = f(p);
-                for (std::size_t a = 0; a < 3; ++a) c[a][g.index(i, j, k)] = v[a];
-            }
-    return std::make_shared<const VectorField3D>(g, std::array<SampleBuffer, 3>{c[0], c[1], c[2]}, "E", "V/m");
+    return make_vector_field(dims, spacing, origin, f);
 }
 
 std::shared_ptr<const Particles> points(const std::vector<Vec3>& ps) {

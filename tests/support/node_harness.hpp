@@ -59,4 +59,28 @@ std::shared_ptr<const ScalarField3D> make_field(Dims3 dims, F f, Vec3 spacing = 
     return std::make_shared<const ScalarField3D>(g, std::move(v), "test", "C/m^3");
 }
 
+// A vector field F(position) sampled on the grid, float64 (or float32), named E in V/m.
+template <class F>
+std::shared_ptr<const VectorField3D> make_vector_field(Dims3 dims, Vec3 spacing, Vec3 origin, F f, bool f32 = false) {
+    Grid3 g{dims, spacing, origin};
+    std::array<std::vector<double>, 3> c;
+    for (auto& v : c) v.resize(g.size());
+    for (std::size_t i = 0; i < dims[0]; ++i)
+        for (std::size_t j = 0; j < dims[1]; ++j)
+            for (std::size_t k = 0; k < dims[2]; ++k) {
+                const Vec3 p{origin[0] + static_cast<double>(i) * spacing[0], origin[1] + static_cast<double>(j) * spacing[1],
+                             origin[2] + static_cast<double>(k) * spacing[2]};
+                const Vec3 v = f(p);
+                for (std::size_t a = 0; a < 3; ++a) c[a][g.index(i, j, k)] = v[a];
+            }
+    std::array<SampleBuffer, 3> s;
+    for (std::size_t a = 0; a < 3; ++a) {
+        if (f32)
+            s[a] = std::vector<float>(c[a].begin(), c[a].end());
+        else
+            s[a] = std::move(c[a]);
+    }
+    return std::make_shared<const VectorField3D>(g, std::move(s), "E", "V/m");
+}
+
 }  // namespace pf::test
