@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "cli/volume.hpp"
+#include "nodes/support/opencl/cl_runtime.hpp"
 #include "viewer/app/editor.hpp"
 
 namespace pf {
@@ -87,11 +88,19 @@ std::optional<int> parse_or_usage(const char* cmd, const std::vector<std::string
 
 }  // namespace
 
+namespace {
+// The editor's nodes default to backend=auto: on a machine without an OpenCL GPU, say where they run.
+std::string backend_notice() {
+    return opencl::find_device("", true) ? std::string() : opencl::auto_fallback_notice();
+}
+}  // namespace
+
 int cmd_edit(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out, std::ostream& err) {
     viewer::EditorOptions o;
     std::string file;
     if (auto stop = parse_or_usage("edit", args, o, file, out, err)) return *stop;
     o.graph_file = file;
+    o.startup_notice = backend_notice();
     return viewer::run_editor(registry, o, out, err);
 }
 
@@ -102,6 +111,7 @@ int cmd_view(const std::vector<std::string>& args, const NodeRegistry& registry,
     o.initial_graph = propose_view_graph(file, out, err);
     if (!o.initial_graph) return 2;
     o.shown = {"render"};
+    o.startup_notice = backend_notice();
     return viewer::run_editor(registry, o, out, err);
 }
 

@@ -175,6 +175,7 @@ public:
           evaluator_(registry, fs::absolute(opt.output_dir), opt.cache_mb << 20),
           state_{doc_, window_, evaluator_}, autosave_(opt.graph_file) {
         apply_view_state(state_, doc_.graph().view_state_json);
+        if (!opt.startup_notice.empty()) state_.say(opt.startup_notice);
         for (const auto& id : opt.shown) state_.shown.insert(id);
         if (!opt.events.empty()) script_ = load_event_script(opt.events);
         if (auto restorable = editor::restorable_autosave(opt.graph_file)) {

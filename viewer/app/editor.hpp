@@ -31,6 +31,8 @@ struct EditorOptions {
     // --bench-report FILE: frame times and latencies as JSON (bench/bench_editor.sh reads it).
     std::filesystem::path bench_report;
     std::size_t cache_mb = 2048;
+    // Shown in the status bar at start (the CLI's: e.g. that backend=auto runs on the CPU here).
+    std::string startup_notice;
 };
 
 // Opens the window and runs until it is closed. Returns the process exit code (0 ok, 2 when the

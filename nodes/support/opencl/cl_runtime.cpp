@@ -463,8 +463,7 @@ std::string auto_fallback_notice() {
     const auto all = list_devices(&problem);
     return "backend auto: no OpenCL GPU" +
            (all.empty() ? " (" + problem + ")" : std::string(" (only CPU devices: ") + available(all) + ")") +
-           ", so PotentialFromDensity, FFTConvolve, Gradient, Magnitude and FieldLines run on the CPU "
-           "(backend=opencl runs them on a CPU device)";
+           ": nodes with backend auto run on the CPU";
 }
 
 std::shared_ptr<Device> choose_backend(const std::string& backend, const std::string& device_spec,
