@@ -3,7 +3,15 @@
 // (abort, which also ends a process whose main thread is already exiting when a worker reports),
 // and only the suppressions written here and in tests/tsan.supp (each one explained) apply.
 #if defined(PLASMAFLOW_ASAN)
-extern "C" const char* __asan_default_options() { return "detect_leaks=1:halt_on_error=1:abort_on_error=1"; }
+// use_sigaltstack=0: LLVM, loaded by the OpenCL ICD of PoCL (the CPU device the OpenCL tests use),
+// gives each thread that calls into it an alternate signal stack of its own, allocated with
+// malloc; ASan, which otherwise installs one per thread, then munmaps LLVM's at thread exit, fails
+// ("failed to deallocate ... unable to unmap", a CHECK in UnsetAlternateSignalStack) and aborts a
+// process that did nothing wrong. Without its own alternate stacks ASan still reports everything
+// but a stack overflow's backtrace. Nothing is suppressed.
+extern "C" const char* __asan_default_options() {
+    return "detect_leaks=1:halt_on_error=1:abort_on_error=1:use_sigaltstack=0";
+}
 
 // Mesa's OSMesa keeps a small framebuffer record for every context made current and never frees
 // it (osmesa.c: osmesa_destroy_buffer is "unused for now"): about 200 bytes per context, in
