@@ -186,7 +186,7 @@ void compute(ComputeContext& ctx) {
     const auto check = [&] { ctx.check_cancelled(); };
     std::string unit = f->unit();
     if (!g->unit().empty()) unit = unit.empty() ? g->unit() : unit + " " + g->unit();
-    if (auto device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx)) {
+    if (auto device = opencl::choose_backend(ctx)) {
         const Precision p = ctx.string(kPrecision) == "float32" ? Precision::Float32 : Precision::Float64;
         opencl::SpectralStats stats;
         auto samples = opencl::run_on_device(ctx, [&] { return opencl::convolve(device, *f, *g, p, check, &stats); });

@@ -870,7 +870,7 @@ std::vector<Vec3> seeds_from_points(const Particles& p, const Grid3& g, std::siz
 }
 
 void compute(ComputeContext& ctx) {
-    auto device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx);
+    auto device = opencl::choose_backend(ctx);
     const std::string& seeding = ctx.string(kSeeding);
     // The CPU, and random seeding (|F| per voxel), read the samples on the host; lattice and
     // point seeding on a device use them where they are (a field computed there is not copied).

@@ -302,8 +302,8 @@ void compute(ComputeContext& ctx) {
     const int order = ctx.string(kOrder) == kOrder4 ? 4 : 2;
     const bool negate = ctx.boolean(kNegate);
     const std::string name = negate ? "E" : "grad_" + ctx.device_input<ScalarField3D>(kField)->name();
-    if (auto device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx)) {
-        auto field = ctx.device_input<ScalarField3D>(kField);
+    if (auto device = opencl::choose_backend(ctx)) {
+        auto field = ctx.device_input<ScalarField3D>(kField);  // where it is: on_device reuses or uploads
         auto comps = opencl::run_on_device(ctx, [&] {
             return kernels::gradient_on_device(device, opencl::on_device(*device, *field, ctx), field->grid(), order,
                                                negate ? -1.0 : 1.0);

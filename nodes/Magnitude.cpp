@@ -126,7 +126,7 @@ std::shared_ptr<const DeviceSamples> magnitude_on_device(const std::shared_ptr<o
 namespace {
 
 void compute(ComputeContext& ctx) {
-    if (auto device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx)) {
+    if (auto device = opencl::choose_backend(ctx)) {
         auto field = ctx.device_input<VectorField3D>(kField);
         auto samples = opencl::run_on_device(ctx, [&] {
             std::array<opencl::DeviceArray, 3> v;

@@ -139,7 +139,7 @@ void compute(ComputeContext& ctx) {
         if (ctx.string(opencl::kBackendParam) == "opencl")
             throw ctx.error(ErrorCode::BadParameter, kMethod, "method 'direct' runs on the CPU only: use backend cpu or auto");
     } else {
-        device = opencl::choose_backend(ctx.string(opencl::kBackendParam), ctx.string(opencl::kDeviceParam), ctx);
+        device = opencl::choose_backend(ctx);
     }
     try {
         std::shared_ptr<ScalarField3D> potential;

@@ -227,15 +227,11 @@ std::shared_ptr<Device> Device::open(const DeviceInfo& info) {
     // One Device per physical device for the process: OpenCL contexts are expensive and programs
     // are cached in them. The registry only grows (a handful of devices); guarded by a mutex.
     static std::mutex mutex;
-    static std::map<std::pair<std::size_t, std::size_t>, std::weak_ptr<Device>> open_devices;
-    static std::vector<std::shared_ptr<Device>> keep;  // kept for the process: programs stay built
+    // Kept for the process (programs stay built), so plain shared pointers.
+    static std::map<std::pair<std::size_t, std::size_t>, std::shared_ptr<Device>> open_devices;
     std::lock_guard lock(mutex);
-    const auto key = std::make_pair(info.platform_index, info.device_index);
-    if (auto it = open_devices.find(key); it != open_devices.end())
-        if (auto d = it->second.lock()) return d;
-    std::shared_ptr<Device> d(new Device(info));
-    open_devices[key] = d;
-    keep.push_back(d);
+    auto& d = open_devices[{info.platform_index, info.device_index}];
+    if (!d) d.reset(new Device(info));
     return d;
 }
 
@@ -466,8 +462,9 @@ std::string auto_fallback_notice() {
            ": nodes with backend auto run on the CPU";
 }
 
-std::shared_ptr<Device> choose_backend(const std::string& backend, const std::string& device_spec,
-                                       ComputeContext& ctx) {
+std::shared_ptr<Device> choose_backend(ComputeContext& ctx) {
+    const std::string& backend = ctx.string(kBackendParam);
+    const std::string& device_spec = ctx.string(kDeviceParam);
     if (backend == "cpu") return nullptr;
     try {
         if (backend == "auto") {

@@ -97,7 +97,7 @@ private:
 // One device in use: context, queue and built programs. Shared by every node that runs on it;
 // `lock()` serialises their device work (one device, one queue: running two nodes' kernels at
 // once would only split the same compute units).
-class Device : public std::enable_shared_from_this<Device> {
+class Device {
 public:
     // The device a spec names (see find_device), created once per process and then shared.
     static std::shared_ptr<Device> open(const DeviceInfo& info);
@@ -225,12 +225,11 @@ DeviceArray on_device(Device& device, const VectorField3D& f, int component, con
 std::shared_ptr<const DeviceSamples> keep_on_device(std::shared_ptr<Device> device, Buffer buffer, std::size_t count,
                                                     Precision precision);
 
-// The three values of a node's `backend` parameter and the `device` one, resolved: nullptr
+// The node's `backend` parameter (three values) and its `device` one, resolved: nullptr
 // means the CPU. auto: the named (or first) GPU when there is one, else the CPU (silently here:
 // the CLI prints auto_fallback_notice once per run, not once per node). opencl: the named (or
 // first) device of any type, or an error naming the `device` parameter.
-std::shared_ptr<Device> choose_backend(const std::string& backend, const std::string& device_spec,
-                                       ComputeContext& ctx);
+std::shared_ptr<Device> choose_backend(ComputeContext& ctx);
 // "backend auto: no OpenCL GPU (only CPU devices: ...), so ... run on the CPU ...".
 std::string auto_fallback_notice();
 
