@@ -46,8 +46,8 @@ const char* kUsage =
     "usage:\n"
     "  plasmaflow run GRAPH.json [--set NODE.PARAM=VALUE ...] [--out DIR] [--report FILE]\n"
     "                 [--threads N] [--output NODE ...] [--cache-mb MB] [--iterations A:B:S] [--no-hash]\n"
-    "                 [--allow-writes-anywhere] [--no-requests] [--preview NODE=F ...]\n"
-    "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...]\n"
+    "                 [--allow-writes-anywhere] [--no-requests] [--preview NODE=F ...] [--memory-limit SIZE]\n"
+    "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...] [--memory-limit SIZE]\n"
     "  plasmaflow nodes [--markdown]\n"
     "  plasmaflow devices [--json]   (the OpenCL devices the backend=opencl/auto nodes can use)\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
@@ -66,6 +66,9 @@ const char* kUsage =
     "--preview NODE=F asks NODE's field outputs for samples about F times their full spacing apart (F >= 1;\n"
     "  a reader before it reads only those); --no-requests runs every node on the whole of its inputs\n"
     "  (no data requests upstream: the reference the benchmarks compare with)\n"
+    "--memory-limit SIZE: a run whose planned peak memory (every node's outputs and working memory, from\n"
+    "  the grids before anything runs) exceeds SIZE is refused (exit 2); SIZE is 16G, 512M, 50% (of\n"
+    "  physical memory) or none; the default is 80% of physical memory (or of the cgroup's limit)\n"
     "exit codes: 0 ok, 1 a node failed (reproduce: the output differs), 2 bad graph or bad command line,\n"
     "  130 cancelled (Ctrl-C, SIGTERM)\n";
 
@@ -101,6 +104,14 @@ std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std
             r.hash_inputs = false;
         } else if (allow_run_options && s == "--allow-writes-anywhere") {
             r.writes_anywhere = true;
+        } else if (s == "--memory-limit") {
+            auto v = value("--memory-limit");
+            if (!v) return need("--memory-limit");
+            auto limit = parse_memory_limit(*v);
+            if (!limit)
+                return "--memory-limit needs a size (16G, 512M, 2T, bytes), a share of physical memory (50%) or none, "
+                       "got '" + *v + "'";
+            r.memory_limit = *limit;
         } else if (allow_run_options && s == "--no-requests") {
             r.requests = false;
         } else if (allow_run_options && s == "--preview") {
@@ -252,7 +263,23 @@ int cmd_validate(const RunArgs& r, const NodeRegistry& registry, std::ostream& o
         print_problems(err, r.graph, p);
         return kBadInput;
     }
-    out << "ok: " << r.graph << ": " << g->nodes.size() << " nodes, " << g->links.size() << " links\n";
+    RunOptions options;
+    options.memory_limit = r.memory_limit;
+    MemoryPlan plan;
+    try {
+        plan = plan_memory(*g, registry, options);
+    } catch (const UserError& e) {
+        err << "error: " << r.graph << ": " << e.format() << "\n";
+        return kBadInput;
+    }
+    if (plan.over()) {
+        const NodeMemory& n = plan.nodes[plan.largest];
+        err << "error: " << r.graph << ": node '" << n.id << "' (" << n.type << "): " << plan.refusal() << "\n";
+        return kBadInput;
+    }
+    out << "ok: " << r.graph << ": " << g->nodes.size() << " nodes, " << g->links.size() << " links; planned peak memory "
+        << bytes_text(plan.peak()) << (plan.limit ? " of the " + bytes_text(plan.limit) + " limit" : std::string(" (no limit)"))
+        << "\n";
     return kOk;
 }
 
@@ -421,6 +448,7 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
         opt.writes_anywhere = r.writes_anywhere;
         opt.use_requests = r.requests;
         opt.output_coarsening = r.previews;
+        opt.memory_limit = r.memory_limit;
         for (const auto& [id, f] : r.previews)
             if (!g->find(id)) {
                 err << "error: " << r.graph << ": --preview: no node '" << id << "' in the graph\n";

@@ -13,6 +13,7 @@
 
 #include "core/cache.hpp"
 #include "core/graph.hpp"
+#include "core/memory_plan.hpp"
 #include "core/provenance.hpp"
 
 namespace pf {
@@ -37,6 +38,7 @@ struct RunArgs {
     std::map<std::string, double> previews;  // --preview NODE=F: NODE's fields F times coarser
     std::vector<std::string> command;      // the command line, for the provenance record
     std::optional<std::int64_t> iteration; // the iteration of this run (--iterations)
+    std::optional<MemoryLimit> memory_limit;  // --memory-limit; unset = the default fraction of memory
 };
 
 // "A:B:S" (or "A:B", step 1, or "A") -> A, A+S, ... <= B; nullopt when malformed (--iterations).

@@ -4,7 +4,9 @@
 #include <oneapi/tbb/info.h>
 #include <oneapi/tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -15,6 +17,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "core/memory_plan.hpp"
 #include "core/validate.hpp"
 
 namespace pf {
@@ -107,8 +110,12 @@ struct Slot {
 
 class Run {
 public:
-    Run(const Graph& graph, const NodeRegistry& registry, const RunOptions& options, bool describe_only = false)
-        : graph_(graph), registry_(registry), options_(options), describe_only_(describe_only) {}
+    Run(const Graph& graph, const NodeRegistry& registry, const RunOptions& options, bool describe_only = false,
+        bool plan_only = false)
+        : graph_(graph), registry_(registry), options_(options), describe_only_(describe_only), plan_only_(plan_only) {}
+
+    // plan_only: the memory plan (execute returns before running anything, and checks nothing).
+    MemoryPlan take_plan() { return std::move(plan_); }
 
     // describe_only: what the information pass found (execute returns before running anything).
     Problems take_described_problems() { return std::move(described_problems_); }
@@ -149,8 +156,19 @@ public:
             throw UserError(ErrorCode::BadGraph, "invalid graph: " + problems.front().format() + more);
         }
         request_pass(order);
-
         const int threads = options_.threads > 0 ? options_.threads : tbb::info::default_concurrency();
+        MemoryPlan plan = memory_pass(order, threads);
+        if (plan_only_) {
+            plan_ = std::move(plan);
+            return {};
+        }
+        if (plan.over()) {
+            UserError e(ErrorCode::TooLarge, plan.refusal());
+            e.where().node_id = plan.nodes[plan.largest].id;
+            e.where().node_type = plan.nodes[plan.largest].type;
+            throw e;
+        }
+
         tbb::task_arena arena(threads);
         const auto t0 = std::chrono::steady_clock::now();
         arena.execute([&] {
@@ -171,6 +189,7 @@ public:
         });
         RunResult result;
         result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        result.memory_plan = std::move(plan);
         for (auto& s : slots_) result.nodes.push_back(std::move(s.record));
         return result;
     }
@@ -283,6 +302,109 @@ private:
                 auto& w = slots_[up].wanted;
                 w = w ? w->merged(q) : q;
             }
+        }
+    }
+
+    // The memory plan (core/memory_plan.hpp), after the requests: each node's outputs as the
+    // requests shape them (a reader's what it will read, and every node after it re-described
+    // from those), its hook's working memory, and the run's peak against the budget.
+    MemoryPlan memory_pass(const std::vector<std::size_t>& order, int threads) {
+        MemoryPlan plan;
+        const MemoryLimit limit = options_.memory_limit ? *options_.memory_limit : default_memory_limit();
+        plan.limit = limit.bytes;
+        plan.limit_source = limit.source;
+        std::vector<PortInfoMap> planned(slots_.size());  // each slot's outputs, as they will be
+        std::vector<std::uint64_t> working;
+        plan.nodes.reserve(order.size());
+        for (std::size_t i : order) {
+            Slot& s = slots_[i];
+            const NodeDecl& decl = s.type->decl;
+            NodeDataFlow flow;
+            flow.request = s.flow.request;
+            for (const auto& [link, up] : s.inbound) {
+                if (!decl.find_input(link->to.key)) continue;
+                if (auto it = planned[up].find(link->from.key); it != planned[up].end())
+                    flow.input_info[link->to.key] = it->second;
+            }
+            NodeMemory m{s.record.id, s.record.type, false, 0, 0, {}};
+            if (s.linked_params) {
+                m.what = "a parameter comes from a link: sizes known only when it runs";
+            } else {
+                if (decl.reads_request || s.inbound.empty() || !decl.describe) {
+                    flow.output_info = s.flow.output_info;  // a source's, or what the passes said
+                    if (decl.reads_request && !s.flow.request.is_full())
+                        for (auto& [port, info] : flow.output_info)
+                            if (auto* f = std::get_if<FieldInfo>(&info))
+                                f->grid = selected_grid(f->grid, select_samples(f->grid, s.flow.request));
+                } else {
+                    call_with(s, flow, [&](ComputeContext& ctx) { decl.describe(ctx); });
+                }
+                planned[i] = flow.output_info;
+                estimate(s, flow, m);
+            }
+            plan.outputs += m.outputs;
+            working.push_back(m.working);
+            plan.nodes.push_back(std::move(m));
+        }
+        // The largest working needs of `threads` nodes may coincide (independent branches).
+        std::vector<std::uint64_t> sorted = working;
+        const std::size_t k = std::min<std::size_t>(sorted.size(), static_cast<std::size_t>(std::max(1, threads)));
+        std::partial_sort(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end(),
+                          std::greater<>());
+        for (std::size_t j = 0; j < k; ++j) plan.working += sorted[j];
+        for (std::size_t j = 0; j < plan.nodes.size(); ++j)
+            if (plan.nodes[j].outputs + plan.nodes[j].working >
+                plan.nodes[plan.largest].outputs + plan.nodes[plan.largest].working)
+                plan.largest = j;
+        return plan;
+    }
+
+    // A node's need: its memory hook, else the sizes of its field and particle outputs.
+    void estimate(Slot& s, NodeDataFlow& flow, NodeMemory& m) {
+        const NodeDecl& decl = s.type->decl;
+        std::optional<MemoryNeed> need;
+        if (decl.memory) {
+            try {
+                call_with(s, flow, [&](ComputeContext& ctx) { need = decl.memory(ctx); }, true);
+            } catch (...) {
+                need.reset();
+            }
+        }
+        std::uint64_t described = 0;
+        bool all_described = true;
+        for (const auto& port : decl.outputs) {
+            auto it = flow.output_info.find(port.key);
+            const PortInfo* info = it == flow.output_info.end() ? nullptr : &it->second;
+            if (const auto* f = info ? std::get_if<FieldInfo>(info) : nullptr) described += field_bytes(*f);
+            else if (const auto* p = info ? std::get_if<ParticleInfo>(info) : nullptr) described += particle_bytes(p->count);
+            else if (!is_plain_type(port.type) && port.type != ValueType::Histogram) all_described = false;
+        }
+        if (need) {
+            m.known = true;
+            m.outputs = need->outputs.value_or(described);
+            m.working = need->working;
+            m.what = need->what;
+        } else {
+            m.known = all_described;
+            m.outputs = described;
+            if (!all_described) m.what = "its outputs' size is known only when it runs";
+        }
+    }
+
+    // Calls a hook with `flow` as the node's passes (a describe again, or the memory hook);
+    // describe's exceptions mean "unknown", the memory hook's go to the caller.
+    template <class F>
+    void call_with(Slot& s, NodeDataFlow& flow, const F& f, bool rethrow = false) {
+        ValueMap inputs, outputs;
+        const ValueMap params = literal_params(s);
+        ComputeContext ctx(s.type->decl, s.record.id, inputs, params, outputs, options_.cancel, nullptr, graph_.base_dir,
+                           options_.output_dir);
+        ctx.attach_dataflow(&flow, false);
+        try {
+            f(ctx);
+        } catch (...) {
+            if (rethrow) throw;
+            flow.output_info.clear();
         }
     }
 
@@ -473,6 +595,8 @@ private:
     const NodeRegistry& registry_;
     const RunOptions& options_;
     bool describe_only_ = false;
+    bool plan_only_ = false;
+    MemoryPlan plan_;
     std::vector<Slot> slots_;
     Problems described_problems_;  // describe_only: what the information pass found
 };
@@ -528,11 +652,40 @@ Problems describe_graph(const Graph& graph, const NodeRegistry& registry, const 
     return run.take_described_problems();
 }
 
+MemoryPlan plan_memory(const Graph& graph, const NodeRegistry& registry, const RunOptions& options) {
+    if (Problems invalid = validate_graph(graph, registry); !invalid.empty())
+        throw UserError(ErrorCode::BadGraph, "invalid graph: " + invalid.front().format());
+    Run run(graph, registry, options, false, true);
+    run.execute(graph.ancestors_of(options.targets.empty() ? graph.sinks() : options.targets));
+    return run.take_plan();
+}
+
+namespace {
+
+nlohmann::ordered_json memory_plan_json(const MemoryPlan& plan) {
+    using json = nlohmann::ordered_json;
+    json nodes = json::array();
+    for (const auto& n : plan.nodes) {
+        json jn = {{"id", n.id}, {"type", n.type}, {"known", n.known}};
+        if (n.known) {
+            jn["outputs_bytes"] = n.outputs;
+            jn["working_bytes"] = n.working;
+        }
+        if (!n.what.empty()) jn["what"] = n.what;
+        nodes.push_back(std::move(jn));
+    }
+    return json{{"peak_bytes", plan.peak()},   {"outputs_bytes", plan.outputs}, {"working_bytes", plan.working},
+                {"limit_bytes", plan.limit},   {"limit", plan.limit_source},   {"nodes", std::move(nodes)}};
+}
+
+}  // namespace
+
 std::string run_report_json(const RunResult& result) {
     using json = nlohmann::ordered_json;
     json root;
     root["ok"] = result.ok();
     root["wall_seconds"] = result.wall_seconds;
+    root["memory_plan"] = memory_plan_json(result.memory_plan);
     json nodes = json::array();
     for (const auto& n : result.nodes) {
         json jn;

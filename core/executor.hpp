@@ -13,6 +13,7 @@
 
 #include "core/cache.hpp"
 #include "core/graph.hpp"
+#include "core/memory_plan.hpp"
 #include "core/node_type.hpp"
 #include "core/problems.hpp"
 
@@ -45,6 +46,7 @@ struct NodeRecord {
 struct RunResult {
     std::vector<NodeRecord> nodes;  // the nodes that were needed, in graph order
     double wall_seconds = 0.0;
+    MemoryPlan memory_plan;  // what the run planned to allocate, checked before it started
 
     bool ok() const;
     const NodeRecord* find(std::string_view id) const;
@@ -82,6 +84,9 @@ struct RunOptions {
     // The same as a factor: node id -> its field outputs' samples about F times their full spacing
     // apart (`--preview NODE=F`). Applies to any node of the run, not only targets.
     std::map<std::string, double> output_coarsening;
+    // The memory budget the plan must fit before anything runs (core/memory_plan.hpp); unset =
+    // default_memory_limit() (a fraction of physical memory), bytes 0 = no check.
+    std::optional<MemoryLimit> memory_limit;
 };
 
 class Executor {
@@ -98,6 +103,10 @@ private:
 // information, and the problems it finds (a physical dimension known only from the files'
 // metadata that an input refuses). Reads file metadata only. `targets` empty = every sink.
 Problems describe_graph(const Graph& graph, const NodeRegistry& registry, const std::vector<std::string>& targets = {});
+
+// The memory plan a run with these options would check (core/memory_plan.hpp), without running:
+// the information, request and memory passes only. Throws UserError(BadGraph) on an invalid graph.
+MemoryPlan plan_memory(const Graph& graph, const NodeRegistry& registry, const RunOptions& options);
 
 // The run report as JSON text: per node its status, wall time, cache use and output sizes.
 std::string run_report_json(const RunResult& result);

@@ -2,6 +2,7 @@
 // The JSON loader, validation, `plasmaflow nodes`, the cache key and the editor all read it.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -46,6 +47,16 @@ struct ParamDecl {
     bool required() const { return is_empty(default_value); }
 };
 
+// What a node allocates while it computes, for the memory plan (core/memory_plan.hpp): the bytes
+// of its outputs (kept while the run lasts) and of its working memory (freed when it returns),
+// and a few words on what dominates them ("padded grid 486 x 810 x 810, complex float32").
+// outputs unset: the size of its field and particle outputs from their information.
+struct MemoryNeed {
+    std::optional<std::uint64_t> outputs;
+    std::uint64_t working = 0;
+    std::string what;
+};
+
 struct NodeDecl {
     std::string type;      // stable type id used in saved graphs, e.g. "SomeReader"
     std::string label;
@@ -85,6 +96,12 @@ struct NodeDecl {
     // see a full request in compute; their outputs follow from their inputs, whose keys already
     // say what was asked of them (so a potential is not recomputed when a Crop after it moves).
     bool reads_request = false;
+    // Memory plan, optional: called before anything runs (after the two passes) with the
+    // parameters, the inputs' and outputs' information as the requests shape them
+    // (ctx.input_info, ctx.output_info) and ctx.request(). Coarse is fine: it must not be below
+    // what compute allocates by more than small buffers. An exception means "unknown". Absent:
+    // the outputs' size from their information and no working memory.
+    std::function<MemoryNeed(ComputeContext&)> memory;
 
     const PortDecl* find_input(std::string_view key) const;
     const PortDecl* find_output(std::string_view key) const;

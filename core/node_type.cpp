@@ -59,6 +59,12 @@ void ComputeContext::set_output_info(std::string_view key, PortInfo info) {
     if (flow_) flow_->output_info[std::string(key)] = std::move(info);
 }
 
+const FieldInfo* ComputeContext::output_info(std::string_view key) const {
+    if (!flow_) return nullptr;
+    auto it = flow_->output_info.find(key);
+    return it == flow_->output_info.end() ? nullptr : std::get_if<FieldInfo>(&it->second);
+}
+
 void ComputeContext::request_input(std::string_view key, FieldRequest r) {
     if (!decl_.find_input(key)) throw error(ErrorCode::Internal, key, "node has no such input port");
     if (flow_) flow_->input_requests[std::string(key)] = r;

@@ -109,6 +109,8 @@ public:
     const FieldRequest& request() const;
     // describe hooks: what output `key` will be.
     void set_output_info(std::string_view key, PortInfo info);
+    // memory hooks: what field output `key` will be (after the describe hook); nullptr when unknown.
+    const FieldInfo* output_info(std::string_view key) const;
     // request hooks: what this node needs of field input `key`.
     void request_input(std::string_view key, FieldRequest r);
     // Readers: bytes of samples read from files (summed; the run report's bytes_read).

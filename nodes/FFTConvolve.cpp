@@ -15,6 +15,7 @@
 #include <complex>
 #include <list>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <tuple>
 
@@ -35,6 +36,32 @@ constexpr const char* kResult = "result";
 constexpr const char* kPrecision = "precision";
 constexpr const char* kFftEffort = "fft_effort";
 
+// The result is on the field's grid, in the transform's precision.
+void describe(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) return;
+    FieldInfo out = *in;
+    out.precision = ctx.string(kPrecision) == "float32" ? Precision::Float32 : Precision::Float64;
+    out.dimension.reset();  // the kernel's dimension multiplies it, unknown here
+    ctx.set_output_info(kResult, out);
+}
+
+// The field's and the kernel's padded spectra (the kernel's is cached afterwards), the result.
+MemoryNeed memory_need(ComputeContext& ctx) {
+    const FieldInfo* f = ctx.input_info(kField);
+    const FieldInfo* g = ctx.input_info(kKernel);
+    if (!f || !g) throw std::runtime_error("an input's grid is unknown");
+    const std::uint64_t t = ctx.string(kPrecision) == "float32" ? 4 : 8;
+    Dims3 m;
+    for (std::size_t a = 0; a < 3; ++a) m[a] = fft::good_size(f->grid.dims[a] + g->grid.dims[a] - 1);
+    MemoryNeed need;
+    need.outputs = f->grid.size() * t;
+    need.working = 2 * (m[0] * m[1] * (m[2] / 2 + 1)) * 2 * t;
+    need.what = "two padded spectra " + std::to_string(m[0]) + " x " + std::to_string(m[1]) + " x " +
+                std::to_string(m[2] / 2 + 1) + " (complex)";
+    return need;
+}
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "FFTConvolve";
@@ -52,6 +79,8 @@ NodeDecl declare() {
         opencl::backend_param(),
         opencl::device_param(),
     };
+    d.describe = describe;
+    d.memory = memory_need;
     return d;
 }
 

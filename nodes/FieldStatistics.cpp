@@ -13,9 +13,12 @@
 // Knobs: low/high_percentile; bins (1..1e6, at most 64 MiB of partial counts); histogram_range:
 // percentiles = [low, high], values outside counted in below/above, or minmax = [min, max].
 // A zero-width range is widened to v +- |v|/2 (+-0.5 when v = 0): the values land mid-range.
+#include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
+#include "core/memory_plan.hpp"
 #include "core/node_type.hpp"
 #include "nodes/support/field_statistics.hpp"
 
@@ -40,6 +43,17 @@ constexpr const char* kBins = "bins";
 constexpr const char* kHistogramRange = "histogram_range";
 constexpr const char* kRangePercentiles = "percentiles";
 constexpr const char* kRangeMinMax = "minmax";
+
+// A copy of the samples when some are not finite (errs high: all finite are read in place).
+MemoryNeed memory_need(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) throw std::runtime_error("the field's grid is unknown");
+    MemoryNeed need;
+    need.outputs = std::uint64_t{0};
+    need.working = field_bytes(*in);
+    need.what = "a copy of the finite samples when some are not finite";
+    return need;
+}
 
 NodeDecl declare() {
     NodeDecl d;
@@ -70,6 +84,7 @@ NodeDecl declare() {
         enum_param(kHistogramRange, kRangePercentiles, {kRangePercentiles, kRangeMinMax},
                    "histogram range: [low, high] (outliers in below/above) or [min, max]"),
     };
+    d.memory = memory_need;
     return d;
 }
 

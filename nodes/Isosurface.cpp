@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "core/node_type.hpp"
@@ -38,6 +39,23 @@ constexpr const char* kComputeNormals = "compute_normals";
 constexpr const char* kScalarName = "value";
 
 void request_inputs(ComputeContext& ctx);
+
+// The mesh's size depends on the data: estimated as about 4 triangles per cell of the grid's
+// three mid-planes (the built-in wakefield gives 2.7), 32 bytes each with shared vertices and
+// normals; the vertex-welding tables about half that while it runs.
+MemoryNeed memory_need(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) throw std::runtime_error("the field's grid is unknown");
+    const auto k = static_cast<std::uint64_t>(ctx.integer(kStride));
+    const Dims3& n = in->grid.dims;
+    const std::uint64_t a = n[0] / k + 1, b = n[1] / k + 1, c = n[2] / k + 1;
+    const std::uint64_t triangles = 4 * (a * b + b * c + a * c);
+    MemoryNeed need;
+    need.outputs = triangles * 32;
+    need.working = triangles * 16;
+    need.what = "a mesh estimated at " + std::to_string(triangles) + " triangles";
+    return need;
+}
 
 NodeDecl declare() {
     NodeDecl d;
@@ -66,6 +84,7 @@ NodeDecl declare() {
         bool_param(kComputeNormals, true, "per-vertex normals from the field's gradient"),
     };
     d.request_inputs = request_inputs;
+    d.memory = memory_need;
     return d;
 }
 

@@ -17,7 +17,10 @@
 // potential stays on the device for the next device node. Agrees with the CPU to 2e-5 (float32) and
 // 1e-11 (float64) of max V (tests/nodes/OpenCLBackend_test.cpp).
 #include <cmath>
+#include <stdexcept>
 #include <string>
+
+#include <oneapi/tbb/info.h>
 
 #include "core/node_type.hpp"
 #include "nodes/support/opencl/cl_spectral.hpp"
@@ -47,6 +50,8 @@ void describe(ComputeContext& ctx) {
     out.dimension = dimension::potential();
     ctx.set_output_info(kPotential, out);
 }
+
+MemoryNeed memory_need(ComputeContext& ctx);  // after the kernels' options, below
 
 NodeDecl declare() {
     NodeDecl d;
@@ -87,6 +92,7 @@ NodeDecl declare() {
         opencl::device_param(),
     };
     d.describe = describe;
+    d.memory = memory_need;
     d.request_inputs = [](ComputeContext& ctx) {
         if (ctx.string(kResolution) != "follow") return;  // the default: the whole density
         FieldRequest r;
@@ -116,6 +122,18 @@ poisson::Options potential_options(const std::string& boundary, const std::strin
 }  // namespace kernels
 
 namespace {
+
+// The potential in the transform's precision, and the solver's arrays (poisson::working_bytes).
+MemoryNeed memory_need(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kDensity);
+    if (!in) throw std::runtime_error("the density's grid is unknown");
+    const auto opt = kernels::potential_options(ctx.string(kBoundary), ctx.string(kKernel), ctx.string(kPrecision),
+                                                ctx.string(kMethod), ctx.string(kFftEffort));
+    MemoryNeed need;
+    need.outputs = in->grid.size() * (opt.precision == Precision::Float32 ? 4 : 8);
+    need.working = poisson::working_bytes(in->grid.dims, opt, tbb::info::default_concurrency(), &need.what);
+    return need;
+}
 
 void compute(ComputeContext& ctx) {
     auto rho = ctx.input<ScalarField3D>(kDensity);

@@ -74,6 +74,22 @@ constexpr const char* kDetail = "detail";
 
 void request_inputs(ComputeContext& ctx);
 
+// The normalised texture (and the GL driver's copy of it when slicing), a float frame, the image.
+MemoryNeed memory_need(ComputeContext& ctx) {
+    const FieldInfo* in = ctx.input_info(kField);
+    if (!in) throw std::runtime_error("the field's grid is unknown");
+    const std::string& p = ctx.string(kPrecision);
+    const std::uint64_t texel = p == "u8" ? 1 : p == "f16" ? 2 : 4;
+    const auto pixels = static_cast<std::uint64_t>(ctx.integer(kWidth)) * static_cast<std::uint64_t>(ctx.integer(kHeight));
+    const Dims3& n = in->grid.dims;
+    MemoryNeed need;
+    need.outputs = pixels * 4;
+    need.working = 2 * in->grid.size() * texel + pixels * 16;
+    need.what = "the " + p + " texture of " + std::to_string(n[0]) + " x " + std::to_string(n[1]) + " x " +
+                std::to_string(n[2]) + " samples and the GL driver's copy";
+    return need;
+}
+
 NodeDecl declare() {
     NodeDecl d;
     d.type = "VolumeRender";
@@ -141,6 +157,7 @@ NodeDecl declare() {
     };
     for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
     d.request_inputs = request_inputs;
+    d.memory = memory_need;
     return d;
 }
 

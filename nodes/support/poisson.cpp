@@ -439,6 +439,36 @@ std::vector<T> solve(const ScalarField3D& rho, const Options& opt, const Hooks& 
 
 }  // namespace
 
+std::uint64_t working_bytes(const Dims3& n, const Options& opt, int threads, std::string* what) {
+    // The same sizes as the solvers below allocate (free_fft, free_direct, periodic_fft, dirichlet_fft).
+    const std::uint64_t t = opt.precision == Precision::Float32 ? 4 : 8, c = 2 * t;
+    const std::string prec = opt.precision == Precision::Float32 ? "float32" : "float64";
+    const auto dims = [](const Dims3& d) {
+        return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
+    };
+    std::uint64_t bytes = 0;
+    std::string text;
+    if (opt.method == Method::Direct) {
+        bytes = (n[0] * n[1] * n[2]) * t + n[0] * n[1] * (n[2] + 1) * t;
+        text = "the direct sum's charges and kernel table (" + prec + ")";
+    } else if (opt.boundary == Boundary::Free) {
+        const Dims3 m = free_padded_dims(n);
+        const std::uint64_t h2 = m[2] / 2 + 1, ss = (m[1] * h2 + 7) / 8 * 8;
+        const std::uint64_t kernel = (m[0] / 2 + 1) * (m[1] / 2 + 1) * h2 * t;
+        bytes = n[0] * ss * c + kernel + static_cast<std::uint64_t>(std::max(1, threads)) * m[0] * h2 * c;
+        text = "the padded grid " + dims(m) + " (complex " + prec + ", pruned to " + std::to_string(n[0]) +
+               " slabs) and the kernel's octant spectrum";
+    } else if (opt.boundary == Boundary::Periodic) {
+        bytes = n[0] * n[1] * (n[2] / 2 + 1) * c;
+        text = "the half spectrum " + dims({n[0], n[1], n[2] / 2 + 1}) + " (complex " + prec + ")";
+    } else {
+        bytes = n[0] * n[1] * n[2] * t;
+        text = "the sine transform's array " + dims(n) + " (" + prec + ")";
+    }
+    if (what) *what = text;
+    return bytes;
+}
+
 Dims3 free_padded_dims(const Dims3& n) {
     return {fft::good_even_size(2 * n[0] - 1), fft::good_even_size(2 * n[1] - 1), fft::good_even_size(2 * n[2] - 1)};
 }

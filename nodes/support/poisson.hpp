@@ -8,8 +8,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <stdexcept>
+#include <string>
 
 #include "core/data_types.hpp"
 #include "nodes/support/fft.hpp"
@@ -46,6 +48,11 @@ struct NotRepresentable : std::overflow_error {
 // of rho count as zero (callers check them first). Throws pf::Cancelled when hooks say so,
 // std::invalid_argument for Direct with a non-free boundary, NotRepresentable on overflow.
 ScalarField3D potential(const ScalarField3D& rho, const Options& opt, const Hooks& hooks = {});
+
+// What potential() allocates besides its result, in bytes, for the memory plan: the transform's
+// work array, the kernel spectrum (kept in a small process-wide cache afterwards) and the
+// per-thread columns; `what` names the largest part.
+std::uint64_t working_bytes(const Dims3& n, const Options& opt, int threads, std::string* what = nullptr);
 
 // Free-space padded sizes: per axis the smallest even 7-smooth size >= 2N - 1 (1 when N = 1).
 Dims3 free_padded_dims(const Dims3& n);
