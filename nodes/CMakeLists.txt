@@ -2,6 +2,8 @@
 # The registration list is generated from the file names, so adding a node touches one file.
 file(GLOB node_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+# The HDF5 reader helper is an executable of its own (below), not part of the library.
+list(REMOVE_ITEM support_sources ${CMAKE_CURRENT_SOURCE_DIR}/support/hdf5_reader_main.cpp)
 
 set(decls "")
 set(calls "")
@@ -61,3 +63,14 @@ target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render)
 if(TARGET plasmaflow_render_gl)
   target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render_gl)
 endif()
+
+# plasmaflow-hdf5-reader: the HDF5 calls a damaged file can crash, in a process of its own
+# (support/hdf5_isolated.hpp). HDF5 only, so it starts fast; built with the library so every
+# executable linking it (CLI, tests, benchmarks) has it, found at run time beside the executable,
+# in ../nodes/ of it, or at the path compiled into hdf5_isolated.cpp.
+add_executable(plasmaflow-hdf5-reader support/hdf5_reader_main.cpp)
+target_include_directories(plasmaflow-hdf5-reader PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(plasmaflow-hdf5-reader PRIVATE HDF5::HDF5 plasmaflow_warnings)
+add_dependencies(plasmaflow_nodes plasmaflow-hdf5-reader)
+set_property(SOURCE support/hdf5_isolated.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  PLASMAFLOW_HDF5_READER_PATH="$<TARGET_FILE:plasmaflow-hdf5-reader>")

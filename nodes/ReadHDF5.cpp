@@ -6,13 +6,16 @@
 // anything is allocated). Name and unit come from the dataset's `name`/`unit` attributes.
 // Limits: rank 3 only (dataset axis 0 is x, C order); integer data becomes float64 (exact up to
 // 2^53) with a warning; strings and compounds are refused. Reads in slabs of x-planes, reporting
-// progress and honouring cancellation between slabs.
+// progress and honouring cancellation between slabs; by default in a helper process, so a
+// damaged file that crashes libhdf5 fails this node only (nodes/support/hdf5_isolated.hpp).
 #include <algorithm>
 #include <cmath>
 #include <new>
 
 #include "core/node_type.hpp"
+#include "core/sample_memory.hpp"
 #include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/hdf5_isolated.hpp"
 #include "nodes/support/synthetic_wakefield.hpp"
 
 namespace pf {
@@ -129,10 +132,17 @@ Grid3 hyperslab_grid(const Hyperslab& h, const Vec3& spacing, const Vec3& origin
 }
 
 // Reads the hyperslab in slabs of x-planes of about 32 MiB; progress(f) runs after each slab.
+// Into samples taken uninitialised: every one is written, so no zero-fill pass. With isolation
+// on (hdf5_isolated.hpp) the helper process reads them into shared memory that the field keeps.
 template <class T>
-std::vector<T> read_samples(hid_t dataset, hid_t mem_type, const Hyperslab& h, const fs::path& file,
-                            const std::function<void(double)>& progress) {
-    std::vector<T> out(h.count[0] * h.count[1] * h.count[2]);
+SampleArray<T> read_samples(hid_t dataset, hid_t mem_type, const Hyperslab& h, const fs::path& file,
+                            const std::string& path, const std::function<void(double)>& progress,
+                            const std::function<void()>& check_cancelled) {
+    if (h5::isolation_on())
+        return h5::read_samples_shared<T>(file, path, {h.offset[0], h.offset[1], h.offset[2]},
+                                          {h.stride[0], h.stride[1], h.stride[2]}, {h.count[0], h.count[1], h.count[2]},
+                                          h5::Watch{progress, check_cancelled});
+    SampleArray<T> out = uninitialised_samples<T>(h.count[0] * h.count[1] * h.count[2]);
     const std::size_t plane = h.count[1] * h.count[2];
     const std::size_t planes_per_slab = std::max<std::size_t>(1, (std::size_t{32} << 20) / (plane * sizeof(T)));
     for (std::size_t i = 0; i < h.count[0]; i += planes_per_slab) {
@@ -254,11 +264,12 @@ Dims3 dims_of(const ComputeContext& ctx, hid_t ds, const std::string& path, cons
 SampleBuffer read_field(ComputeContext& ctx, hid_t ds, const kernels::Hyperslab& slab, Precision precision,
                         const std::string& path, const fs::path& fpath) {
     const auto progress = [&](double x) { ctx.progress(0.05 + 0.95 * x); };
+    const auto check_cancelled = [&] { ctx.check_cancelled(); };
     return h5::for_key(ctx, kDataset, [&]() -> SampleBuffer {
         try {
             if (precision == Precision::Float32)
-                return kernels::read_samples<float>(ds, H5T_NATIVE_FLOAT, slab, fpath, progress);
-            return kernels::read_samples<double>(ds, H5T_NATIVE_DOUBLE, slab, fpath, progress);
+                return kernels::read_samples<float>(ds, H5T_NATIVE_FLOAT, slab, fpath, path, progress, check_cancelled);
+            return kernels::read_samples<double>(ds, H5T_NATIVE_DOUBLE, slab, fpath, path, progress, check_cancelled);
         } catch (const std::bad_alloc&) {
             throw h5::file_error(ErrorCode::TooLarge, "not enough memory to read " + path, fpath);
         }

@@ -1,8 +1,11 @@
 #include "nodes/support/hdf5_file.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <functional>
 #include <system_error>
+
+#include "nodes/support/hdf5_isolated.hpp"
 
 namespace pf::h5 {
 
@@ -107,6 +110,10 @@ File open_file(const fs::path& path) {
     const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
     if (is_hdf5 == 0) throw file_error(ErrorCode::BadFile, "not an HDF5 file (no HDF5 signature found)", path);
     if (is_hdf5 < 0) throw file_error(ErrorCode::BadFile, failure("cannot read the file"), path);
+    // H5Fis_hdf5 only looks for the signature; what H5Fopen and the readers decode next (the
+    // superblock, object headers, attributes, chunk indexes) is walked in the helper process
+    // first, where a crash of libhdf5 on a damaged file costs that process alone.
+    check_file(path);
     PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
     H5Pset_file_locking(fapl, 1, 1);  // lock where the file system can, ignore where it cannot
     File f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl));
@@ -303,6 +310,24 @@ void write_uint64_attribute(hid_t obj, const std::string& name, std::uint64_t va
 void read_hyperslab(hid_t dataset, hid_t mem_type, const std::vector<hsize_t>& start,
                     const std::vector<hsize_t>& stride, const std::vector<hsize_t>& count, void* buf,
                     const fs::path& file) {
+    fs::path name;
+    std::string dataset_path;
+    if (isolatable(dataset, mem_type, count.size(), name, dataset_path)) {
+        // Through the helper, as a damaged chunk index can crash H5Dread; one copy into buf (the
+        // large field reads use read_samples_shared instead and keep the shared memory).
+        std::size_t points = 1;
+        for (hsize_t c : count) points *= c;
+        if (points == 0) return;
+        const bool f64 = H5Tequal(mem_type, H5T_NATIVE_DOUBLE) > 0;
+        try {
+            auto shared = read_shared(name, dataset_path, f64, start, stride, count);
+            std::memcpy(buf, shared->data(), shared->bytes());
+        } catch (UserError& e) {
+            e.where().file = file.string();  // as the caller names it
+            throw;
+        }
+        return;
+    }
     const auto bad = [&] { return file_error(ErrorCode::BadFile, failure("reading the dataset failed"), file); };
     Dataspace fspace(H5Dget_space(dataset));
     if (!fspace.valid() ||

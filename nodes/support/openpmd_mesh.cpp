@@ -7,7 +7,9 @@
 
 #include <oneapi/tbb/parallel_for.h>
 
+#include "core/sample_memory.hpp"
 #include "nodes/support/hdf5_file.hpp"
+#include "nodes/support/hdf5_isolated.hpp"
 #include "nodes/support/openpmd.hpp"
 #include "nodes/support/openpmd_internal.hpp"
 
@@ -128,17 +130,14 @@ void check_size(std::size_t n, bool f32, const MeshRequest& r, const std::string
 
 // Reads a box of the component in HDF5 dim order and returns it in canonical order, in SI.
 // In canonical order the read goes in slabs of x-planes (~32 MiB), with progress and
-// cancellation between them; otherwise one read, then a parallel reorder.
+// cancellation between them (with isolation on: in the helper process, into shared memory the
+// field keeps; hdf5_isolated.hpp); otherwise one read, then a parallel reorder.
 template <class T>
-std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap& am, const Slab& s,
+SampleArray<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap& am, const Slab& s,
                         const MeshRequest& r) {
     const std::size_t n = s.count[0] * s.count[1] * s.count[2];
     if (r.bytes_read && !c.constant) *r.bytes_read += static_cast<std::uint64_t>(n) * (c.bytes ? c.bytes : sizeof(T));
-    std::vector<T> out(n);
-    if (c.constant) {
-        std::fill(out.begin(), out.end(), static_cast<T>(c.value * c.unit_si));
-        return out;
-    }
+    if (c.constant) return SampleArray<T>(n, static_cast<T>(c.value * c.unit_si));
     const std::size_t rank = am.axis_of_dim.size();
     std::vector<hsize_t> start(rank), stride(rank), count(rank);
     for (std::size_t h = 0; h < rank; ++h) {
@@ -152,7 +151,14 @@ std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap
     const hid_t mem = std::is_same_v<T, float> ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE;
     bool identity = true;
     for (std::size_t h = 0; h < rank; ++h) identity = identity && am.axis_of_dim[h] == static_cast<int>(h);
-    if (identity) {  // already in canonical order (missing trailing axes have size 1)
+    SampleArray<T> out;
+    if (identity && h5::isolation_on()) {
+        h5::Watch watch;
+        if (r.progress) watch.progress = [&](double x) { r.progress(0.1 + 0.8 * x); };
+        watch.check_cancelled = r.check_cancelled;
+        out = h5::read_samples_shared<T>(m.file, c.path, start, stride, count, watch);
+    } else if (identity) {  // already in canonical order (missing trailing axes have size 1)
+        out = uninitialised_samples<T>(n);  // every sample is read into: no zero fill
         const std::size_t plane = std::max<std::size_t>(1, n / std::max<std::size_t>(1, s.count[0]));
         const std::size_t per = std::max<std::size_t>(1, (std::size_t{32} << 20) / (plane * sizeof(T)));
         for (std::size_t i = 0; i < s.count[0]; i += per) {
@@ -164,6 +170,7 @@ std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap
             if (r.progress) r.progress(0.1 + 0.8 * static_cast<double>(i + cn[0]) / static_cast<double>(s.count[0]));
         }
     } else {
+        out = uninitialised_samples<T>(n);  // the reorder writes every sample
         std::vector<T> buf(n);
         h5::read_hyperslab(d, mem, start, stride, count, buf.data(), m.file);
         std::array<std::size_t, 3> step{0, 0, 0};  // buffer step per canonical axis
@@ -173,10 +180,11 @@ std::vector<T> read_box(const MeshInfo& m, const ComponentInfo& c, const AxisMap
             acc *= count[h];
         }
         if (r.check_cancelled) r.check_cancelled();
+        T* o_data = out.data();
         tbb::parallel_for(std::size_t{0}, s.count[0], [&](std::size_t i) {
             std::size_t o = i * s.count[1] * s.count[2];
             for (std::size_t j = 0; j < s.count[1]; ++j)
-                for (std::size_t k = 0; k < s.count[2]; ++k) out[o++] = buf[i * step[0] + j * step[1] + k * step[2]];
+                for (std::size_t k = 0; k < s.count[2]; ++k) o_data[o++] = buf[i * step[0] + j * step[1] + k * step[2]];
         });
     }
     if (c.unit_si != 1.0)
