@@ -63,3 +63,7 @@ target_link_libraries(bench_requests PRIVATE plasmaflow_nodes plasmaflow_core pl
 # Table 3 sizes and the full grid, with and without transfers, and potential + gradient (same run).
 add_executable(bench_opencl opencl.cpp ${PROJECT_SOURCE_DIR}/tests/support/node_harness.cpp)
 target_link_libraries(bench_opencl PRIVATE plasmaflow_nodes plasmaflow_core plasmaflow_warnings)
+
+# The HDF5 crash guard: ReadHDF5 of 155 MB in-process vs through plasmaflow-hdf5-reader (same run).
+add_executable(bench_isolated_read bench_isolated_read.cpp)
+target_link_libraries(bench_isolated_read PRIVATE plasmaflow_nodes plasmaflow_core HDF5::HDF5 plasmaflow_warnings)

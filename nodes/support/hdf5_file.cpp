@@ -1,7 +1,6 @@
 #include "nodes/support/hdf5_file.hpp"
 
 #include <algorithm>
-#include <cstring>
 #include <functional>
 #include <system_error>
 
@@ -313,15 +312,10 @@ void read_hyperslab(hid_t dataset, hid_t mem_type, const std::vector<hsize_t>& s
     fs::path name;
     std::string dataset_path;
     if (isolatable(dataset, mem_type, count.size(), name, dataset_path)) {
-        // Through the helper, as a damaged chunk index can crash H5Dread; one copy into buf (the
-        // large field reads use read_samples_shared instead and keep the shared memory).
-        std::size_t points = 1;
-        for (hsize_t c : count) points *= c;
-        if (points == 0) return;
+        // Through the helper, as a damaged chunk index can crash H5Dread.
         const bool f64 = H5Tequal(mem_type, H5T_NATIVE_DOUBLE) > 0;
         try {
-            auto shared = read_shared(name, dataset_path, f64, start, stride, count);
-            std::memcpy(buf, shared->data(), shared->bytes());
+            read_into(name, dataset_path, f64, start, stride, count, buf);
         } catch (UserError& e) {
             e.where().file = file.string();  // as the caller names it
             throw;

@@ -9,9 +9,11 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <sys/syscall.h>
+#include <sys/uio.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -84,14 +86,23 @@ fs::path own_image_folder() {
 // The child: started with posix_spawn (never fork: another thread of this process may hold HDF5's
 // or malloc's lock, which a forked child would inherit locked). Killed and reaped when the owner
 // goes without having reaped it, so no path leaves a zombie or a stray reader behind.
-class Child {
+class HelperProcess {
 public:
-    Child(const fs::path& exe, const std::vector<std::string>& args, int memfd, const fs::path& file) {
+    HelperProcess(const fs::path& exe, const std::vector<std::string>& args, int memfd, const fs::path& file,
+          bool copy_mode = false) {
         int pipe_fds[2];
-        if (::pipe2(pipe_fds, O_CLOEXEC) != 0)
-            throw internal_error("cannot make a pipe for the HDF5 reader helper: " + errno_text(errno), file);
-        err_ = Fd(pipe_fds[0]);
-        Fd write_end(pipe_fds[1]);
+        const auto make_pipe = [&](Fd& read_end, Fd& write_end) {
+            if (::pipe2(pipe_fds, O_CLOEXEC) != 0)
+                throw internal_error("cannot make a pipe for the HDF5 reader helper: " + errno_text(errno), file);
+            read_end = Fd(pipe_fds[0]);
+            write_end = Fd(pipe_fds[1]);
+        };
+        Fd write_end, child_in, child_out;
+        make_pipe(err_, write_end);
+        if (copy_mode) {  // stdout: "all read"; stdin: held open until the copy is done
+            make_pipe(ready_, child_out);
+            make_pipe(child_in, hold_);
+        }
         // The memfd goes to fd 3 of the child. dup2 onto its own number would keep close-on-exec,
         // so a memfd that already is 3 is moved first.
         Fd moved;
@@ -104,8 +115,13 @@ public:
         posix_spawn_file_actions_init(&actions);
         posix_spawnattr_t attr;
         posix_spawnattr_init(&attr);
-        posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-        posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+        if (copy_mode) {
+            posix_spawn_file_actions_adddup2(&actions, child_in.get(), 0);
+            posix_spawn_file_actions_adddup2(&actions, child_out.get(), 1);
+        } else {
+            posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+            posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+        }
         posix_spawn_file_actions_adddup2(&actions, write_end.get(), 2);
         if (memfd >= 0) posix_spawn_file_actions_adddup2(&actions, memfd, kChildMemfd);
         // Nothing else of this process's descriptors reaches the helper.
@@ -133,23 +149,27 @@ public:
         // Wakes the wait the moment the child exits (kernel 5.3+); without it the wait polls.
         exited_ = Fd(static_cast<int>(::syscall(SYS_pidfd_open, pid_, 0)));
     }
-    ~Child() {
+    ~HelperProcess() {
         if (pid_ > 0 && !reaped_) {
             ::kill(pid_, SIGKILL);
             reap();
         }
     }
-    Child(const Child&) = delete;
-    Child& operator=(const Child&) = delete;
+    HelperProcess(const HelperProcess&) = delete;
+    HelperProcess& operator=(const HelperProcess&) = delete;
 
     // Waits for the exit, running `between` about every kPollMs ms (it may throw: the destructor
     // then kills and reaps the child). Returns the wait status.
     int wait(const std::function<void()>& between) {
         while (true) {
-            pollfd fds[2] = {{err_.get(), POLLIN, 0}, {exited_.get(), POLLIN, 0}};
-            const int n = ::poll(fds, 2, kPollMs);
+            pollfd fds[3] = {{err_.get(), POLLIN, 0}, {exited_.get(), POLLIN, 0}, {ready_.get(), POLLIN, 0}};
+            const int n = ::poll(fds, 3, kPollMs);
             if (n < 0 && errno != EINTR) throw std::system_error(errno, std::generic_category(), "poll");
             if (n > 0 && (fds[0].revents & (POLLIN | POLLHUP))) drain();
+            if (n > 0 && (fds[2].revents & (POLLIN | POLLHUP))) {
+                char sink[64];
+                if (::read(ready_.get(), sink, sizeof sink) <= 0) ready_.reset();
+            }
             int status = 0;
             const pid_t r = ::waitpid(pid_, &status, WNOHANG);
             if (r == pid_) {
@@ -165,6 +185,9 @@ public:
             if (between) between();
         }
     }
+    pid_t pid() const { return pid_; }
+    // Copy mode: lets the helper exit (it waits for its stdin to close).
+    void release() { hold_.reset(); }
     // The first line the helper printed on stderr.
     std::string line() const {
         std::string s = stderr_.substr(0, stderr_.find('\n'));
@@ -198,7 +221,7 @@ private:
 
     pid_t pid_ = -1;
     bool reaped_ = false;
-    Fd err_, exited_;
+    Fd err_, exited_, ready_, hold_;
     std::string stderr_;
 };
 
@@ -210,11 +233,14 @@ std::string signal_text(int sig) {
 // Runs the helper to the end; throws for every outcome but exit 0. `doing` names what it was
 // reading, for the messages ("reading /rho of F.h5", "reading the file's metadata").
 void run_helper(const std::vector<std::string>& args, int memfd, const fs::path& file, const std::string& doing,
-                const std::function<void()>& started, const std::function<void()>& between) {
+                const std::function<void()>& started, const std::function<void(HelperProcess&)>& between,
+                bool copy_mode = false) {
     const fs::path exe = reader_executable(file);
-    Child child(exe, args, memfd, file);
+    HelperProcess child(exe, args, memfd, file, copy_mode);
     if (started) started();
-    const int status = child.wait(between);
+    const int status = child.wait([&] {
+        if (between) between(child);
+    });
     if (WIFEXITED(status) && WEXITSTATUS(status) == reader::kExitOk) return;
     const std::string line = child.line();
     if (WIFEXITED(status) && WEXITSTATUS(status) == reader::kExitHdf5Error)
@@ -382,7 +408,7 @@ std::shared_ptr<SharedSamples> read_shared(const fs::path& file, const std::stri
         if (!shared->reserve()) throw file_error(ErrorCode::TooLarge, "not enough memory to read " + dataset, file);
         shared->populate();
     };
-    run_helper(args, shared->fd(), file, doing, started, [&] {
+    run_helper(args, shared->fd(), file, doing, started, [&](HelperProcess&) {
         if (watch.check_cancelled) watch.check_cancelled();
         const auto& h = shared->header();
         const std::uint64_t total = h.total.load(std::memory_order_relaxed);
@@ -392,6 +418,75 @@ std::shared_ptr<SharedSamples> read_shared(const fs::path& file, const std::stri
     shared->close_fd();
     if (watch.progress) watch.progress(1.0);
     return shared;
+}
+
+namespace {
+// Cleared the first time this process may not read a helper's memory (a hardened ptrace policy):
+// reads then go through shared memory.
+std::atomic<bool> copy_allowed{true};
+struct CopyRefused {};  // unwinds the wait (killing the helper) when the copy is not allowed
+
+// The copy-mode read: false (nothing thrown) when this process may not read the helper's memory.
+bool read_copied(const fs::path& file, const std::string& dataset, bool f64, const std::vector<hsize_t>& start,
+                 const std::vector<hsize_t>& stride, const std::vector<hsize_t>& count, void* dest, const Watch& watch) {
+    if (!copy_allowed.load(std::memory_order_relaxed)) return false;
+    const std::size_t elem = f64 ? 8 : 4;
+    std::size_t points = 1;
+    for (hsize_t c : count) points *= c;
+    if (points == 0) return true;
+    SharedSamples header(0);
+    std::vector<std::string> args{"read", file.string(), dataset, f64 ? "f64" : "f32", std::to_string(count.size())};
+    append_numbers(start, args);
+    append_numbers(stride, args);
+    append_numbers(count, args);
+    args.push_back(std::to_string(kChildMemfd));
+    args.push_back("0");  // copy mode
+    const std::size_t bytes = points * elem;
+    std::size_t copied = 0;
+    const auto copy = [&](HelperProcess& child) {
+        const auto& h = header.header();
+        const std::uint64_t address = h.address.load(std::memory_order_acquire);
+        const std::size_t done = std::min<std::size_t>(h.done.load(std::memory_order_acquire) * elem, bytes);
+        // Each slab the helper finished is copied while it reads the next (the other core).
+        while (address && copied < done) {
+            iovec local{static_cast<char*>(dest) + copied, done - copied};
+            iovec remote{reinterpret_cast<void*>(address + copied), done - copied};
+            const ssize_t got = ::process_vm_readv(child.pid(), &local, 1, &remote, 1, 0);
+            if (got < 0 && errno == EINTR) continue;
+            if (got <= 0) {
+                if (got < 0 && (errno == EPERM || errno == ENOSYS || errno == EACCES)) {
+                    throw CopyRefused{};
+                }
+                throw internal_error("cannot copy the samples from the HDF5 reader helper: " +
+                                         errno_text(got < 0 ? errno : EIO),
+                                     file);
+            }
+            copied += static_cast<std::size_t>(got);
+        }
+        if (copied == bytes) child.release();
+        if (watch.check_cancelled) watch.check_cancelled();
+        if (watch.progress) watch.progress(static_cast<double>(copied) / static_cast<double>(bytes));
+    };
+    try {
+        run_helper(args, header.fd(), file, "reading " + dataset + " of " + file.string(), {}, copy, true);
+    } catch (const CopyRefused&) {
+        copy_allowed = false;
+        return false;
+    }
+    if (copied != bytes)
+        throw internal_error("the HDF5 reader helper exited before all of " + dataset + " was copied", file);
+    if (watch.progress) watch.progress(1.0);
+    return true;
+}
+}  // namespace
+
+bool copy_mode_allowed() { return copy_allowed.load(std::memory_order_relaxed); }
+
+void read_into(const fs::path& file, const std::string& dataset, bool f64, const std::vector<hsize_t>& start,
+               const std::vector<hsize_t>& stride, const std::vector<hsize_t>& count, void* dest, const Watch& watch) {
+    if (read_copied(file, dataset, f64, start, stride, count, dest, watch)) return;
+    auto shared = read_shared(file, dataset, f64, start, stride, count, watch);
+    std::memcpy(dest, shared->data(), shared->bytes());
 }
 
 bool isolatable(hid_t dataset, hid_t mem_type, std::size_t rank, fs::path& file, std::string& path) {

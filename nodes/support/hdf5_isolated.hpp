@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "core/sample_array.hpp"
+#include "core/sample_memory.hpp"
 #include "nodes/support/hdf5_reader_protocol.hpp"
 
 namespace pf::h5 {
@@ -82,12 +83,32 @@ std::shared_ptr<SharedSamples> read_shared(const std::filesystem::path& file, co
                                            const std::vector<hsize_t>& start, const std::vector<hsize_t>& stride,
                                            const std::vector<hsize_t>& count, const Watch& watch = {});
 
-// The same as samples that own the shared memory (no copy).
+// Whether read_into copies from the helper's memory (false once that was refused).
+bool copy_mode_allowed();
+
+// The same read into dest (prod(count) elements). The helper reads into its own memory in 2 MiB
+// pages and this process copies each slab out (process_vm_readv) while it reads the next: on the
+// VM measured that costs far less than a 4 KiB-page shared mapping touched by both processes
+// (bench/README.md "HDF5 crash guard"). Where this process may not read the helper's memory, it
+// goes through read_shared and one copy.
+void read_into(const std::filesystem::path& file, const std::string& dataset, bool f64,
+               const std::vector<hsize_t>& start, const std::vector<hsize_t>& stride,
+               const std::vector<hsize_t>& count, void* dest, const Watch& watch = {});
+
+// The same as samples: in 2 MiB pages copied from the helper (read_into), or where that is not
+// allowed the shared memory itself, kept by the samples (no copy).
 template <class T>
 SampleArray<T> read_samples_shared(const std::filesystem::path& file, const std::string& dataset,
                                    const std::vector<hsize_t>& start, const std::vector<hsize_t>& stride,
                                    const std::vector<hsize_t>& count, const Watch& watch = {}) {
     static_assert(std::is_same_v<T, float> || std::is_same_v<T, double>);
+    if (copy_mode_allowed()) {
+        std::size_t n = 1;
+        for (hsize_t c : count) n *= c;
+        SampleArray<T> out = uninitialised_samples<T>(n);
+        read_into(file, dataset, std::is_same_v<T, double>, start, stride, count, out.data(), watch);
+        return out;
+    }
     auto shared = read_shared(file, dataset, std::is_same_v<T, double>, start, stride, count, watch);
     T* data = static_cast<T*>(shared->data());
     const std::size_t n = shared->bytes() / sizeof(T);

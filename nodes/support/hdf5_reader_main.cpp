@@ -8,7 +8,8 @@
 //       dataspace, datatype, creation properties, filters and chunk index.
 //   plasmaflow-hdf5-reader read FILE DATASET f32|f64 RANK start... stride... count... FD OFFSET
 //       reads the strided box of DATASET into the shared memory FD at byte OFFSET (C order),
-//       slab by slab, storing the elements done in the header at the start of FD.
+//       slab by slab, storing the elements done in the header at the start of FD; OFFSET 0 reads
+//       into the helper's own memory for the parent to copy out (hdf5_reader_protocol.hpp).
 //
 // Exit 0 when all went well; 3 with one line on stderr (the innermost HDF5 message) when HDF5
 // reports an error; 2 for bad arguments. A crash shows as the signal that killed it.
@@ -16,6 +17,7 @@
 #include <hdf5.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -231,13 +233,27 @@ int read(int argc, char** argv) {
     struct stat st {};
     if (fstat(static_cast<int>(fd), &st) != 0) usage(std::string("cannot stat the shared memory: ") + std::strerror(errno));
     const auto mapped = static_cast<std::size_t>(st.st_size);
-    if (mapped < rd::kDataOffset || offset < rd::kDataOffset || offset > mapped || (mapped - offset) / elem < points)
+    const bool copy_mode = offset == 0;
+    if (mapped < rd::kDataOffset ||
+        (!copy_mode && (offset < rd::kDataOffset || offset > mapped || (mapped - offset) / elem < points)))
         usage("the shared memory is too small for the selection");
-    void* base = mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_SHARED, static_cast<int>(fd), 0);
+    const std::size_t map_bytes = copy_mode ? rd::kDataOffset : mapped;
+    void* base = mmap(nullptr, map_bytes, PROT_READ | PROT_WRITE, MAP_SHARED, static_cast<int>(fd), 0);
     if (base == MAP_FAILED) usage(std::string("cannot map the shared memory: ") + std::strerror(errno));
     auto* header = static_cast<rd::SharedHeader*>(base);
     header->total.store(points, std::memory_order_relaxed);
-    auto* out = static_cast<unsigned char*>(base) + offset;
+    unsigned char* out = static_cast<unsigned char*>(base) + offset;
+    if (copy_mode) {
+        // Own memory in 2 MiB pages (the parent copies out of it); 2 MiB aligned so they can be.
+        constexpr std::size_t huge = std::size_t{2} << 20;
+        const std::size_t bytes = (std::max<std::size_t>(points * elem, 1) + huge - 1) / huge * huge;
+        out = static_cast<unsigned char*>(std::aligned_alloc(huge, bytes));
+        if (!out) fail("not enough memory to read " + std::string(dataset), rd::kExitUsage);
+#ifdef MADV_HUGEPAGE
+        madvise(out, bytes, MADV_HUGEPAGE);
+#endif
+        header->address.store(reinterpret_cast<std::uintptr_t>(out), std::memory_order_release);
+    }
 
     Id f{open_read_only(path), H5Fclose};
     Id d{H5Dopen2(f.id, dataset, H5P_DEFAULT), H5Dclose};
@@ -245,7 +261,7 @@ int read(int argc, char** argv) {
     Id fspace{H5Dget_space(d.id), H5Sclose};
     if (fspace.id < 0) fail(failure("cannot read the dataspace of " + std::string(dataset)));
     const hid_t mem = elem == 4 ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE;
-    if (points == 0) return rd::kExitOk;
+    if (points == 0) return rd::kExitOk;  // (copy mode: the parent expects nothing either)
     // Slabs of whole planes of the first axis, as the in-process readers go, for progress.
     const std::size_t plane = points / count[0];
     const std::size_t per = std::max<std::size_t>(1, rd::kSlabBytes / (plane * elem));
@@ -260,6 +276,17 @@ int read(int argc, char** argv) {
         if (mspace.id < 0 || H5Dread(d.id, mem, mspace.id, fspace.id, H5P_DEFAULT, out + i * plane * elem) < 0)
             fail(failure("reading the dataset failed"));
         header->done.store((i + n) * plane, std::memory_order_release);
+    }
+    if (copy_mode) {
+        // Tell the parent all is read, then keep the memory until it has copied it (stdin closes).
+        const char ready = '\n';
+        while (write(1, &ready, 1) < 0 && errno == EINTR) {
+        }
+        char sink[64];
+        while (true) {
+            const ssize_t got = ::read(0, sink, sizeof sink);
+            if (got == 0 || (got < 0 && errno != EINTR)) break;
+        }
     }
     return rd::kExitOk;
 }

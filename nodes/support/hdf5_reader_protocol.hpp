@@ -19,9 +19,16 @@ inline constexpr std::size_t kDataOffset = 4096;
 
 // The helper stores how many elements it has read so far after each slab; the parent polls it
 // for progress. Lock-free atomics on shared memory work across processes.
+// With OFFSET 0 ("copy mode") the shared memory is this header alone: the helper reads into its
+// own memory (2 MiB pages), publishes where in `address`, and the parent copies each slab out with
+// process_vm_readv while the helper reads the next; the helper writes one byte to stdout when all
+// is read and exits when the parent closes its stdin. Why: a 4 KiB-page shared mapping costs a
+// first touch per page in both processes (memfd memory gets no transparent huge pages where
+// shmem_enabled is never), 20x the read itself on the VM measured (bench/README.md).
 struct SharedHeader {
     std::atomic<std::uint64_t> done{0};
     std::atomic<std::uint64_t> total{0};
+    std::atomic<std::uint64_t> address{0};
 };
 static_assert(std::atomic<std::uint64_t>::is_always_lock_free);
 static_assert(sizeof(SharedHeader) <= kDataOffset);
