@@ -285,7 +285,7 @@ TEST(HDF5Isolation, SameSamplesBothWaysFloat32Float64AndStrided) {
         ASSERT_EQ(in->precision(), out->precision());
         if (in->precision() == Precision::Float32) {
             EXPECT_TRUE(bit_identical<float>(*in, *out));
-            // The field owns the helper's shared memory: no copy was made.
+            // Samples taken uninitialised (no zero fill), owned by the field.
             EXPECT_TRUE(std::get<SampleArray<float>>(out->samples()).is_external());
         } else {
             EXPECT_TRUE(bit_identical<double>(*in, *out));
