@@ -1,18 +1,23 @@
 // Isosurface: the surface field = iso of a ScalarField3D as an indexed TriangleMesh (metres), e.g.
-// the electron sheath of a wake's charge density. Method: marching tetrahedra (each cube split
-// into the 6 Kuhn tetrahedra around its (0,0,0)-(1,1,1) diagonal; Doi & Koide 1991, Bloomenthal's
-// "polygonizer"), chosen over Lorensen & Cline's table-driven marching cubes because a tetrahedron
-// has no ambiguous case and neighbours split shared faces along the same diagonal: the mesh is
-// watertight and 2-manifold by construction (every interior edge in exactly two triangles) with no
-// face or interior decider to get wrong. Cost: about 2x the triangles of marching cubes. One vertex
-// per crossed lattice edge (axes, face and cube diagonals), shared; samples >= iso count as above,
-// so an iso equal to grid values cannot crack, and vertices stay >= 1e-3 of an edge from samples
-// (no coincident vertices). Orientation: normals (and counter-clockwise winding) point towards
-// lower values, -grad f by central differences interpolated along the edge. Auto iso-value: half
-// the 99th percentile of |value|, signed by the majority of that top 1% tail. Knobs: stride
-// (every k-th sample), compute_normals. Cells touching NaN/Inf are skipped (one warning). Parallel
-// over x-slabs, deterministic. 241 x 401 x 401 float32 wake, 2 cores, iso -1e6 C/m^3: 0.21 s for
-// 953k triangles (stride 2: 0.021 s, 237k; 4: 0.003 s, 59k), plus 0.04 s for mode auto's histogram.
+// the electron sheath of a wake's charge density. Two methods, both watertight and 2-manifold by
+// construction (every interior edge in exactly two triangles, consistently wound):
+// - cubes (default): marching cubes whose case table is derived in code
+//   (nodes/support/marching_cubes_table.hpp): per cell, segments on its faces, closed loops of
+//   them, k - 2 triangles per loop of k crossings. An ambiguous face (corner signs alternating)
+//   is resolved by the asymptotic decider, which both cells of the face evaluate on the same four
+//   samples, so they agree and no crack opens; Lorensen & Cline's original table, deciding
+//   each case alone, has such holes. The interior ambiguity is left as the face loops give it.
+// - tetrahedra: each cube split into the 6 Kuhn tetrahedra around its (0,0,0)-(1,1,1) diagonal
+//   (Doi & Koide 1991), no ambiguous case at all; about 3x the triangles and the time.
+// One vertex per crossed lattice edge (cubes: the axes; tetrahedra also face and cube diagonals),
+// shared; samples >= iso count as above, so an iso equal to grid values cannot crack, and vertices
+// stay >= 1e-3 of an edge from samples (no coincident vertices). Orientation: normals (and
+// counter-clockwise winding) point towards lower values, -grad f by central differences
+// interpolated along the edge. Auto iso-value: half the 99th percentile of |value|, signed by the
+// majority of that top 1% tail. Knobs: method, stride (every k-th sample), compute_normals. Cells
+// touching NaN/Inf are skipped (one warning). Parallel over x-slabs, deterministic. Built-in
+// wakefield (241 x 401 x 401 float32) at iso -1e6 C/m^3: cubes 319,268 triangles (vtkFlyingEdges3D's
+// count), tetrahedra 953,136; times in bench/README.md.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -36,20 +41,26 @@ constexpr const char* kValue = "value";
 constexpr const char* kAuto = "auto";
 constexpr const char* kStride = "stride";
 constexpr const char* kComputeNormals = "compute_normals";
+constexpr const char* kMethod = "method";
+constexpr const char* kCubes = "cubes";
+constexpr const char* kTetrahedra = "tetrahedra";
 constexpr const char* kScalarName = "value";
 
 void request_inputs(ComputeContext& ctx);
 
-// The mesh's size depends on the data: estimated as about 4 triangles per cell of the grid's
-// three mid-planes (the built-in wakefield gives 2.7), 32 bytes each with shared vertices and
-// normals; the vertex-welding tables about half that while it runs.
+// The mesh's size depends on the data: estimated per cell of the grid's three mid-planes, 32
+// bytes per triangle with shared vertices and normals, the vertex-welding tables about half that
+// while it runs. Tetrahedra: 4 triangles per such cell (the built-in wakefield's sheath gives
+// 2.7, a ball filling half the box 4.3); cubes make a third of that (0.90 and 1.45): 4/3, the
+// same margin over the wakefield.
 MemoryNeed memory_need(ComputeContext& ctx) {
     const FieldInfo* in = ctx.input_info(kField);
     if (!in) throw std::runtime_error("the field's grid is unknown");
     const auto k = static_cast<std::uint64_t>(ctx.integer(kStride));
     const Dims3& n = in->grid.dims;
     const std::uint64_t a = n[0] / k + 1, b = n[1] / k + 1, c = n[2] / k + 1;
-    const std::uint64_t triangles = 4 * (a * b + b * c + a * c);
+    const std::uint64_t planes = a * b + b * c + a * c;
+    const std::uint64_t triangles = ctx.string(kMethod) == kTetrahedra ? 4 * planes : 4 * planes / 3;
     MemoryNeed need;
     need.outputs = triangles * 32;
     need.working = triangles * 16;
@@ -62,7 +73,7 @@ NodeDecl declare() {
     d.type = "Isosurface";
     d.label = "Isosurface";
     d.category = "Analysis";
-    d.doc = "Watertight isosurface of a scalar field (marching tetrahedra) as an indexed triangle mesh.";
+    d.doc = "Watertight isosurface of a scalar field (marching cubes, or tetrahedra) as an indexed triangle mesh.";
     d.inputs = {
         port(kField, ValueType::ScalarField3D, "the field, e.g. the charge density rho", "C/m^3"),
         optional_port(kColorField, ValueType::ScalarField3D,
@@ -82,6 +93,10 @@ NodeDecl declare() {
                      "the iso-value in the field's unit (mode value); samples >= value are inside"),
         integer_param(kStride, 1, 1, std::nullopt, "use every stride-th sample per axis, for a fast preview"),
         bool_param(kComputeNormals, true, "per-vertex normals from the field's gradient"),
+        enum_param(kMethod, kCubes, {kCubes, kTetrahedra},
+                   "cubes: marching cubes, one polygon per cell, faces resolved by the asymptotic decider "
+                   "(watertight, about a third of the triangles); tetrahedra: 6 tetrahedra per cell, no "
+                   "ambiguous case, about 3x the triangles and time"),
     };
     d.request_inputs = request_inputs;
     d.memory = memory_need;
@@ -123,6 +138,8 @@ void compute(ComputeContext& ctx) {
     const double iso = ctx.string(kMode) == kAuto ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
     kernels::IsosurfaceOptions opt;
     opt.iso = iso;
+    opt.method = ctx.string(kMethod) == kTetrahedra ? kernels::IsosurfaceMethod::Tetrahedra
+                                                    : kernels::IsosurfaceMethod::Cubes;
     opt.stride = stride_left(ctx, *field);
     opt.normals = ctx.boolean(kComputeNormals);
     opt.color = color.get();

@@ -1,6 +1,7 @@
 #include "nodes/support/marching_cubes.hpp"
 
 #include "core/sample_memory.hpp"
+#include "nodes/support/marching_cubes_table.hpp"
 
 #include <algorithm>
 #include <array>
@@ -151,9 +152,21 @@ const TetTables& tet_tables() {
     return t;
 }
 
-// Vertex slots per lattice point: in-plane directions (no x bit) first, then those with x.
-constexpr std::array<int, 8> kSlot{-1, 3, 0, 4, 1, 5, 2, 6};  // kSlot[d]
-constexpr std::array<std::uint8_t, 7> kSlotDir{2, 4, 6, 1, 3, 5, 7};
+// Vertex slots per lattice point, one per lattice direction d (bit mask) whose edges can cross:
+// in-plane directions (no x bit) first, then those with x. Tetrahedra use the 7 directions of
+// their edges, cubes the 3 axes.
+template <bool Cubes>
+struct Layout {
+    static constexpr std::size_t kInPlane = 3, kSlots = 7;
+    static constexpr std::array<std::uint8_t, 7> kDir{2, 4, 6, 1, 3, 5, 7};
+    static constexpr std::array<int, 8> kSlotOf{-1, 3, 0, 4, 1, 5, 2, 6};  // [d]
+};
+template <>
+struct Layout<true> {
+    static constexpr std::size_t kInPlane = 2, kSlots = 3;
+    static constexpr std::array<std::uint8_t, 3> kDir{2, 4, 1};
+    static constexpr std::array<int, 8> kSlotOf{-1, 2, 0, -1, 1, -1, -1, -1};
+};
 constexpr std::uint8_t kBelow = 0, kAbove = 1, kInvalid = 2;
 constexpr double kMinT = 1e-3;  // vertices stay this fraction of an edge away from its ends
 
@@ -172,8 +185,10 @@ struct Scratch {
     std::size_t plane1 = std::numeric_limits<std::size_t>::max();  // the lattice plane sign1 holds
 };
 
-template <class T, class C>
+template <class T, class C, bool Cubes>
 class Extractor {
+    using L = Layout<Cubes>;
+
 public:
     Extractor(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color)
         : f_(f), g_(g), opt_(opt), color_(color), s_(opt.stride), n_(isosurface_dims(g.dims, opt.stride)) {
@@ -188,7 +203,7 @@ public:
     void run(std::size_t i, Slab& out, Scratch& sc) const {
         const std::size_t ny = n_[1], nz = n_[2], np = ny * nz;
         const bool cells = i + 1 < n_[0];
-        sc.sign0.resize(np), sc.idx0.resize(7 * np), sc.row0.resize(ny);
+        sc.sign0.resize(np), sc.idx0.resize(L::kSlots * np), sc.row0.resize(ny);
         if (sc.plane1 == i && sc.sign1.size() == np) {  // this thread's previous slab was i - 1: reuse its plane i
             std::swap(sc.sign0, sc.sign1);
             std::swap(sc.row0, sc.row1);
@@ -197,7 +212,7 @@ public:
         }
         sc.plane1 = std::numeric_limits<std::size_t>::max();
         if (cells) {
-            sc.sign1.resize(np), sc.idx1.resize(3 * np), sc.row1.resize(ny), signs(i + 1, sc.sign1, sc.row1);
+            sc.sign1.resize(np), sc.idx1.resize(L::kInPlane * np), sc.row1.resize(ny), signs(i + 1, sc.sign1, sc.row1);
             sc.plane1 = i + 1;
         }
         // Rows j, j + 1 of both planes all above or all below: no crossed edge, no cell to do.
@@ -219,13 +234,13 @@ public:
                 for (std::size_t k = 0; k < nz; ++k) {
                     const std::uint8_t sp = sc.sign0[j * nz + k];
                     if (sp == kInvalid) continue;
-                    for (std::size_t slot = pass ? 3 : 0; slot < (pass ? 7u : 3u); ++slot) {
-                        const int d = kSlotDir[slot];
+                    for (std::size_t slot = pass ? L::kInPlane : 0; slot < (pass ? L::kSlots : L::kInPlane); ++slot) {
+                        const int d = L::kDir[slot];
                         const std::size_t qj = j + ((d >> 1) & 1), qk = k + ((d >> 2) & 1);
                         if (qj >= ny || qk >= nz) continue;
                         const std::uint8_t sq = (d & 1 ? sc.sign1 : sc.sign0)[qj * nz + qk];
                         if (sq == kInvalid || sq == sp) continue;
-                        sc.idx0[(j * nz + k) * 7 + slot] = count++;
+                        sc.idx0[(j * nz + k) * L::kSlots + slot] = count++;
                         add_vertex({i, j, k}, {i + (d & 1), qj, qk}, out);
                     }
                 }
@@ -239,23 +254,29 @@ public:
             for (std::size_t k = 0; k < nz; ++k) {
                 const std::uint8_t sp = sc.sign1[j * nz + k];
                 if (sp == kInvalid) continue;
-                for (std::size_t slot = 0; slot < 3; ++slot) {
-                    const int d = kSlotDir[slot];
+                for (std::size_t slot = 0; slot < L::kInPlane; ++slot) {
+                    const int d = L::kDir[slot];
                     const std::size_t qj = j + ((d >> 1) & 1), qk = k + ((d >> 2) & 1);
                     if (qj >= ny || qk >= nz) continue;
                     const std::uint8_t sq = sc.sign1[qj * nz + qk];
-                    if (sq != kInvalid && sq != sp) sc.idx1[(j * nz + k) * 3 + slot] = next++;
+                    if (sq != kInvalid && sq != sp) sc.idx1[(j * nz + k) * L::kInPlane + slot] = next++;
                 }
             }
         }
-        // Triangles, cell by cell, tetrahedron by tetrahedron.
+        // Triangles, cell by cell.
         std::array<std::ptrdiff_t, 64> offset{};  // [lo * 8 + d]: index into idx0 / idx1
         for (int lo = 0; lo < 8; ++lo)
             for (int d = 1; d < 8; ++d) {
+                const int slot = L::kSlotOf[std::size_t(d)];
+                if (slot < 0) continue;
                 const auto at = static_cast<std::ptrdiff_t>(((lo >> 1) & 1) * nz + ((lo >> 2) & 1));
-                offset[std::size_t(lo * 8 + d)] = lo & 1 ? at * 3 + kSlot[std::size_t(d)] : at * 7 + kSlot[std::size_t(d)];
+                offset[std::size_t(lo * 8 + d)] = at * std::ptrdiff_t(lo & 1 ? L::kInPlane : L::kSlots) + slot;
             }
-        const TetTables& tables = tet_tables();
+        auto vertex = [&](std::size_t a, int lo, int d) {
+            const std::ptrdiff_t o = offset[std::size_t(lo * 8 + d)];
+            return lo & 1 ? sc.idx1[std::size_t(std::ptrdiff_t(a * L::kInPlane) + o)]
+                          : sc.idx0[std::size_t(std::ptrdiff_t(a * L::kSlots) + o)];
+        };
         for (std::size_t j = 0; j + 1 < ny; ++j) {
             if (uniform(j, true)) continue;
             for (std::size_t k = 0; k + 1 < nz; ++k) {
@@ -270,20 +291,34 @@ public:
                     continue;
                 }
                 if (cube == 0 || cube == 255) continue;
-                for (std::size_t t = 0; t < 6; ++t) {
-                    const auto& p = kPermutations[t];
-                    const unsigned c1 = 1u << p[0], c2 = c1 | (1u << p[1]);
-                    const unsigned m = (cube & 1) | ((cube >> c1) & 1) << 1 | ((cube >> c2) & 1) << 2 | (cube >> 7) << 3;
-                    const TetCase& tc = tables[t][m];
-                    for (int r = 0; r < tc.count; ++r) {
+                if constexpr (Cubes) {
+                    const mc::CubeTable& table = mc::cube_table();
+                    std::size_t entry = table.first[cube];
+                    if (const unsigned amb = table.ambiguous[cube]) entry += face_decisions(i, j, k, amb);
+                    for (std::size_t t = table.begin[entry]; t < table.begin[entry + 1]; t += 3) {
                         std::array<std::uint32_t, 3> tri{};
                         for (std::size_t v = 0; v < 3; ++v) {
-                            const Edge e = tc.tri[std::size_t(r)][v];
-                            const std::ptrdiff_t o = offset[std::size_t(e.lo * 8 + e.d)];
-                            tri[v] = e.lo & 1 ? sc.idx1[std::size_t(std::ptrdiff_t(a * 3) + o)]
-                                              : sc.idx0[std::size_t(std::ptrdiff_t(a * 7) + o)];
+                            const std::uint8_t e = table.edges[t + v];
+                            tri[v] = vertex(a, mc::kEdgeLo[e], mc::kEdgeDir[e]);
                         }
                         out.tris.push_back(tri);
+                    }
+                } else {
+                    const TetTables& tables = tet_tables();
+                    for (std::size_t t = 0; t < 6; ++t) {
+                        const auto& p = kPermutations[t];
+                        const unsigned c1 = 1u << p[0], c2 = c1 | (1u << p[1]);
+                        const unsigned m =
+                            (cube & 1) | ((cube >> c1) & 1) << 1 | ((cube >> c2) & 1) << 2 | (cube >> 7) << 3;
+                        const TetCase& tc = tables[t][m];
+                        for (int r = 0; r < tc.count; ++r) {
+                            std::array<std::uint32_t, 3> tri{};
+                            for (std::size_t v = 0; v < 3; ++v) {
+                                const Edge e = tc.tri[std::size_t(r)][v];
+                                tri[v] = vertex(a, e.lo, e.d);
+                            }
+                            out.tris.push_back(tri);
+                        }
                     }
                 }
             }
@@ -293,6 +328,22 @@ public:
 private:
     double at(std::size_t i, std::size_t j, std::size_t k) const {  // fine indices
         return static_cast<double>(f_[i * sx_ + j * sy_ + k]);
+    }
+
+    // The asymptotic decider of each ambiguous face (bit f of faces) of cell (i, j, k) (coarse
+    // indices), packed as mc::CubeTable's face bits.
+    unsigned face_decisions(std::size_t i, std::size_t j, std::size_t k, unsigned faces) const {
+        unsigned bits = 0, r = 0;
+        for (std::size_t f = 0; f < 6; ++f) {
+            if (!((faces >> f) & 1)) continue;
+            std::array<double, 4> a{};
+            for (std::size_t q = 0; q < 4; ++q) {
+                const unsigned c = mc::kFaceCorners[f][q];
+                a[q] = at((i + (c & 1)) * s_, (j + ((c >> 1) & 1)) * s_, (k + (c >> 2)) * s_) - opt_.iso;
+            }
+            bits |= unsigned(mc::saddle_inside(a[0], a[1], a[2], a[3])) << r++;
+        }
+        return bits;
     }
 
     // Signs of lattice plane i, and per row the OR of 1 << sign.
@@ -388,11 +439,11 @@ private:
     std::size_t sx_ = 0, sy_ = 0;
 };
 
-template <class T, class C>
+template <bool Cubes, class T, class C>
 TriangleMesh extract(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color,
                      const IsosurfacePhases& ph, IsosurfaceStats& stats) {
     TriangleMesh mesh;
-    const Extractor<T, C> ex(f, g, opt, color);
+    const Extractor<T, C, Cubes> ex(f, g, opt, color);
     const Dims3 n = ex.dims();
     auto between = [&](double done) {
         if (ph.between) ph.between(done);
@@ -504,9 +555,13 @@ Dims3 isosurface_dims(const Dims3& dims, std::size_t stride) {
 TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const IsosurfacePhases& phases,
                         IsosurfaceStats& stats) {
     stats = {};
+    auto run = [&](const auto& v, const auto* c) {
+        return opt.method == IsosurfaceMethod::Cubes ? extract<true>(v, f.grid(), opt, c, phases, stats)
+                                                     : extract<false>(v, f.grid(), opt, c, phases, stats);
+    };
     return f.visit([&](const auto& v) {
-        if (!opt.color) return extract(v, f.grid(), opt, static_cast<const SampleArray<float>*>(nullptr), phases, stats);
-        return opt.color->visit([&](const auto& c) { return extract(v, f.grid(), opt, &c, phases, stats); });
+        if (!opt.color) return run(v, static_cast<const SampleArray<float>*>(nullptr));
+        return opt.color->visit([&](const auto& c) { return run(v, &c); });
     });
 }
 

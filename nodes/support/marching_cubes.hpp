@@ -1,9 +1,10 @@
 // Kernels of the Isosurface node: the data range and the automatic iso-value of a scalar field,
-// and a watertight isosurface by marching tetrahedra (each grid cube split into the 6 tetrahedra
-// of the Kuhn/Freudenthal triangulation around its main diagonal; see nodes/Isosurface.cpp for
-// why this and not table-driven marching cubes). Samples >= iso are "above" (inside); the
-// triangles are wound counter-clockwise seen from the side of lower values, where the normals
-// point. Parallel over x-slabs, deterministic for any thread count.
+// and a watertight isosurface by marching cubes (face ambiguities resolved by the asymptotic
+// decider; the table: marching_cubes_table.hpp) or by marching tetrahedra (each grid cube split
+// into the 6 tetrahedra of the Kuhn/Freudenthal triangulation around its main diagonal); see
+// nodes/Isosurface.cpp for the trade. Samples >= iso are "above" (inside); the triangles are
+// wound counter-clockwise seen from the side of lower values, where the normals point. Parallel
+// over x-slabs, deterministic for any thread count.
 #pragma once
 
 #include <cstddef>
@@ -29,7 +30,13 @@ FieldRange field_range(const ScalarField3D& f);
 // samples in that top 1% tail (ties: +). 0 when there is no finite non-zero sample.
 double auto_iso_value(const ScalarField3D& f, const FieldRange& range);
 
+// Cubes: one polygon per crossed cube (marching cubes with the asymptotic decider on ambiguous
+// faces; nodes/support/marching_cubes_table.hpp), about a third of the triangles of Tetrahedra:
+// the 6 Kuhn tetrahedra per cube, no ambiguity at all. Both watertight and 2-manifold.
+enum class IsosurfaceMethod { Cubes, Tetrahedra };
+
 struct IsosurfaceOptions {
+    IsosurfaceMethod method = IsosurfaceMethod::Cubes;
     double iso = 0;
     std::size_t stride = 1;                 // use every stride-th sample per axis
     bool normals = true;                    // per-vertex normals -grad f / |grad f|
@@ -52,8 +59,8 @@ struct IsosurfaceStats {
 // partial cells, so it is floor((n - 1) / stride) + 1 (up to stride - 1 last samples unused).
 Dims3 isosurface_dims(const Dims3& dims, std::size_t stride);
 
-// One vertex per crossed lattice edge (the 3 axes, 3 face diagonals and the cube diagonal of
-// the triangulation), shared by every triangle that uses it. Returns no triangles when
+// One vertex per crossed lattice edge (the 3 axes; for tetrahedra also the 3 face diagonals and
+// the cube diagonal of the triangulation), shared by every triangle that uses it. Returns no triangles when
 // cancelled; callers check.
 TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const IsosurfacePhases& phases,
                         IsosurfaceStats& stats);

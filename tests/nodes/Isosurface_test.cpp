@@ -3,6 +3,7 @@
 #include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
+#include <bit>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -10,13 +11,19 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include <string>
 #include <utility>
 
+#include "nodes/support/marching_cubes.hpp"
+#include "nodes/support/marching_cubes_table.hpp"
+#include "nodes/support/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+
+namespace mc = kernels::mc;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const Value kValueMode = std::string("value");
@@ -32,6 +39,20 @@ NodeRun iso_at(std::shared_ptr<const ScalarField3D> f, double value, std::map<st
     return iso(std::move(f), std::move(params));
 }
 
+// The tests of the surface's properties run for both methods.
+class IsosurfaceMethod : public ::testing::TestWithParam<const char*> {
+protected:
+    std::string method() const { return GetParam(); }
+    bool cubes() const { return method() == "cubes"; }
+    NodeRun at(std::shared_ptr<const ScalarField3D> f, double value, std::map<std::string, Value> params = {}) const {
+        params["method"] = method();
+        return iso_at(std::move(f), value, std::move(params));
+    }
+};
+
+INSTANTIATE_TEST_SUITE_P(Isosurface, IsosurfaceMethod, ::testing::Values("cubes", "tetrahedra"),
+                         [](const auto& p) { return std::string(p.param); });
+
 struct Topology {
     std::size_t v = 0, e = 0, f = 0;
     std::size_t boundary_edges = 0;      // used once
@@ -46,20 +67,27 @@ Topology topology(const TriangleMesh& m) {
     Topology t;
     t.v = m.vertices.size();
     t.f = m.triangles.size();
-    std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;      // sorted pair -> count
-    std::set<std::pair<std::uint32_t, std::uint32_t>> directed;
+    std::vector<std::uint64_t> undirected, directed;  // sorted, not a map: the wakefield's mesh is large
+    undirected.reserve(3 * t.f), directed.reserve(3 * t.f);
     for (const auto& tri : m.triangles) {
         if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) ++t.degenerate;
         for (int s = 0; s < 3; ++s) {
-            const std::uint32_t a = tri[std::size_t(s)], b = tri[std::size_t((s + 1) % 3)];
-            ++uses[{std::min(a, b), std::max(a, b)}];
-            if (!directed.insert({a, b}).second) ++t.misoriented_edges;
+            const std::uint64_t a = tri[std::size_t(s)], b = tri[std::size_t((s + 1) % 3)];
+            undirected.push_back(std::min(a, b) << 32 | std::max(a, b));
+            directed.push_back(a << 32 | b);
         }
     }
-    t.e = uses.size();
-    for (const auto& [edge, n] : uses) {
-        if (n == 1) ++t.boundary_edges;
-        if (n > 2) ++t.nonmanifold_edges;
+    std::sort(undirected.begin(), undirected.end());
+    std::sort(directed.begin(), directed.end());
+    for (std::size_t i = 1; i < directed.size(); ++i)
+        if (directed[i] == directed[i - 1]) ++t.misoriented_edges;
+    for (std::size_t i = 0; i < undirected.size();) {
+        std::size_t j = i;
+        while (j < undirected.size() && undirected[j] == undirected[i]) ++j;
+        ++t.e;
+        if (j - i == 1) ++t.boundary_edges;
+        if (j - i > 2) ++t.nonmanifold_edges;
+        i = j;
     }
     return t;
 }
@@ -126,8 +154,8 @@ std::shared_ptr<const ScalarField3D> sphere64() {
     return sampled({64, 64, 64}, {h, h, h}, {-1, -1, -1}, ball(0.7));
 }
 
-TEST(Isosurface, SphereIsClosedWithTheRightAreaVolumeAndNormals) {
-    NodeRun run = iso_at(sphere64(), 0.0);
+TEST_P(IsosurfaceMethod, SphereIsClosedWithTheRightAreaVolumeAndNormals) {
+    NodeRun run = at(sphere64(), 0.0);
     auto m = run.get<TriangleMesh>("mesh");
     ASSERT_TRUE(m);
     EXPECT_TRUE(run.warnings.empty());
@@ -158,20 +186,20 @@ TEST(Isosurface, SphereIsClosedWithTheRightAreaVolumeAndNormals) {
                 100 * (v / (4.0 / 3 * std::numbers::pi * r * r * r) - 1));
 }
 
-TEST(Isosurface, TorusHasEulerCharacteristicZero) {
+TEST_P(IsosurfaceMethod, TorusHasEulerCharacteristicZero) {
     const double h = 2.0 / 47;
     auto f = sampled({48, 48, 48}, {h, h, h}, {-1, -1, -1}, [](double x, double y, double z) {
         const double q = std::sqrt(x * x + y * y) - 0.6;
         return 0.25 - std::sqrt(q * q + z * z);
     });
-    auto m = iso_at(f, 0.0).get<TriangleMesh>("mesh");
+    auto m = at(f, 0.0).get<TriangleMesh>("mesh");
     const Topology t = topology(*m);
     EXPECT_TRUE(t.closed());
     EXPECT_EQ(t.euler(), 0);
     EXPECT_GT(volume(*m), 0);
 }
 
-TEST(Isosurface, TwoSpheresTouchingAtAGridPointAreClosed) {
+TEST_P(IsosurfaceMethod, TwoSpheresTouchingAtAGridPointAreClosed) {
     // Radius 5 cells, centres 10 cells apart: both surfaces pass exactly through sample (15, 10, 10).
     auto f = make_field({31, 21, 21}, [](auto i, auto j, auto k) {
         auto d = [&](double cx) {
@@ -181,7 +209,7 @@ TEST(Isosurface, TwoSpheresTouchingAtAGridPointAreClosed) {
         return std::max(d(10), d(20));
     });
     ASSERT_EQ(f->value(15, 10, 10), 0.0);
-    auto m = iso_at(f, 0.0).get<TriangleMesh>("mesh");
+    auto m = at(f, 0.0).get<TriangleMesh>("mesh");
     const Topology t = topology(*m);
     EXPECT_TRUE(t.closed()) << t.boundary_edges << " " << t.nonmanifold_edges << " " << t.misoriented_edges;
     EXPECT_EQ(t.euler(), 2);  // the touching sample counts as inside: one surface through a thin neck
@@ -197,44 +225,69 @@ std::shared_ptr<const ScalarField3D> padded(Dims3 block, const std::vector<doubl
     });
 }
 
-TEST(Isosurface, EverySignPatternOfACubeGivesAClosedSurface) {
+// A magnitude in [0.03, 1], log-uniform: the products that the face decider compares then fall
+// on either side often.
+double magnitude(std::mt19937& rng) { return std::pow(10.0, std::uniform_real_distribution<double>(-1.5, 0.0)(rng)); }
+
+TEST_P(IsosurfaceMethod, EverySignPatternOfACubeGivesAClosedSurface) {
+    // Every pattern, 24 draws of the magnitudes each: every ambiguous face of every pattern is
+    // decided both ways among them (checked), so the table's entries are all exercised.
     std::mt19937 rng(7);
-    std::uniform_real_distribution<double> mag(0.1, 1.0);
-    for (unsigned pattern = 0; pattern < 256; ++pattern) {
-        std::vector<double> v(8);
-        for (unsigned c = 0; c < 8; ++c) v[c] = ((pattern >> c) & 1 ? 1 : -1) * mag(rng);
-        auto m = iso_at(padded({2, 2, 2}, v), 0.0).get<TriangleMesh>("mesh");
-        const Topology t = topology(*m);
-        EXPECT_TRUE(t.closed()) << "pattern " << pattern;
-        EXPECT_EQ(t.euler() % 2, 0) << "pattern " << pattern;
-        EXPECT_EQ(pattern == 0, m->triangles.empty());
-        EXPECT_GT(volume(*m), pattern == 0 ? -1e-12 : 0.0) << "pattern " << pattern;
-    }
+    const mc::CubeTable& table = mc::cube_table();
+    std::array<std::array<unsigned, 6>, 256> ways{};  // bit 0: saddle outside seen, bit 1: inside
+    for (unsigned pattern = 0; pattern < 256; ++pattern)
+        for (int draw = 0; draw < 24; ++draw) {
+            std::vector<double> v(8);
+            for (unsigned c = 0; c < 8; ++c) v[c] = ((pattern >> c) & 1 ? 1 : -1) * magnitude(rng);
+            // padded() orders samples x-major: corner c = bx + 2 by + 4 bz is v[4 bx + 2 by + bz].
+            auto corner = [&](unsigned c) { return v[4 * (c & 1) + ((c >> 1) & 1) * 2 + (c >> 2)]; };
+            unsigned cube = 0;
+            for (unsigned c = 0; c < 8; ++c) cube |= unsigned(corner(c) >= 0) << c;
+            for (std::size_t f = 0; f < 6; ++f)
+                if ((table.ambiguous[cube] >> f) & 1) {
+                    const auto& q = mc::kFaceCorners[f];
+                    ways[cube][f] |= 1u << mc::saddle_inside(corner(q[0]), corner(q[1]), corner(q[2]), corner(q[3]));
+                }
+            auto m = at(padded({2, 2, 2}, v), 0.0).get<TriangleMesh>("mesh");
+            const Topology t = topology(*m);
+            ASSERT_TRUE(t.closed()) << "pattern " << pattern << " draw " << draw << ": " << t.boundary_edges << " "
+                                    << t.nonmanifold_edges << " " << t.misoriented_edges << " " << t.degenerate;
+            EXPECT_EQ(t.euler() % 2, 0) << "pattern " << pattern;
+            EXPECT_EQ(cube == 0, m->triangles.empty());
+            EXPECT_GT(volume(*m), cube == 0 ? -1e-12 : 0.0) << "pattern " << pattern;
+        }
+    for (unsigned pattern = 0; pattern < 256; ++pattern)
+        for (std::size_t f = 0; f < 6; ++f)
+            EXPECT_EQ(ways[pattern][f], (table.ambiguous[pattern] >> f) & 1 ? 3u : 0u) << pattern << " " << f;
 }
 
-TEST(Isosurface, FaceAmbiguousPairsOfCubesAreClosed) {
+TEST_P(IsosurfaceMethod, FaceAmbiguousPairsOfCubesAreClosed) {
     // Every pattern of two cubes sharing a face (3 x 2 x 2 samples): the shared face's ambiguous
-    // diagonal configurations included, with values of either magnitude on each side.
-    std::mt19937 rng(11);
-    std::uniform_real_distribution<double> mag(0.05, 1.0);
-    std::size_t failures = 0;
-    for (unsigned pattern = 0; pattern < 4096; ++pattern) {
-        std::vector<double> v(12);
-        for (unsigned c = 0; c < 12; ++c) v[c] = ((pattern >> c) & 1 ? 1 : -1) * mag(rng);
-        auto m = iso_at(padded({3, 2, 2}, v), 0.0).get<TriangleMesh>("mesh");
-        const Topology t = topology(*m);
-        if (!t.closed() || t.euler() % 2 != 0) ++failures;
+    // diagonal configurations included, with values of either magnitude on each side; 3 seeds.
+    std::size_t failures = 0, ambiguous_shared = 0;
+    for (unsigned seed : {11u, 12u, 13u}) {
+        std::mt19937 rng(seed);
+        for (unsigned pattern = 0; pattern < 4096; ++pattern) {
+            std::vector<double> v(12);
+            for (unsigned c = 0; c < 12; ++c) v[c] = ((pattern >> c) & 1 ? 1 : -1) * magnitude(rng);
+            const unsigned shared = (pattern >> 4) & 15;  // the samples at x = 1
+            if (shared == 0b1001 || shared == 0b0110) ++ambiguous_shared;
+            auto m = at(padded({3, 2, 2}, v), 0.0).get<TriangleMesh>("mesh");
+            const Topology t = topology(*m);
+            if (!t.closed() || t.euler() % 2 != 0) ++failures;
+        }
     }
     EXPECT_EQ(failures, 0u);
+    EXPECT_EQ(ambiguous_shared, 3u * 2 * 256);
 }
 
-TEST(Isosurface, IsoEqualToGridValuesMakesNoCracksOrDuplicates) {
+TEST_P(IsosurfaceMethod, IsoEqualToGridValuesMakesNoCracksOrDuplicates) {
     std::mt19937 rng(3);
     std::uniform_int_distribution<int> val(-1, 1);
     for (int trial = 0; trial < 50; ++trial) {
         std::vector<double> v(4 * 4 * 4);
         for (auto& x : v) x = val(rng);
-        auto m = iso_at(padded({4, 4, 4}, v), 0.0).get<TriangleMesh>("mesh");  // many samples == iso
+        auto m = at(padded({4, 4, 4}, v), 0.0).get<TriangleMesh>("mesh");  // many samples == iso
         const Topology t = topology(*m);
         EXPECT_TRUE(t.closed()) << trial;
         EXPECT_EQ(duplicate_positions(*m), 0u) << trial;
@@ -244,7 +297,7 @@ TEST(Isosurface, IsoEqualToGridValuesMakesNoCracksOrDuplicates) {
     }
     // A plane through samples: f = i - 2, iso 0, is cut exactly at i = 2 without duplicates.
     auto plane = make_field({5, 3, 3}, [](auto i, auto, auto) { return double(i) - 2; });
-    auto m = iso_at(plane, 0.0).get<TriangleMesh>("mesh");
+    auto m = at(plane, 0.0).get<TriangleMesh>("mesh");
     EXPECT_FALSE(m->triangles.empty());
     EXPECT_EQ(duplicate_positions(*m), 0u);
     for (const auto& p : m->vertices) EXPECT_NEAR(p[0], 2.0, 2e-3);
@@ -265,7 +318,7 @@ TEST(Isosurface, ConstantFieldGivesAnEmptyMesh) {
     EXPECT_NE(a.warnings[0].find("outside the data range"), std::string::npos) << a.warnings[0];
 }
 
-TEST(Isosurface, NaNCellsAreSkippedWithOneWarning) {
+TEST_P(IsosurfaceMethod, NaNCellsAreSkippedWithOneWarning) {
     const double h = 1.0 / 15;
     Grid3 g{{32, 32, 32}, {h, h, h}, {-1, -1, -1}};
     auto clean = sampled(g.dims, g.spacing, g.origin, ball(0.6));
@@ -273,7 +326,7 @@ TEST(Isosurface, NaNCellsAreSkippedWithOneWarning) {
     for (std::size_t i = 0; i < v.size(); ++i) v[i] = clean->value(i);
     v[g.index(16, 16, 24)] = kNaN;  // just outside the surface (radius 9 cells)
     auto f = std::make_shared<const ScalarField3D>(g, std::move(v), "rho", "C/m^3");
-    NodeRun run = iso_at(f, 0.0);
+    NodeRun run = at(f, 0.0);
     ASSERT_EQ(run.warnings.size(), 1u);
     EXPECT_NE(run.warnings[0].find("skipped 8 cells"), std::string::npos) << run.warnings[0];
     auto m = run.get<TriangleMesh>("mesh");
@@ -284,32 +337,34 @@ TEST(Isosurface, NaNCellsAreSkippedWithOneWarning) {
     for (const auto& tri : m->triangles)
         for (auto i : tri) used[i] = true;
     EXPECT_EQ(std::count(used.begin(), used.end(), false), 0);  // no orphan vertices
-    EXPECT_LT(m->triangles.size(), iso_at(clean, 0.0).get<TriangleMesh>("mesh")->triangles.size());
+    EXPECT_LT(m->triangles.size(), at(clean, 0.0).get<TriangleMesh>("mesh")->triangles.size());
 }
 
-TEST(Isosurface, TwoByTwoByTwoGrid) {
-    // Only corner (1, 0, 0) above: it lies in 2 of the 6 tetrahedra; 4 crossed edges, 2 triangles.
+TEST_P(IsosurfaceMethod, TwoByTwoByTwoGrid) {
+    // Only corner (1, 0, 0) above. Cubes: its 3 edges, one triangle. Tetrahedra: it lies in 2 of
+    // the 6, which cross 4 edges (the 3 and the face diagonal to (1, 1, 1)): 2 triangles.
     auto f = make_field({2, 2, 2}, [](auto i, auto j, auto k) { return i == 1 && j == 0 && k == 0 ? 1.0 : -1.0; },
                         {2, 2, 2});
-    auto m = iso_at(f, 0.0).get<TriangleMesh>("mesh");
-    EXPECT_EQ(m->vertices.size(), 4u);
-    EXPECT_EQ(m->triangles.size(), 2u);
+    auto m = at(f, 0.0).get<TriangleMesh>("mesh");
+    EXPECT_EQ(m->vertices.size(), cubes() ? 3u : 4u);
+    EXPECT_EQ(m->triangles.size(), cubes() ? 1u : 2u);
     const Topology t = topology(*m);
     EXPECT_EQ(t.degenerate + t.misoriented_edges + t.nonmanifold_edges, 0u);
-    std::set<std::array<float, 3>> expected{{1, 0, 0}, {2, 1, 0}, {2, 0, 1}, {2, 1, 1}};  // edge midpoints
+    std::set<std::array<float, 3>> expected{{1, 0, 0}, {2, 1, 0}, {2, 0, 1}};  // edge midpoints
+    if (!cubes()) expected.insert({2, 1, 1});
     const std::set<std::array<float, 3>> got(m->vertices.begin(), m->vertices.end());
     EXPECT_EQ(got, expected);
     for (const auto& n : m->normals) EXPECT_LT(n[0], 0);  // towards lower values, away from the corner
     auto all = make_field({2, 2, 2}, [](auto, auto, auto) { return 1.0; });
-    EXPECT_TRUE(iso_at(all, 0.5).get<TriangleMesh>("mesh")->triangles.empty());
+    EXPECT_TRUE(at(all, 0.5).get<TriangleMesh>("mesh")->triangles.empty());
 }
 
-TEST(Isosurface, AnisotropicSpacingAndOriginGiveMetres) {
+TEST_P(IsosurfaceMethod, AnisotropicSpacingAndOriginGiveMetres) {
     // f = 2x + y - z sampled on spacing (0.5, 1, 2) from origin (1, -3, 2): a plane; every vertex on it.
     const Vec3 sp{0.5, 1, 2}, org{1, -3, 2};
     auto plane = [](double x, double y, double z) { return 2 * x + y - z; };
     auto f = sampled({9, 7, 5}, sp, org, plane);
-    auto m = iso_at(f, 1.3).get<TriangleMesh>("mesh");  // between the (integer) samples
+    auto m = at(f, 1.3).get<TriangleMesh>("mesh");  // between the (integer) samples
     ASSERT_FALSE(m->triangles.empty());
     const double len = std::sqrt(6.0);
     for (std::size_t i = 0; i < m->vertices.size(); ++i) {
@@ -327,7 +382,7 @@ TEST(Isosurface, AnisotropicSpacingAndOriginGiveMetres) {
     auto e = sampled({41, 31, 21}, {0.05, 0.1, 0.2}, {-1, -1.5, -2}, [](double x, double y, double z) {
         return 1 - std::sqrt(x * x / 0.64 + y * y / 1.44 + z * z / 2.56);
     });
-    auto me = iso_at(e, 0.0).get<TriangleMesh>("mesh");
+    auto me = at(e, 0.0).get<TriangleMesh>("mesh");
     const Topology t = topology(*me);
     EXPECT_TRUE(t.closed());
     EXPECT_EQ(t.euler(), 2);
@@ -340,12 +395,12 @@ std::shared_ptr<const ScalarField3D> to_float32(const ScalarField3D& f) {
     return std::make_shared<const ScalarField3D>(f.grid(), std::move(v), f.name(), f.unit());
 }
 
-TEST(Isosurface, Float32AndFloat64Agree) {
+TEST_P(IsosurfaceMethod, Float32AndFloat64Agree) {
     const double h = 2.0 / 31;
     auto f64 = sampled({32, 32, 32}, {h, h, h}, {-1, -1, -1}, ball(0.55, {0.01, 0.02, 0.03}));
     auto f32 = to_float32(*f64);
-    auto a = iso_at(f64, 0.0).get<TriangleMesh>("mesh");
-    auto b = iso_at(f32, 0.0).get<TriangleMesh>("mesh");
+    auto a = at(f64, 0.0).get<TriangleMesh>("mesh");
+    auto b = at(f32, 0.0).get<TriangleMesh>("mesh");
     ASSERT_EQ(a->triangles, b->triangles);
     ASSERT_EQ(a->vertices.size(), b->vertices.size());
     for (std::size_t i = 0; i < a->vertices.size(); ++i)
@@ -353,11 +408,11 @@ TEST(Isosurface, Float32AndFloat64Agree) {
     EXPECT_TRUE(topology(*b).closed());
 }
 
-TEST(Isosurface, StrideTwoGivesACoarserClosedMeshCloseToTheFullOne) {
+TEST_P(IsosurfaceMethod, StrideTwoGivesACoarserClosedMeshCloseToTheFullOne) {
     const double h = 2.0 / 64;
     auto f = sampled({65, 65, 65}, {h, h, h}, {-1, -1, -1}, ball(0.7));
-    auto full = iso_at(f, 0.0).get<TriangleMesh>("mesh");
-    auto coarse = iso_at(f, 0.0, {{"stride", std::int64_t{2}}}).get<TriangleMesh>("mesh");
+    auto full = at(f, 0.0).get<TriangleMesh>("mesh");
+    auto coarse = at(f, 0.0, {{"stride", std::int64_t{2}}}).get<TriangleMesh>("mesh");
     const Topology t = topology(*coarse);
     EXPECT_TRUE(t.closed());
     EXPECT_EQ(t.euler(), 2);
@@ -367,18 +422,18 @@ TEST(Isosurface, StrideTwoGivesACoarserClosedMeshCloseToTheFullOne) {
         EXPECT_NEAR(std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + double(p[2]) * p[2]), 0.7, 0.01);
 }
 
-TEST(Isosurface, DeterministicForAnyThreadCount) {
+TEST_P(IsosurfaceMethod, DeterministicForAnyThreadCount) {
     auto f = sphere64();
     NodeRun one, two;
-    tbb::task_arena(1).execute([&] { one = iso_at(f, 0.0); });
-    tbb::task_arena(2).execute([&] { two = iso_at(f, 0.0); });
+    tbb::task_arena(1).execute([&] { one = at(f, 0.0); });
+    tbb::task_arena(2).execute([&] { two = at(f, 0.0); });
     auto a = one.get<TriangleMesh>("mesh"), b = two.get<TriangleMesh>("mesh");
     EXPECT_EQ(a->vertices, b->vertices);
     EXPECT_EQ(a->triangles, b->triangles);
     EXPECT_EQ(a->normals, b->normals);
 }
 
-TEST(Isosurface, ColorFieldIsSampledAtTheVertices) {
+TEST_P(IsosurfaceMethod, ColorFieldIsSampledAtTheVertices) {
     const double h = 2.0 / 31;
     Grid3 g{{32, 32, 32}, {h, h, h}, {-1, -1, -1}};
     auto f = sampled(g.dims, g.spacing, g.origin, ball(0.6));
@@ -388,7 +443,8 @@ TEST(Isosurface, ColorFieldIsSampledAtTheVertices) {
             for (std::size_t k = 0; k < 32; ++k) x[g.index(i, j, k)] = 3 * (-1 + h * i) - (-1 + h * k);
     auto color = std::make_shared<const ScalarField3D>(g, std::move(x), "phi", "V");
     for (std::int64_t stride : {1, 2}) {
-        auto m = iso(f, {{"mode", kValueMode}, {"stride", stride}}, {{"color_field", color}}).get<TriangleMesh>("mesh");
+        auto m = iso(f, {{"mode", kValueMode}, {"stride", stride}, {"method", method()}}, {{"color_field", color}})
+                     .get<TriangleMesh>("mesh");
         ASSERT_TRUE(m->vertex_scalars.count("phi"));
         EXPECT_FALSE(m->vertex_scalars.count("value"));
         const auto& s = m->vertex_scalars.at("phi");
@@ -399,6 +455,141 @@ TEST(Isosurface, ColorFieldIsSampledAtTheVertices) {
     auto other = make_field({4, 4, 4}, [](auto, auto, auto) { return 0.0; });
     const std::string text = error_of([&] { iso(f, {}, {{"color_field", other}}); }, ErrorCode::BadInput);
     EXPECT_NE(text.find("color_field"), std::string::npos) << text;
+}
+
+// A gyroid sampled at about 4 samples per period: saddles everywhere, so many ambiguous faces;
+// the grid's outer samples are set below the range to close the surface.
+std::shared_ptr<const ScalarField3D> gyroid() {
+    const std::size_t n = 26;
+    return make_field({n, n, n}, [&](auto i, auto j, auto k) {
+        if (i == 0 || j == 0 || k == 0 || i == n - 1 || j == n - 1 || k == n - 1) return -2.0;
+        const double x = 1.6 * double(i), y = 1.6 * double(j), z = 1.6 * double(k);
+        return std::sin(x) * std::cos(y) + std::sin(y) * std::cos(z) + std::sin(z) * std::cos(x);
+    });
+}
+
+TEST_P(IsosurfaceMethod, GyroidWithManyAmbiguousFacesIsClosedAndOnTheIso) {
+    auto f = gyroid();
+    const mc::CubeTable& table = mc::cube_table();
+    std::size_t ambiguous = 0;  // cells with an ambiguous face at iso 0.1
+    for (std::size_t i = 0; i + 1 < 26; ++i)
+        for (std::size_t j = 0; j + 1 < 26; ++j)
+            for (std::size_t k = 0; k + 1 < 26; ++k) {
+                unsigned cube = 0;
+                for (unsigned c = 0; c < 8; ++c)
+                    cube |= unsigned(f->value(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2)) >= 0.1) << c;
+                ambiguous += table.ambiguous[cube] != 0;
+            }
+    EXPECT_GT(ambiguous, 500u);
+    // The field itself as the colour: each vertex's trilinear sample is the iso, to the 1e-3 of an
+    // edge that vertices keep from the samples.
+    NodeRun run = iso(f, {{"mode", kValueMode}, {"value", 0.1}, {"method", method()}}, {{"color_field", f}});
+    auto m = run.get<TriangleMesh>("mesh");
+    const Topology t = topology(*m);
+    EXPECT_TRUE(t.closed()) << t.boundary_edges << " " << t.nonmanifold_edges << " " << t.misoriented_edges;
+    EXPECT_EQ(t.euler() % 2, 0);
+    EXPECT_GT(m->triangles.size(), 10000u);
+    EXPECT_GT(min_triangle_area(*m), 0.0);
+    EXPECT_EQ(duplicate_positions(*m), 0u);
+    // (Tetrahedra put vertices on face and cube diagonals, on the piecewise-linear interpolant's
+    // surface, which along a diagonal is not the trilinear one: not checked for them.)
+    if (!cubes()) return;
+    double worst = 0;
+    ASSERT_EQ(m->vertex_scalars.size(), 1u);
+    for (float s : m->vertex_scalars.begin()->second) worst = std::max(worst, std::abs(double(s) - 0.1));
+    EXPECT_LT(worst, 4e-3);
+}
+
+TEST(Isosurface, CubesVertexValuesOnASphereAreTheIso) {  // (why not tetrahedra: see the gyroid)
+    auto f = sphere64();
+    NodeRun run = iso(f, {{"mode", kValueMode}, {"value", 0.05}}, {{"color_field", f}});
+    auto m = run.get<TriangleMesh>("mesh");
+    double worst = 0;
+    ASSERT_EQ(m->vertex_scalars.size(), 1u);
+    for (float s : m->vertex_scalars.begin()->second) worst = std::max(worst, std::abs(double(s) - 0.05));
+    EXPECT_LT(worst, 1e-3 * 2.0 / 63 * std::sqrt(3.0) + 1e-6);  // the clamp, times |f| change over an edge
+}
+
+TEST(MarchingCubes, EveryTableEntryIsClosedLoopsOfItsCrossings) {
+    // Per entry: each crossed edge's vertex has one way in and one way out along the entry's
+    // boundary, boundary segments lie on a face, inner edges are used once each way, k - 2
+    // triangles per loop of k.
+    const mc::CubeTable& table = mc::cube_table();
+    std::size_t entries = 0;
+    for (unsigned pattern = 0; pattern < 256; ++pattern) {
+        const int n_amb = std::popcount(unsigned(table.ambiguous[pattern]));
+        for (unsigned bits = 0; bits < (1u << n_amb); ++bits, ++entries) {
+            const std::size_t e = table.first[pattern] + bits;
+            std::map<std::pair<int, int>, int> uses;
+            for (std::size_t t = table.begin[e]; t < table.begin[e + 1]; t += 3)
+                for (std::size_t s = 0; s < 3; ++s)
+                    ++uses[{table.edges[t + s], table.edges[t + (s + 1) % 3]}];
+            std::array<int, 12> in{}, out{};
+            for (const auto& [d, n] : uses) {
+                ASSERT_EQ(n, 1) << pattern;
+                if (uses.count({d.second, d.first})) continue;  // inner
+                ++out[std::size_t(d.first)], ++in[std::size_t(d.second)];
+                bool on_face = false;
+                for (const auto& q : mc::kFaceCorners) {
+                    auto on = [&](int edge) {
+                        const int lo = mc::kEdgeLo[std::size_t(edge)], hi = lo + mc::kEdgeDir[std::size_t(edge)];
+                        return std::count(q.begin(), q.end(), lo) + std::count(q.begin(), q.end(), hi) == 2;
+                    };
+                    on_face = on_face || (on(d.first) && on(d.second));
+                }
+                EXPECT_TRUE(on_face) << pattern << " " << d.first << " " << d.second;
+            }
+            int crossings = 0;
+            for (std::size_t edge = 0; edge < 12; ++edge) {
+                const int lo = mc::kEdgeLo[edge];
+                const bool crossed = ((pattern >> lo) & 1) != ((pattern >> (lo + mc::kEdgeDir[edge])) & 1);
+                crossings += crossed;
+                EXPECT_EQ(in[edge], crossed ? 1 : 0) << pattern << " " << edge;
+                EXPECT_EQ(out[edge], crossed ? 1 : 0) << pattern << " " << edge;
+            }
+            EXPECT_LE((table.begin[e + 1] - table.begin[e]) / 3, std::size_t(std::max(crossings - 2, 0)));
+        }
+    }
+    EXPECT_EQ(entries + 1, table.begin.size());
+    EXPECT_LE(table.max_triangles, 10u);
+}
+
+// The built-in wakefield at the electron sheath (bench/isosurface.cpp's case): cubes give under
+// 40% of the tetrahedra's triangles (flying edges: 319,268 against 953,136), closed and 2-manifold
+// but where the sheath meets the grid's faces.
+TEST(Isosurface, WakefieldSheathByCubesIsAThirdOfTheTetrahedraAndClosed) {
+    const ScalarField3D f = kernels::wakefield_rho(kernels::WakefieldParams{}, Precision::Float32);
+    kernels::IsosurfaceOptions opt;
+    opt.iso = -1e6;
+    opt.normals = false;
+    kernels::IsosurfaceStats stats;
+    const TriangleMesh cubes = kernels::isosurface(f, opt, {}, stats);
+    opt.method = kernels::IsosurfaceMethod::Tetrahedra;
+    const std::size_t tets = kernels::isosurface(f, opt, {}, stats).triangles.size();
+    EXPECT_LT(double(cubes.triangles.size()) / double(tets), 0.4) << cubes.triangles.size() << " " << tets;
+    EXPECT_NEAR(double(cubes.triangles.size()) / 319268.0, 1.0, 0.05);  // vtkFlyingEdges3D's count (bench)
+    const Topology t = topology(cubes);
+    EXPECT_EQ(t.nonmanifold_edges + t.misoriented_edges + t.degenerate, 0u);
+    // Boundary edges only on the grid's faces.
+    const Grid3& g = f.grid();
+    auto on_grid_face = [&](std::uint32_t v) {
+        for (std::size_t a = 0; a < 3; ++a) {
+            const double x = (cubes.vertices[v][a] - g.origin[a]) / g.spacing[a];
+            if (std::abs(x) < 1e-2 || std::abs(x - double(g.dims[a] - 1)) < 1e-2) return true;
+        }
+        return false;
+    };
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
+    for (const auto& tri : cubes.triangles)
+        for (std::size_t s = 0; s < 3; ++s)
+            ++uses[{std::min(tri[s], tri[(s + 1) % 3]), std::max(tri[s], tri[(s + 1) % 3])}];
+    std::size_t inner_boundary = 0;
+    for (const auto& [e, n] : uses)
+        if (n == 1 && !(on_grid_face(e.first) && on_grid_face(e.second))) ++inner_boundary;
+    EXPECT_EQ(inner_boundary, 0u) << t.boundary_edges << " boundary edges";
+    RecordProperty("wakefield_cubes_triangles", std::to_string(cubes.triangles.size()));
+    std::printf("wakefield sheath: cubes %zu triangles, tetrahedra %zu (%.3f), %zu boundary edges on the grid's faces\n",
+                cubes.triangles.size(), tets, double(cubes.triangles.size()) / double(tets), t.boundary_edges);
 }
 
 TEST(Isosurface, AutoValueIsHalfThe99thPercentileWithTheTailsSign) {
