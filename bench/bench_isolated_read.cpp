@@ -78,35 +78,41 @@ int main(int argc, char** argv) {
         return seconds_since(t0);
     };
     read("off");
-    h5::forget_checked_files();
-    const double first_isolated = read("process");  // includes the metadata check
-    std::vector<double> off, on;
+    read("check");
+    // Interleaved: in-process; the default (check) with the file already checked, and its first
+    // read in a process (the check included); every read in the helper (process).
+    std::vector<double> off, check, check_first, process, check_alone;
     for (int i = 0; i < kReps; ++i) {
         off.push_back(read("off"));
-        on.push_back(read("process"));
-    }
-    // The check alone: the helper walking the file's metadata.
-    std::vector<double> check;
-    for (int i = 0; i < kReps; ++i) {
+        check.push_back(read("check"));
         h5::forget_checked_files();
+        check_first.push_back(read("check"));
+        process.push_back(read("process"));
+        h5::forget_checked_files();
+        ::setenv("PLASMAFLOW_HDF5_ISOLATION", "check", 1);
         const auto t0 = std::chrono::steady_clock::now();
         h5::check_file(file);
-        check.push_back(seconds_since(t0));
+        check_alone.push_back(seconds_since(t0));
     }
     if (failed) return 1;
-    const double t_off = median(off), t_on = median(on), t_check = median(check);
+    const double t_off = median(off), t_check = median(check), t_first = median(check_first), t_process = median(process),
+                 t_alone = median(check_alone);
     const double mb = static_cast<double>(fs::file_size(file)) / 1e6;
     std::printf("HDF5 crash guard on a %.0f MB float32 read (%s), 2 threads, median of %d, interleaved, warm page cache\n\n",
                 mb, dataset.c_str(), kReps);
     std::printf("| case | time (s) | vs in-process |\n|---|---|---|\n");
+    const auto row = [&](const char* what, double t) {
+        std::printf("| %s | %.4f | %.3f (%+.1f%%) |\n", what, t, t / t_off, 100.0 * (t / t_off - 1.0));
+    };
     std::printf("| ReadHDF5 in-process (PLASMAFLOW_HDF5_ISOLATION=off) | %.4f | 1.000 |\n", t_off);
-    std::printf("| ReadHDF5 in the helper process (file already checked) | %.4f | %.3f (%+.1f%%) |\n", t_on,
-                t_on / t_off, 100.0 * (t_on / t_off - 1.0));
-    std::printf("| first isolated read of the file (with the metadata check) | %.4f | %.3f |\n", first_isolated,
-                first_isolated / t_off);
-    std::printf("| metadata check alone (once per file per process) | %.4f | %.3f |\n", t_check, t_check / t_off);
-    std::printf("\noverhead %+.1f%% (target <= +5%%): %s\n", 100.0 * (t_on / t_off - 1.0),
-                t_on <= 1.05 * t_off ? "met" : "NOT met");
+    row("ReadHDF5, check (the default), file already checked in this process", t_check);
+    row("ReadHDF5, check, first read of the file in this process (check included)", t_first);
+    row("ReadHDF5, process (every read in the helper), file already checked", t_process);
+    row("the check alone (helper start, metadata walk, trial reads; once per file version per process)", t_alone);
+    std::printf("\noverhead of the default on the read: %+.1f%% (target <= +5%%): %s; on the first read of a file in a "
+                "process: %+.1f%%\n",
+                100.0 * (t_check / t_off - 1.0), t_check <= 1.05 * t_off ? "met" : "NOT met",
+                100.0 * (t_first / t_off - 1.0));
     if (argc <= 1) fs::remove_all(dir);
     return 0;
 }

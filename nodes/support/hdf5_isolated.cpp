@@ -231,7 +231,7 @@ std::string signal_text(int sig) {
 }
 
 // Runs the helper to the end; throws for every outcome but exit 0. `doing` names what it was
-// reading, for the messages ("reading /rho of F.h5", "reading the file's metadata").
+// doing, for the messages ("reading /rho of F.h5", "checking the file (...)").
 void run_helper(const std::vector<std::string>& args, int memfd, const fs::path& file, const std::string& doing,
                 const std::function<void()>& started, const std::function<void(HelperProcess&)>& between,
                 bool copy_mode = false) {
@@ -289,13 +289,18 @@ void append_numbers(const std::vector<hsize_t>& v, std::vector<std::string>& arg
 
 }  // namespace
 
-bool isolation_on() {
+Isolation isolation_mode() {
     const char* v = std::getenv("PLASMAFLOW_HDF5_ISOLATION");
-    if (!v || !*v || std::strcmp(v, "process") == 0) return true;
-    if (std::strcmp(v, "off") == 0) return false;
-    throw UserError(ErrorCode::BadParameter, "PLASMAFLOW_HDF5_ISOLATION is '" + std::string(v) +
-                                                 "'; use process (read HDF5 in a helper process) or off (in-process)");
+    if (!v || !*v || std::strcmp(v, "check") == 0) return Isolation::Check;
+    if (std::strcmp(v, "process") == 0) return Isolation::Process;
+    if (std::strcmp(v, "off") == 0) return Isolation::Off;
+    throw UserError(ErrorCode::BadParameter,
+                    "PLASMAFLOW_HDF5_ISOLATION is '" + std::string(v) +
+                        "'; use check (the default: each file's metadata and a trial read checked in a helper "
+                        "process, samples read here), process (every read in the helper) or off (all in-process)");
 }
+
+bool isolation_on() { return isolation_mode() == Isolation::Process; }
 
 fs::path reader_executable(const fs::path& file) {
     if (const char* env = std::getenv("PLASMAFLOW_HDF5_READER"); env && *env) {
@@ -368,14 +373,15 @@ void SharedSamples::close_fd() {
 }
 
 void check_file(const fs::path& file) {
-    if (!isolation_on()) return;
+    if (isolation_mode() == Isolation::Off) return;
     FileIdentity id;
     const bool known = identity_of(file, id);
     if (known) {
         std::lock_guard lock(checked_mutex);
         if (checked.count(id)) return;
     }
-    run_helper({"check", file.string()}, -1, file, "reading the file's metadata", {}, {});
+    run_helper({"check", file.string()}, -1, file,
+               "checking the file (its metadata and a trial read of each chunked dataset)", {}, {});
     if (known) {
         std::lock_guard lock(checked_mutex);
         checked.insert(std::move(id));

@@ -31,8 +31,16 @@
 
 namespace pf::h5 {
 
-// Whether reads go through the helper (PLASMAFLOW_HDF5_ISOLATION, read at each call so a test or
-// a caller may switch it; anything but "off" is "process", and an unknown value is refused).
+// PLASMAFLOW_HDF5_ISOLATION, read at each call so a test or a caller may switch it:
+// - check (the default): the helper checks each file once per version per process (metadata walk
+//   and a trial read of each chunked dataset's first and last chunk); the samples are read here,
+//   at in-process speed. A damaged layout or chunk index crashes the check, not this process.
+// - process: the check, and every read in the helper too (a damaged chunk deep in an index that
+//   the trial read does not reach is caught as well), one copy more per read.
+// - off: everything in-process, as before. An unknown value is refused.
+enum class Isolation { Off, Check, Process };
+Isolation isolation_mode();
+// Whether reads go through the helper (mode process).
 bool isolation_on();
 
 // The helper's path; throws UserError (Internal, naming `file`) saying where it looked.

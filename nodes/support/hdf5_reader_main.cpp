@@ -5,7 +5,9 @@
 //   plasmaflow-hdf5-reader check FILE
 //       opens FILE read-only and walks every piece of metadata the readers touch later in the
 //       parent: every object, every attribute (type, dataspace and value), every dataset's
-//       dataspace, datatype, creation properties, filters and chunk index.
+//       dataspace, datatype, creation properties, filters and chunk index; and for a chunked
+//       dataset of numbers, a trial read of its first and last chunk (what a damaged layout
+//       message or chunk index crashes in H5Dread).
 //   plasmaflow-hdf5-reader read FILE DATASET f32|f64 RANK start... stride... count... FD OFFSET
 //       reads the strided box of DATASET into the shared memory FD at byte OFFSET (C order),
 //       slab by slab, storing the elements done in the header at the start of FD; OFFSET 0 reads
@@ -121,6 +123,38 @@ herr_t each_attribute(hid_t obj, const char* name, const H5A_info_t*, void* data
     return check_attribute(obj, name, *state->second, state->first->error) ? 0 : -1;
 }
 
+// Reads the first and the last chunk's box of a chunked dataset of numbers as doubles: the read
+// path (chunk lookup, filters, copy) that the layout message and the chunk index steer, so that a
+// damaged one crashes here and not in the parent's read. Boxes over 64 MiB are not read.
+bool trial_read(hid_t d, hid_t space, hid_t type, hid_t dcpl, const std::vector<hsize_t>& dims, int rank,
+                const std::string& where, std::string& error) {
+    const H5T_class_t cls = H5Tget_class(type);
+    if ((cls != H5T_INTEGER && cls != H5T_FLOAT) || rank <= 0) return true;
+    const auto r = static_cast<std::size_t>(rank);
+    std::vector<hsize_t> chunk(r + 1);
+    if (H5Pget_chunk(dcpl, rank, chunk.data()) != rank) return error = failure("cannot read the chunk shape of " + where), false;
+    for (int last = 0; last < 2; ++last) {
+        std::vector<hsize_t> start(r), count(r);
+        hsize_t n = 1;
+        for (std::size_t a = 0; a < r; ++a) {
+            if (dims[a] == 0) return true;  // nothing stored
+            const hsize_t c = std::max<hsize_t>(1, std::min(chunk[a], dims[a]));
+            start[a] = last ? (dims[a] - 1) / c * c : 0;
+            count[a] = std::min(c, dims[a] - start[a]);
+            n *= count[a];
+        }
+        if (n > kLargestAttributeRead / sizeof(double)) return true;
+        std::vector<double> buf(n);
+        Id fspace{H5Scopy(space), H5Sclose};
+        Id mspace{H5Screate_simple(rank, count.data(), nullptr), H5Sclose};
+        if (fspace.id < 0 || mspace.id < 0 ||
+            H5Sselect_hyperslab(fspace.id, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) < 0 ||
+            H5Dread(d, H5T_NATIVE_DOUBLE, mspace.id, fspace.id, H5P_DEFAULT, buf.data()) < 0)
+            return error = failure(std::string("cannot read the ") + (last ? "last" : "first") + " chunk of " + where), false;
+    }
+    return true;
+}
+
 bool check_dataset(hid_t d, const std::string& where, std::string& error) {
     Id space{H5Dget_space(d), H5Sclose};
     if (space.id < 0) return error = failure("cannot read the dataspace of " + where), false;
@@ -164,6 +198,7 @@ bool check_dataset(hid_t d, const std::string& where, std::string& error) {
         }
     }
     (void)H5Dget_storage_size(d);  // walks a chunk index whole; 0 is a valid answer
+    if (layout == H5D_CHUNKED && !trial_read(d, space.id, type.id, dcpl.id, dims, rank, where, error)) return false;
     return true;
 }
 

@@ -161,23 +161,52 @@ fs::path two_precision_file(const TempDir& dir) {
     return p;
 }
 
+// The damage H5Dread crashes in passes every metadata call; the check's trial read of the first
+// chunk meets it, in the helper, in both modes that check.
 TEST(HDF5Isolation, ACrashInsideH5DreadFailsTheNodeAndTheProcessLivesOn) {
-    ScopedEnv mode("PLASMAFLOW_HDF5_ISOLATION", "process");
+    for (const char* m : {"check", "process"}) {
+        ScopedEnv mode("PLASMAFLOW_HDF5_ISOLATION", std::string(m));
+        TempDir dir;
+        const fs::path intact = chunked_file(dir / "intact.h5");
+        auto good = read(intact).get<ScalarField3D>("field");
+        ASSERT_TRUE(good);
+        EXPECT_EQ(good->value(1, 2, 3), sample(64 + 16 + 3));
+        const fs::path damaged = damaged_chunked_file(dir);
+        const std::string text = error_of([&] { read(damaged); }, ErrorCode::BadFile);
+        EXPECT_NE(text.find("the HDF5 library crashed (signal"), std::string::npos) << m << ": " << text;
+        EXPECT_NE(text.find("checking the file (its metadata and a trial read of each chunked dataset): the file is "
+                            "damaged"),
+                  std::string::npos)
+            << m << ": " << text;
+        expect_names(text, "file", damaged);
+        // Still here, and still reading.
+        auto again = read(intact).get<ScalarField3D>("field");
+        ASSERT_TRUE(again);
+        EXPECT_TRUE(bit_identical<float>(*good, *again));
+    }
+}
+
+// The default checks each file in the helper and reads the samples here: a helper that answers
+// only checks (and fails any read) reads the file, and one that crashes in the check stops it.
+TEST(HDF5Isolation, TheDefaultChecksInTheHelperAndReadsTheSamplesHere) {
+    ScopedEnv mode("PLASMAFLOW_HDF5_ISOLATION", std::nullopt);
+    ASSERT_EQ(h5::isolation_mode(), h5::Isolation::Check);
     TempDir dir;
-    const fs::path intact = chunked_file(dir / "intact.h5");
-    auto good = read(intact).get<ScalarField3D>("field");
-    ASSERT_TRUE(good);
-    EXPECT_EQ(good->value(1, 2, 3), sample(64 + 16 + 3));
-    const fs::path damaged = damaged_chunked_file(dir);
-    const std::string text = error_of([&] { read(damaged); }, ErrorCode::BadFile);
-    EXPECT_NE(text.find("the HDF5 library crashed (signal"), std::string::npos) << text;
-    EXPECT_NE(text.find("reading /rho of " + damaged.string()), std::string::npos) << text;
-    EXPECT_NE(text.find("the file is damaged"), std::string::npos) << text;
-    expect_names(text, "dataset", damaged);
-    // Still here, and still reading.
-    auto again = read(intact).get<ScalarField3D>("field");
-    ASSERT_TRUE(again);
-    EXPECT_TRUE(bit_identical<float>(*good, *again));
+    const fs::path file = chunked_file(dir / "f.h5");
+    const fs::path real = h5::reader_executable(file);
+    {
+        ScopedEnv helper("PLASMAFLOW_HDF5_READER",
+                         fake_helper(dir, "[ \"$1\" = check ] && exec " + real.string() + " \"$@\"\nexit 7").string());
+        h5::forget_checked_files();
+        auto f = read(file).get<ScalarField3D>("field");
+        ASSERT_TRUE(f);
+        EXPECT_EQ(f->value(1, 2, 3), sample(64 + 16 + 3));
+    }
+    ScopedEnv helper("PLASMAFLOW_HDF5_READER", fake_helper(dir, "kill -SEGV $$").string());
+    h5::forget_checked_files();
+    const std::string text = error_of([&] { read(file); }, ErrorCode::BadFile);
+    EXPECT_NE(text.find("crashed (signal 11, Segmentation fault) checking the file"), std::string::npos) << text;
+    h5::forget_checked_files();
 }
 
 TEST(HDF5Isolation, ACrashInTheMetadataIsCaughtByTheCheckBeforeHDF5OpensTheFileHere) {
@@ -186,7 +215,9 @@ TEST(HDF5Isolation, ACrashInTheMetadataIsCaughtByTheCheckBeforeHDF5OpensTheFileH
     const fs::path damaged = damaged_attribute_file(dir);
     const std::string text = error_of([&] { read(damaged); }, ErrorCode::BadFile);
     EXPECT_NE(text.find("the HDF5 library crashed (signal"), std::string::npos) << text;
-    EXPECT_NE(text.find("reading the file's metadata: the file is damaged"), std::string::npos) << text;
+    EXPECT_NE(text.find("checking the file (its metadata and a trial read of each chunked dataset): the file is damaged"),
+              std::string::npos)
+        << text;
     expect_names(text, "file", damaged);
     // The openPMD and particle readers open files the same way.
     const std::string opmd = error_of([&] { run_node("ReadOpenPMDMesh", {}, {{"file", damaged.string()}}); },
@@ -203,8 +234,8 @@ TEST(HDF5Isolation, ACrashWhileCheckingTheMetadataIsReportedAsSuch) {
     ScopedEnv helper("PLASMAFLOW_HDF5_READER", fake_helper(dir, "kill -SEGV $$").string());
     h5::forget_checked_files();
     const std::string text = error_of([&] { read(file); }, ErrorCode::BadFile);
-    EXPECT_NE(text.find("the HDF5 library crashed (signal 11, Segmentation fault) reading the file's metadata: the "
-                        "file is damaged"),
+    EXPECT_NE(text.find("the HDF5 library crashed (signal 11, Segmentation fault) checking the file (its metadata and "
+                        "a trial read of each chunked dataset): the file is damaged"),
               std::string::npos)
         << text;
     expect_names(text, "file", file);
