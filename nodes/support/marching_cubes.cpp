@@ -7,6 +7,8 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <oneapi/tbb/blocked_range.h>
@@ -178,9 +180,16 @@ struct Slab {
     std::size_t nan_cells = 0;
 };
 
+// The cells [lo, hi) of a lattice row (along z) whose two samples differ or are invalid; outside
+// it the row is constant (empty: lo >= hi).
+struct RowSpan {
+    std::uint32_t lo = 0, hi = 0;
+};
+
 struct Scratch {
     std::vector<std::uint8_t> sign0, sign1;
     std::vector<std::uint8_t> row0, row1;  // per row: OR of (1 << sign) over its samples
+    std::vector<RowSpan> span0, span1;
     std::vector<std::uint32_t> idx0, idx1;
     std::size_t plane1 = std::numeric_limits<std::size_t>::max();  // the lattice plane sign1 holds
 };
@@ -191,7 +200,8 @@ class Extractor {
 
 public:
     Extractor(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color)
-        : f_(f), g_(g), opt_(opt), color_(color), s_(opt.stride), n_(isosurface_dims(g.dims, opt.stride)) {
+        : f_(f), g_(g), opt_(opt), color_(color), s_(opt.stride), n_(isosurface_dims(g.dims, opt.stride)),
+          threshold_(threshold(opt.iso)) {
         sx_ = g.dims[1] * g.dims[2];
         sy_ = g.dims[2];
     }
@@ -203,35 +213,47 @@ public:
     void run(std::size_t i, Slab& out, Scratch& sc) const {
         const std::size_t ny = n_[1], nz = n_[2], np = ny * nz;
         const bool cells = i + 1 < n_[0];
-        sc.sign0.resize(np), sc.idx0.resize(L::kSlots * np), sc.row0.resize(ny);
+        sc.sign0.resize(np), sc.idx0.resize(L::kSlots * np), sc.row0.resize(ny), sc.span0.resize(ny);
         if (sc.plane1 == i && sc.sign1.size() == np) {  // this thread's previous slab was i - 1: reuse its plane i
             std::swap(sc.sign0, sc.sign1);
             std::swap(sc.row0, sc.row1);
+            std::swap(sc.span0, sc.span1);
         } else {
-            signs(i, sc.sign0, sc.row0);
+            signs(i, sc.sign0, sc.row0, sc.span0);
         }
         sc.plane1 = std::numeric_limits<std::size_t>::max();
         if (cells) {
-            sc.sign1.resize(np), sc.idx1.resize(L::kInPlane * np), sc.row1.resize(ny), signs(i + 1, sc.sign1, sc.row1);
+            sc.sign1.resize(np), sc.idx1.resize(L::kInPlane * np), sc.row1.resize(ny), sc.span1.resize(ny);
+            signs(i + 1, sc.sign1, sc.row1, sc.span1);
             sc.plane1 = i + 1;
         }
-        // Rows j, j + 1 of both planes all above or all below: no crossed edge, no cell to do.
-        auto uniform = [&](std::size_t j, bool both) {
-            unsigned m = sc.row0[j] | (j + 1 < ny ? sc.row0[j + 1] : 0);
-            if (both) m |= sc.row1[j] | (j + 1 < ny ? sc.row1[j + 1] : 0);
-            return m == 1u << kBelow || m == 1u << kAbove;
-        };
-        auto uniform1 = [&](std::size_t j) {
-            const unsigned m = sc.row1[j] | (j + 1 < ny ? sc.row1[j + 1] : 0);
-            return m == 1u << kBelow || m == 1u << kAbove;
+        // The samples k of rows j, j + 1 (of plane i and/or i + 1) where an edge from (j, k) can
+        // cross: outside the rows' spans each row is constant, and when those constants agree
+        // between the rows nothing crosses there (flying edges' trimming, per row pair).
+        auto range = [&](std::size_t j, bool p0, bool p1) {
+            std::uint32_t lo = std::uint32_t(nz), hi = 0;
+            int left = -1, right = -1;
+            bool agree = true, agree_right = true;
+            auto take = [&](const std::vector<std::uint8_t>& sign, const std::vector<RowSpan>& span, std::size_t r) {
+                lo = std::min(lo, span[r].lo), hi = std::max(hi, span[r].hi);
+                const int l = sign[r * nz], rt = sign[r * nz + nz - 1];
+                agree = agree && (left < 0 || left == l), agree_right = agree_right && (right < 0 || right == rt);
+                left = l, right = rt;
+            };
+            for (std::size_t r = j; r < std::min(j + 2, ny); ++r) {
+                if (p0) take(sc.sign0, sc.span0, r);
+                if (p1) take(sc.sign1, sc.span1, r);
+            }
+            if (!agree) lo = 0;
+            if (!agree_right) hi = std::uint32_t(nz);
+            return std::pair<std::size_t, std::size_t>(lo, std::max(lo, hi));
         };
         // Own vertices: in-plane slots of plane i, then the x slots.
         std::uint32_t count = 0;
-        // (The row tests are hoisted by hand: the byte stores in the loops may alias them.)
         for (int pass = 0; pass < (cells ? 2 : 1); ++pass)
             for (std::size_t j = 0; j < ny; ++j) {
-                if (uniform(j, pass == 1)) continue;
-                for (std::size_t k = 0; k < nz; ++k) {
+                const auto [from, to] = range(j, true, pass == 1);
+                for (std::size_t k = from; k < to; ++k) {
                     const std::uint8_t sp = sc.sign0[j * nz + k];
                     if (sp == kInvalid) continue;
                     for (std::size_t slot = pass ? L::kInPlane : 0; slot < (pass ? L::kSlots : L::kInPlane); ++slot) {
@@ -250,8 +272,8 @@ public:
         // Plane i + 1's in-plane vertices, numbered as slab i + 1 numbers them (after our own).
         std::uint32_t next = count;
         for (std::size_t j = 0; j < ny; ++j) {
-            if (uniform1(j)) continue;
-            for (std::size_t k = 0; k < nz; ++k) {
+            const auto [from, to] = range(j, false, true);
+            for (std::size_t k = from; k < to; ++k) {
                 const std::uint8_t sp = sc.sign1[j * nz + k];
                 if (sp == kInvalid) continue;
                 for (std::size_t slot = 0; slot < L::kInPlane; ++slot) {
@@ -278,8 +300,8 @@ public:
                           : sc.idx0[std::size_t(std::ptrdiff_t(a * L::kSlots) + o)];
         };
         for (std::size_t j = 0; j + 1 < ny; ++j) {
-            if (uniform(j, true)) continue;
-            for (std::size_t k = 0; k + 1 < nz; ++k) {
+            const auto [from, to] = range(j, true, true);
+            for (std::size_t k = from; k < std::min(to, nz - 1); ++k) {
                 const std::size_t a = j * nz + k;
                 const std::array<std::uint8_t, 8> c{sc.sign0[a],      sc.sign1[a],      sc.sign0[a + nz],
                                                     sc.sign1[a + nz], sc.sign0[a + 1],  sc.sign1[a + 1],
@@ -346,21 +368,45 @@ private:
         return bits;
     }
 
-    // Signs of lattice plane i, and per row the OR of 1 << sign.
-    void signs(std::size_t i, std::vector<std::uint8_t>& out, std::vector<std::uint8_t>& rows) const {
-        const double iso = opt_.iso;
+    // Signs of lattice plane i; per row the OR of 1 << sign and the span of its changes.
+    void signs(std::size_t i, std::vector<std::uint8_t>& out, std::vector<std::uint8_t>& rows,
+               std::vector<RowSpan>& spans) const {
+        const T thr = threshold_;
+        const std::size_t nz = n_[2], s = s_;
         for (std::size_t j = 0; j < n_[1]; ++j) {
             const T* row = f_.data() + i * s_ * sx_ + j * s_ * sy_;
-            std::uint8_t* o = out.data() + j * n_[2];
+            std::uint8_t* o = out.data() + j * nz;
             unsigned any = 0;
-            const std::size_t nz = n_[2], s = s_;
             for (std::size_t k = 0; k < nz; ++k) {  // branch-free: x - x is 0 exactly when x is finite
-                const double x = static_cast<double>(row[k * s]);
-                const auto bad = static_cast<std::uint8_t>(!(x - x == 0)), up = static_cast<std::uint8_t>(x >= iso);
-                o[k] = static_cast<std::uint8_t>(bad ? kInvalid : up);
+                const T x = row[k * s];
+                const auto b = static_cast<std::uint8_t>(x - x == T(0) ? (x >= thr ? 2 : 1) : 4);  // 1 << sign
+                o[k] = static_cast<std::uint8_t>(b >> 1);
+                any |= b;
             }
-            for (std::size_t k = 0; k < nz; ++k) any |= 1u << o[k];
             rows[j] = static_cast<std::uint8_t>(any);
+            RowSpan sp{std::uint32_t(nz), 0};
+            if (any != 1u << kBelow && any != 1u << kAbove) {
+                auto change = [&](std::size_t k) { return o[k] != o[k + 1] || o[k] == kInvalid; };
+                std::size_t lo = 0, hi = nz - 1;
+                while (lo + 1 < nz && !change(lo)) ++lo;
+                while (hi > lo && !change(hi - 1)) --hi;
+                sp = {std::uint32_t(lo), std::uint32_t(hi)};
+            }
+            spans[j] = sp;
+        }
+    }
+
+    // The least T that is >= iso: for float samples x >= iso then is one float comparison.
+    static T threshold(double iso) {
+        if constexpr (std::is_same_v<T, double>) {
+            return iso;
+        } else {
+            if (!(std::abs(iso) <= double(std::numeric_limits<T>::max())))
+                return iso > 0 ? std::numeric_limits<T>::infinity()
+                               : iso < 0 ? -std::numeric_limits<T>::infinity() : std::numeric_limits<T>::quiet_NaN();
+            T t = static_cast<T>(iso);
+            if (double(t) < iso) t = std::nextafter(t, std::numeric_limits<T>::infinity());
+            return t;
         }
     }
 
@@ -436,6 +482,7 @@ private:
     const SampleArray<C>* color_;
     std::size_t s_;
     Dims3 n_;
+    T threshold_;
     std::size_t sx_ = 0, sy_ = 0;
 };
 
