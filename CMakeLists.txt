@@ -65,8 +65,8 @@ if(PLASMAFLOW_SANITIZE)
   target_link_options(plasmaflow_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# libFuzzer targets (tests/fuzz/, clang only: scripts/build.sh fuzz): the engine's core and the
-# fuzz targets, nothing else, under ASan + UBSan.
+# libFuzzer targets (tests/fuzz/, clang only: scripts/build.sh fuzz): the engine's core, the fuzz
+# targets and the node sources they read files with (tests/fuzz/CMakeLists.txt), under ASan + UBSan.
 option(PLASMAFLOW_FUZZ "Build only the core and its libFuzzer targets (clang)" OFF)
 if(PLASMAFLOW_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

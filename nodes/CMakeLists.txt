@@ -69,32 +69,9 @@ endif()
 # executable linking it (CLI, tests, benchmarks) has it, found at run time beside the executable,
 # in ../nodes/ of it, or at the path compiled into hdf5_isolated.cpp.
 add_executable(plasmaflow-hdf5-reader support/hdf5_reader_main.cpp)
-target_include_directories(plasmaflow-hdf5-reader PRIVATE ${PROJECT_SOURCE_DIR})
-# Linked with HDF5's static library where there is one (Debian's libhdf5-dev has it): the shared
-# one pulls in libcurl and ~30 more libraries for its S3 driver, and loading them was most of the
-# helper's 20 ms start (5 ms static, bench/README.md "HDF5 crash guard"); every file's check pays it.
-set(hdf5_static "")
-foreach(lib IN LISTS HDF5_C_LIBRARIES)
-  if(lib MATCHES "/libhdf5\\.so$")
-    string(REGEX REPLACE "\\.so$" ".a" candidate "${lib}")
-    if(EXISTS "${candidate}")
-      set(hdf5_static "${candidate}")
-    endif()
-  endif()
-endforeach()
-find_library(PLASMAFLOW_LIBSZ sz)
-find_library(PLASMAFLOW_LIBZ z)
-if(hdf5_static AND PLASMAFLOW_LIBSZ AND PLASMAFLOW_LIBZ)
-  target_include_directories(plasmaflow-hdf5-reader PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
-  target_compile_definitions(plasmaflow-hdf5-reader PRIVATE ${HDF5_DEFINITIONS})
-  target_link_libraries(plasmaflow-hdf5-reader PRIVATE "${hdf5_static}" ${PLASMAFLOW_LIBSZ} ${PLASMAFLOW_LIBZ}
-    ${CMAKE_DL_LIBS} m pthread plasmaflow_warnings)
-  if(NOT PLASMAFLOW_SANITIZE AND NOT PLASMAFLOW_TSAN AND NOT PLASMAFLOW_FUZZ)
-    target_link_options(plasmaflow-hdf5-reader PRIVATE -static-libstdc++ -static-libgcc)
-  endif()
-else()
-  target_link_libraries(plasmaflow-hdf5-reader PRIVATE HDF5::HDF5 plasmaflow_warnings)
-endif()
+include(${PROJECT_SOURCE_DIR}/cmake/hdf5_reader.cmake)
+plasmaflow_link_hdf5_reader(plasmaflow-hdf5-reader)
+target_link_libraries(plasmaflow-hdf5-reader PRIVATE plasmaflow_warnings)
 add_dependencies(plasmaflow_nodes plasmaflow-hdf5-reader)
 set_property(SOURCE support/hdf5_isolated.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   PLASMAFLOW_HDF5_READER_PATH="$<TARGET_FILE:plasmaflow-hdf5-reader>")

@@ -36,13 +36,17 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   scripts/build.sh tsan
   stage "tsan tests"
   ctest --test-dir build-tsan --output-on-failure -j "$jobs"
-  stage "fuzz build (clang, libFuzzer: the graph loader, validator and --set parser; the PLY/OBJ/OFF readers)"
+  stage "fuzz build (clang, libFuzzer: the graph loader, validator and --set parser; the PLY/OBJ/OFF, HDF5 and openPMD readers)"
   scripts/build.sh fuzz
   stage "fuzz run (PLASMAFLOW_FUZZ_SECONDS=${PLASMAFLOW_FUZZ_SECONDS:-60} per target; a crash or sanitizer report fails)"
-  # Seeds: the example graphs for the loader; meshes written by the release build for the readers.
-  mkdir -p build-fuzz/corpus/graph_json build-fuzz/corpus/mesh build-fuzz/seeds/mesh
-  build/cli/plasmaflow run tests/fuzz/seed_meshes.json --out build-fuzz/seeds/mesh > build-fuzz/seeds.log 2>&1 ||
-    { cat build-fuzz/seeds.log; exit 1; }
+  # Seeds: the example graphs for the loader; meshes and HDF5/openPMD files (contiguous, chunked +
+  # gzip, particles) written by the release build for the readers.
+  mkdir -p build-fuzz/corpus/graph_json build-fuzz/corpus/mesh build-fuzz/seeds/mesh \
+    build-fuzz/corpus/hdf5 build-fuzz/corpus/openpmd build-fuzz/seeds/hdf5
+  for seeds in mesh:seed_meshes hdf5:seed_hdf5; do
+    build/cli/plasmaflow run "tests/fuzz/${seeds#*:}.json" --out "build-fuzz/seeds/${seeds%%:*}" > build-fuzz/seeds.log 2>&1 ||
+      { cat build-fuzz/seeds.log; exit 1; }
+  done
   fuzz() {  # target, corpus folder, seed folders...
     local target=$1 corpus=$2
     shift 2
@@ -58,6 +62,8 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   }
   fuzz fuzz_graph_json build-fuzz/corpus/graph_json graphs/
   fuzz fuzz_mesh_read build-fuzz/corpus/mesh build-fuzz/seeds/mesh tests/fuzz/seeds
+  fuzz fuzz_hdf5_read build-fuzz/corpus/hdf5 build-fuzz/seeds/hdf5
+  fuzz fuzz_openpmd build-fuzz/corpus/openpmd build-fuzz/seeds/hdf5
 fi
 stage "end"
 echo "all tests passed"

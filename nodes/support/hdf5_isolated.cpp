@@ -14,12 +14,14 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <new>
-#include <set>
+#include <optional>
 #include <system_error>
 #include <tuple>
 #include <utility>
@@ -268,8 +270,22 @@ using FileIdentity = std::tuple<std::string, std::uintmax_t, std::int64_t, std::
 // the FFT wisdom: a pure memo of a pure function of the file's bytes (the identity changes when
 // they do), so sharing it between nodes, graphs and threads can only skip repeated work; an
 // openPMD series opened once per step and record then costs one check per file.
+// A check that failed is remembered with its error too: the same file fails the same way, and a
+// damaged file read by several nodes (describe, then compute) costs one check.
 std::mutex checked_mutex;
-std::set<FileIdentity> checked;
+std::map<FileIdentity, std::optional<UserError>> checked;
+
+// How long a check may take before the file is blamed: libhdf5 loops forever on some damaged
+// files (62 of the mutations tried). Generous, since a check reads metadata and two chunks per
+// chunked dataset; PLASMAFLOW_HDF5_CHECK_SECONDS changes it.
+double check_seconds() {
+    if (const char* v = std::getenv("PLASMAFLOW_HDF5_CHECK_SECONDS")) {
+        char* end = nullptr;
+        const double s = std::strtod(v, &end);
+        if (end != v && *end == '\0' && s > 0 && s <= 86400) return s;
+    }
+    return 60.0;
+}
 
 bool identity_of(const fs::path& file, FileIdentity& out) {
     std::error_code ec;
@@ -378,14 +394,33 @@ void check_file(const fs::path& file) {
     const bool known = identity_of(file, id);
     if (known) {
         std::lock_guard lock(checked_mutex);
-        if (checked.count(id)) return;
+        if (auto it = checked.find(id); it != checked.end()) {
+            if (it->second) throw *it->second;
+            return;
+        }
     }
-    run_helper({"check", file.string()}, -1, file,
-               "checking the file (its metadata and a trial read of each chunked dataset)", {}, {});
+    const double limit = check_seconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string doing = "checking the file (its metadata and a trial read of each chunked dataset)";
+    std::optional<UserError> failed;
+    try {
+        run_helper({"check", file.string()}, -1, file, doing, {}, [&](HelperProcess&) {
+            if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > limit)
+                throw file_error(ErrorCode::BadFile,
+                                 "the HDF5 library did not finish " + doing + " in " + std::to_string(int(limit)) +
+                                     " s (it loops forever on some damaged files): the file is damaged "
+                                     "(PLASMAFLOW_HDF5_CHECK_SECONDS changes the limit)",
+                                 file);
+        });
+    } catch (const UserError& e) {
+        if (e.code() != ErrorCode::BadFile) throw;  // no helper, cannot spawn: not the file's fault
+        failed = e;
+    }
     if (known) {
         std::lock_guard lock(checked_mutex);
-        checked.insert(std::move(id));
+        checked.emplace(std::move(id), failed);
     }
+    if (failed) throw *failed;
 }
 
 void forget_checked_files() {

@@ -241,6 +241,37 @@ TEST(HDF5Isolation, ACrashWhileCheckingTheMetadataIsReportedAsSuch) {
     expect_names(text, "file", file);
 }
 
+// libhdf5 loops forever on some damaged files: a check that does not end blames the file, and a
+// file that failed its check fails again without another check.
+TEST(HDF5Isolation, ACheckThatNeverEndsIsStoppedAndAFailureIsRemembered) {
+    ScopedEnv mode("PLASMAFLOW_HDF5_ISOLATION", std::string("check"));
+    TempDir dir;
+    const fs::path file = chunked_file(dir / "f.h5");
+    {
+        ScopedEnv limit("PLASMAFLOW_HDF5_CHECK_SECONDS", std::string("0.3"));
+        ScopedEnv helper("PLASMAFLOW_HDF5_READER", fake_helper(dir, "exec sleep 30").string());
+        h5::forget_checked_files();
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::string text = error_of([&] { read(file); }, ErrorCode::BadFile);
+        EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20.0);
+        EXPECT_NE(text.find("did not finish checking the file"), std::string::npos) << text;
+        EXPECT_NE(text.find("PLASMAFLOW_HDF5_CHECK_SECONDS"), std::string::npos) << text;
+        expect_names(text, "file", file);
+    }
+    const fs::path count = dir / "checks.txt";
+    ScopedEnv helper("PLASMAFLOW_HDF5_READER", fake_helper(dir, "echo x >> " + count.string() + "\nkill -SEGV $$").string());
+    h5::forget_checked_files();
+    const std::string first = error_of([&] { read(file); }, ErrorCode::BadFile);
+    const std::string second = error_of([&] { read(file); }, ErrorCode::BadFile);
+    EXPECT_EQ(first, second);
+    std::ifstream in(count);
+    std::string line;
+    int lines = 0;
+    while (std::getline(in, line)) ++lines;
+    EXPECT_EQ(lines, 1) << "the failed check ran again";
+    h5::forget_checked_files();
+}
+
 TEST(HDF5Isolation, AHelperKilledByASignalWhileReadingIsACrashOfThatRead) {
     ScopedEnv mode("PLASMAFLOW_HDF5_ISOLATION", "process");
     TempDir dir;
