@@ -4,6 +4,7 @@
 #include <functional>
 #include <system_error>
 
+#include "nodes/support/hdf5_error_text.hpp"
 #include "nodes/support/hdf5_isolated.hpp"
 
 namespace pf::h5 {
@@ -20,18 +21,6 @@ Silence::~Silence() {
 }
 
 namespace {
-
-herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* data) {
-    if (n != 0 || !err) return 0;
-    auto* out = static_cast<std::string*>(data);
-    if (err->desc && *err->desc) {
-        *out = err->desc;
-    } else {
-        char buf[256] = {};
-        if (H5Eget_msg(err->min_num, nullptr, buf, sizeof buf) > 0) *out = buf;
-    }
-    return 0;
-}
 
 UserError write_error(const std::string& what, const fs::path& file) {
     return file_error(ErrorCode::WriteFailed, failure(what), file);
@@ -86,12 +75,7 @@ void write_numbers(hid_t obj, const std::string& name, hid_t file_type, hid_t me
 
 }  // namespace
 
-std::string innermost_error() {
-    std::string msg;
-    H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &msg);
-    std::replace(msg.begin(), msg.end(), '\n', ' ');
-    return msg;
-}
+std::string innermost_error() { return innermost_message(); }
 
 std::string failure(const std::string& what) {
     const std::string inner = innermost_error();

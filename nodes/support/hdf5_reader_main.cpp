@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "nodes/support/hdf5_error_text.hpp"
 #include "nodes/support/hdf5_reader_protocol.hpp"
 
 namespace {
@@ -43,24 +44,10 @@ constexpr hsize_t kChunksWalkedOneByOne = 256;
 // dataspace can claim any size, and the readers never read such an attribute whole.
 constexpr std::size_t kLargestAttributeRead = std::size_t{64} << 20;
 
-herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* data) {
-    if (n != 0 || !err) return 0;
-    auto* out = static_cast<std::string*>(data);
-    if (err->desc && *err->desc) {
-        *out = err->desc;
-    } else {
-        char buf[256] = {};
-        if (H5Eget_msg(err->min_num, nullptr, buf, sizeof buf) > 0) *out = buf;
-    }
-    return 0;
-}
-
 // "<what>: <innermost HDF5 message>" in one line; called right after the failing call, before
 // another API call clears the error stack.
 std::string failure(const std::string& what) {
-    std::string msg;
-    H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &msg);
-    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    const std::string msg = pf::h5::innermost_message();
     return msg.empty() ? what : what + ": " + msg;
 }
 
