@@ -26,6 +26,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -265,11 +266,13 @@ int read(int argc, char** argv) {
     auto* header = static_cast<rd::SharedHeader*>(base);
     header->total.store(points, std::memory_order_relaxed);
     unsigned char* out = static_cast<unsigned char*>(base) + offset;
+    std::unique_ptr<unsigned char, void (*)(void*)> own(nullptr, std::free);  // copy mode's memory
     if (copy_mode) {
         // Own memory in 2 MiB pages (the parent copies out of it); 2 MiB aligned so they can be.
         constexpr std::size_t huge = std::size_t{2} << 20;
         const std::size_t bytes = (std::max<std::size_t>(points * elem, 1) + huge - 1) / huge * huge;
-        out = static_cast<unsigned char*>(std::aligned_alloc(huge, bytes));
+        own.reset(static_cast<unsigned char*>(std::aligned_alloc(huge, bytes)));
+        out = own.get();
         if (!out) fail("not enough memory to read " + std::string(dataset), rd::kExitUsage);
 #ifdef MADV_HUGEPAGE
         madvise(out, bytes, MADV_HUGEPAGE);
