@@ -2,7 +2,10 @@
 # with HDF5's static library where there is one (Debian's libhdf5-dev has it). The shared one
 # pulls in libcurl and ~30 more libraries for its S3 driver, and loading them was most of the
 # helper's 20 ms start (5 ms static; bench/README.md "HDF5 crash guard"): every file's check pays it.
+# Never instrumented, also in the sanitizer builds: it is the sandbox, and a libhdf5 crash in it
+# must end it by the signal (ASan's handler would turn a SEGV into exit code 1 and a report).
 function(plasmaflow_link_hdf5_reader target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
   set(hdf5_static "")
   foreach(lib IN LISTS HDF5_C_LIBRARIES)
     if(lib MATCHES "/libhdf5\\.so$")
@@ -20,9 +23,7 @@ function(plasmaflow_link_hdf5_reader target)
     target_compile_definitions(${target} PRIVATE ${HDF5_DEFINITIONS})
     target_link_libraries(${target} PRIVATE "${hdf5_static}" ${PLASMAFLOW_LIBSZ} ${PLASMAFLOW_LIBZ} ${CMAKE_DL_LIBS} m
       pthread)
-    if(NOT PLASMAFLOW_SANITIZE AND NOT PLASMAFLOW_TSAN AND NOT PLASMAFLOW_FUZZ)
-      target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc)
-    endif()
+    target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc)
   else()
     target_link_libraries(${target} PRIVATE HDF5::HDF5)
   endif()

@@ -71,7 +71,6 @@ endif()
 add_executable(plasmaflow-hdf5-reader support/hdf5_reader_main.cpp)
 include(${PROJECT_SOURCE_DIR}/cmake/hdf5_reader.cmake)
 plasmaflow_link_hdf5_reader(plasmaflow-hdf5-reader)
-target_link_libraries(plasmaflow-hdf5-reader PRIVATE plasmaflow_warnings)
 add_dependencies(plasmaflow_nodes plasmaflow-hdf5-reader)
 set_property(SOURCE support/hdf5_isolated.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   PLASMAFLOW_HDF5_READER_PATH="$<TARGET_FILE:plasmaflow-hdf5-reader>")
