@@ -5,7 +5,9 @@
 # Never instrumented, also in the sanitizer builds: it is the sandbox, and a libhdf5 crash in it
 # must end it by the signal (ASan's handler would turn a SEGV into exit code 1 and a report).
 function(plasmaflow_link_hdf5_reader target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
+  # The warnings of plasmaflow_warnings (CMakeLists.txt), without its sanitizer flags.
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local -Wno-restrict>
+                         $<$<BOOL:${PLASMAFLOW_WERROR}>:-Werror>)
   set(hdf5_static "")
   foreach(lib IN LISTS HDF5_C_LIBRARIES)
     if(lib MATCHES "/libhdf5\\.so$")
