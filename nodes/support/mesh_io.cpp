@@ -517,6 +517,9 @@ TriangleMesh read_ply(const Reader& r, std::string_view text) {
     PlyData d(r, data, *enc);
     std::vector<std::uint32_t> poly;
     for (const auto& e : elements) {
+        // An element without properties holds no bytes: nothing to read, however many there are
+        // (a header may declare billions of them: found by fuzz_mesh_read).
+        if (e.properties.empty()) continue;
         const bool is_vertex = &e == vertex, is_face = &e == face;
         const char* what = is_vertex ? "vertex" : is_face ? "face" : "other element";
         for (std::uint64_t k = 0; k < e.count; ++k) {
