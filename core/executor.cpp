@@ -221,17 +221,24 @@ private:
     // node itself reports the problem (a missing file, a bad box) when it runs.
     template <class Hook>
     void call_hook(Slot& s, const Hook& hook, bool describing) {
-        ValueMap inputs, outputs;
-        const ValueMap params = literal_params(s);
-        ComputeContext ctx(s.type->decl, s.record.id, inputs, params, outputs, options_.cancel, nullptr, graph_.base_dir,
-                           options_.output_dir);
-        ctx.attach_dataflow(&s.flow, false);
         try {
-            hook(ctx);
+            with_context(s, s.flow, hook);
         } catch (...) {
             if (describing) s.flow.output_info.clear();
             else s.flow.input_requests.clear();
         }
+    }
+
+    // Runs f with a context that holds the node's literal parameters and `flow` as its passes
+    // (no inputs' data): the hooks' view of a node before anything runs.
+    template <class F>
+    void with_context(Slot& s, NodeDataFlow& flow, const F& f) {
+        ValueMap inputs, outputs;
+        const ValueMap params = literal_params(s);
+        ComputeContext ctx(s.type->decl, s.record.id, inputs, params, outputs, options_.cancel, nullptr, graph_.base_dir,
+                           options_.output_dir);
+        ctx.attach_dataflow(&flow, false);
+        f(ctx);
     }
 
     // Information, downstream: each node's inputs get what their upstream outputs said, and a
@@ -337,7 +344,11 @@ private:
                             if (auto* f = std::get_if<FieldInfo>(&info))
                                 f->grid = selected_grid(f->grid, select_samples(f->grid, s.flow.request));
                 } else {
-                    call_with(s, flow, [&](ComputeContext& ctx) { decl.describe(ctx); });
+                    try {
+                        with_context(s, flow, decl.describe);
+                    } catch (...) {
+                        flow.output_info.clear();  // unknown
+                    }
                 }
                 planned[i] = flow.output_info;
                 estimate(s, flow, m);
@@ -365,7 +376,7 @@ private:
         std::optional<MemoryNeed> need;
         if (decl.memory) {
             try {
-                call_with(s, flow, [&](ComputeContext& ctx) { need = decl.memory(ctx); }, true);
+                with_context(s, flow, [&](ComputeContext& ctx) { need = decl.memory(ctx); });
             } catch (...) {
                 need.reset();
             }
@@ -388,23 +399,6 @@ private:
             m.known = all_described;
             m.outputs = described;
             if (!all_described) m.what = "its outputs' size is known only when it runs";
-        }
-    }
-
-    // Calls a hook with `flow` as the node's passes (a describe again, or the memory hook);
-    // describe's exceptions mean "unknown", the memory hook's go to the caller.
-    template <class F>
-    void call_with(Slot& s, NodeDataFlow& flow, const F& f, bool rethrow = false) {
-        ValueMap inputs, outputs;
-        const ValueMap params = literal_params(s);
-        ComputeContext ctx(s.type->decl, s.record.id, inputs, params, outputs, options_.cancel, nullptr, graph_.base_dir,
-                           options_.output_dir);
-        ctx.attach_dataflow(&flow, false);
-        try {
-            f(ctx);
-        } catch (...) {
-            if (rethrow) throw;
-            flow.output_info.clear();
         }
     }
 
