@@ -1,7 +1,10 @@
 // Gradient node on the paper's full grid (241 x 401 x 401 float32, a smooth potential-like field,
 // spacing 0.1 um): order 2 and 4, with 1 and 2 TBB threads (a task arena, as the executor runs
 // nodes). Each timed call is the node's whole compute: the three 155 MB output arrays are
-// allocated inside it (their release is not timed). The reference, measured in the same run,
+// allocated inside it (their release is not timed). Each case runs twice: "outputs reused", where
+// the previous call's released outputs come back from the buffer pool (core/sample_memory.hpp)
+// already faulted in, as on a re-run in the editor or the next timestep of a batch; and
+// "fresh memory", where the pool is emptied before each call, so every output page is faulted in. The reference, measured in the same run,
 // is numpy.gradient of the same-shaped float32 array (bench/numpy_gradient.py, best of 3, run
 // with $PLASMAFLOW_PYTHON, else /usr/bin/python3, else python3). Two context rows time only the
 // allocation of three zero-filled std::vector<float> of that size, with and without the
@@ -28,6 +31,7 @@
 #include <oneapi/tbb/task_arena.h>
 
 #include "core/node_type.hpp"
+#include "core/sample_memory.hpp"
 #include "nodes/register_all_nodes.hpp"
 
 #ifndef PLASMAFLOW_BENCH_DIR
@@ -71,12 +75,17 @@ using Clock = std::chrono::steady_clock;
 void BM_Gradient(benchmark::State& state) {
     const std::string order = std::to_string(state.range(0));
     const int threads = static_cast<int>(state.range(1));
+    const bool fresh = state.range(2) == 0;  // 0: the pool is emptied first, so outputs fault fresh memory in
     const NodeType* t = registry().find("Gradient");
     ValueMap inputs{{"field", field()}};
-    ValueMap params{{"order", Value{order}}, {"negate", Value{true}}};
+    ValueMap params;  // every parameter at its default (backend auto: the CPU here), then the case's
+    for (const auto& d : t->decl.params) params[d.key] = d.default_value;
+    params["order"] = Value{order};
+    params["negate"] = Value{true};
     tbb::task_arena arena(threads);
     double fastest = std::numeric_limits<double>::infinity();
     for (auto _ : state) {
+        if (fresh) large_pool_release_all();
         ValueMap outputs;
         const auto t0 = Clock::now();
         arena.execute([&] {
@@ -88,7 +97,8 @@ void BM_Gradient(benchmark::State& state) {
         fastest = std::min(fastest, s);
         benchmark::DoNotOptimize(outputs);
     }  // the outputs are released here, outside the timed region
-    best()["Gradient order " + order + ", " + std::to_string(threads) + " thread" + (threads > 1 ? "s" : "")] = fastest;
+    best()["Gradient order " + order + ", " + std::to_string(threads) + " thread" + (threads > 1 ? "s" : "") +
+           (fresh ? ", fresh memory" : ", outputs reused")] = fastest;
 }
 
 // Three zero-filled std::vector<float> of the grid's size; advise = what Gradient does first.
@@ -121,8 +131,8 @@ void BM_Allocate(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Gradient)
-    ->ArgsProduct({{2, 4}, {1, 2}})
-    ->ArgNames({"order", "threads"})
+    ->ArgsProduct({{2, 4}, {1, 2}, {1, 0}})
+    ->ArgNames({"order", "threads", "pool"})
     ->UseManualTime()
     ->MinTime(2.0)
     ->Unit(benchmark::kMillisecond);

@@ -1,6 +1,7 @@
 # The engine: data types, declarations, graph, JSON, validation, executor. Knows no concrete node.
 add_library(plasmaflow_core STATIC
   atomic_file.cpp cache.cpp data_request.cpp data_types.cpp errors.cpp executor.cpp graph.cpp memory_plan.cpp graph_json.cpp
+  sample_memory.cpp
   node_decl.cpp node_type.cpp problems.cpp provenance.cpp sha256.cpp subgraph.cpp validate.cpp value.cpp
   unit_dimension.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)

@@ -50,30 +50,60 @@ inline void advise_large(void* p, std::size_t bytes, bool prefault) {
 #endif
 }
 
-struct FreeDeleter {
-    void operator()(void* p) const { std::free(p); }
+// ---- reuse of released large buffers ------------------------------------------------------
+// Faulting fresh memory in costs more than a cheap node's own work (Gradient: ~0.05 s to fault its
+// three 155 MB outputs in, ~0.015 s of stencil), so large buffers released by one compute are kept,
+// already faulted, for the next allocation of about the same size (a re-run after a parameter
+// change, the next frame's texture, the next timestep of a batch). Rules that keep it bounded:
+//  - only buffers of kLargeBytes or more are kept, at most large_pool_capacity() bytes in all;
+//  - a request takes the smallest kept buffer of its size up to 5/4 of it, else it is allocated
+//    fresh, and before that kept buffers are released (oldest first) until as many bytes as it
+//    asks for are gone: the process's memory never exceeds what it would be without the pool by
+//    more than one request, so the memory plan's peak stays true;
+//  - sanitizer builds keep nothing (the address sanitizer must see every free).
+// Reused memory holds stale samples: callers of these functions write every element anyway.
+
+// Bytes the pool may keep: $PLASMAFLOW_BUFFER_POOL (bytes, 0 = keep nothing) when set, else 1/8
+// of physical memory, at most 4 GiB.
+std::size_t large_pool_capacity();
+
+struct LargePoolStats {
+    std::size_t kept_bytes = 0;  // released buffers held now
+    std::size_t reused = 0;      // requests served from kept buffers (since the start)
+    std::size_t fresh = 0;       // large requests allocated fresh
+};
+LargePoolStats large_pool_stats();
+void large_pool_release_all();  // frees what is kept (tests; a caller about to need much memory)
+
+// bytes (any size) of uninitialised memory, 2 MiB aligned, advised and (with `prefault`) faulted
+// in when large; *reused tells whether it came from the pool. Throws std::bad_alloc.
+void* large_acquire(std::size_t bytes, bool prefault, bool* reused = nullptr);
+void large_release(void* p, std::size_t bytes) noexcept;  // the same bytes as asked for
+
+struct LargeDeleter {
+    std::size_t bytes = 0;
+    void operator()(void* p) const noexcept { large_release(p, bytes); }
 };
 
-// n uninitialised T (trivially copyable), released with std::free: 2 MiB aligned and advised
-// when large. Throws std::bad_alloc.
 template <class T>
-std::unique_ptr<T[], FreeDeleter> allocate_large(std::size_t n, bool prefault = true) {
+using LargeArray = std::unique_ptr<T[], LargeDeleter>;
+
+// n uninitialised T (trivially copyable), from the pool or fresh (then faulted in from all threads
+// when `prefault`). Throws std::bad_alloc.
+template <class T>
+LargeArray<T> allocate_large(std::size_t n, bool prefault = true) {
     static_assert(std::is_trivially_copyable_v<T>);
     const std::size_t bytes = std::max<std::size_t>(n, 1) * sizeof(T);
-    const bool large = bytes >= kLargeBytes;
-    void* p = large ? std::aligned_alloc(kHugePageBytes, (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes)
-                    : std::malloc(bytes);
-    if (!p) throw std::bad_alloc();
-    if (large) advise_large(p, bytes, prefault);
-    return std::unique_ptr<T[], FreeDeleter>(static_cast<T*>(p));
+    return LargeArray<T>(static_cast<T*>(large_acquire(bytes, prefault)), LargeDeleter{bytes});
 }
 
 // n uninitialised samples for a node that writes every one of them (no zero-fill pass). Not
-// pre-faulted: the node's own parallel writes fault the huge pages in, each thread its part.
+// pre-faulted: the node's own parallel writes fault fresh huge pages in, each thread its part.
 template <class T>
 SampleArray<T> uninitialised_samples(std::size_t n) {
-    std::shared_ptr<T> owner(allocate_large<T>(n, false).release(), FreeDeleter{});
-    T* data = owner.get();
+    LargeArray<T> a = allocate_large<T>(n, false);
+    T* data = a.get();
+    std::shared_ptr<T> owner(a.release(), a.get_deleter());
     return SampleArray<T>::external(data, n, std::move(owner));
 }
 

@@ -252,10 +252,10 @@ void Plan<float>::r2r(float* in, float* out) const {
 
 namespace {
 
-void release(void* p, bool huge) {
+void release(void* p, std::size_t bytes, bool huge) {
     if (!p) return;
     if (huge)
-        std::free(p);
+        large_release(p, bytes);
     else
         Api<double>::free(p);
 }
@@ -265,10 +265,10 @@ template <class T>
 Buffer<T>::Buffer(std::size_t n) : n_(n) {
     const std::size_t bytes = n * sizeof(T);
     if (bytes >= kLargeBytes) {
-        const std::size_t rounded = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
-        p_ = static_cast<T*>(std::aligned_alloc(kHugePageBytes, rounded));
+        // The pool's buffers (sample_memory.hpp): a kept one is already faulted in; a fresh one is
+        // faulted in by the transform's own (parallel) writes.
+        p_ = static_cast<T*>(large_acquire(bytes, false));
         huge_ = true;
-        advise_large(p_, rounded, false);  // the transform's own (parallel) writes fault it in
     } else {
         p_ = static_cast<T*>(Api<double>::malloc((bytes + 7) / 8));
     }
@@ -276,12 +276,12 @@ Buffer<T>::Buffer(std::size_t n) : n_(n) {
 }
 template <class T>
 Buffer<T>::~Buffer() {
-    release(p_, huge_);
+    release(p_, n_ * sizeof(T), huge_);
 }
 template <class T>
 Buffer<T>& Buffer<T>::operator=(Buffer&& o) noexcept {
     if (this != &o) {
-        release(p_, huge_);
+        release(p_, n_ * sizeof(T), huge_);
         p_ = o.p_, n_ = o.n_, huge_ = o.huge_;
         o.p_ = nullptr, o.n_ = 0;
     }

@@ -288,7 +288,7 @@ Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t
 // Samples that a selection over all of them may reorder: `copy`, made from src's n samples the
 // first time it is needed (a field's samples are shared with other nodes and never reordered).
 template <class T>
-T* writable_copy(const T* src, std::size_t n, std::unique_ptr<T[], FreeDeleter>& copy) {
+T* writable_copy(const T* src, std::size_t n, LargeArray<T>& copy) {
     if (!copy) {
         copy = allocate_large<T>(n);
         std::copy(src, src + n, copy.get());
@@ -320,7 +320,7 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
     const double scale = maxabs > 0 ? std::ldexp(1.0, std::clamp(-std::ilogb(maxabs), -1000, 1000)) : 1.0;
     const double shift = st.min * scale;
     const bool all_finite = st.count == n;
-    std::unique_ptr<T[], FreeDeleter> copy;
+    LargeArray<T> copy;
     if (!all_finite) copy = allocate_large<T>(st.count);
     for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
         if (all_finite) return chunk_moments(src.data() + b, len, scale, shift, cs[c]);
@@ -376,7 +376,7 @@ std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf w
         const std::size_t n = static_cast<std::size_t>(std::count_if(src.begin(), src.end(), keep));
         if (n == 0) return {};
         // Every sample kept: read them in place (a copy only if a selection over all must reorder).
-        std::unique_ptr<T[], FreeDeleter> copy;
+        LargeArray<T> copy;
         if (n != src.size()) {
             copy = allocate_large<T>(n);
             std::copy_if(src.begin(), src.end(), copy.get(), keep);

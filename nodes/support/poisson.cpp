@@ -31,6 +31,7 @@
 #include <oneapi/tbb/parallel_reduce.h>
 
 #include "core/errors.hpp"
+#include "core/sample_memory.hpp"
 
 namespace pf::poisson {
 
@@ -82,9 +83,15 @@ struct Green {
 int scale_exponent(double max_abs) { return max_abs > 0 ? std::ilogb(max_abs) : 0; }
 
 template <class T>
-void check_finite_output(const std::vector<T>& v) {
-    for (const T x : v)
-        if (!std::isfinite(x))
+void check_finite_output(const SampleArray<T>& v) {
+    const bool finite = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, v.size(), 1 << 16), true,
+        [&](const auto& r, bool ok) {
+            for (size_t i = r.begin(); i != r.end() && ok; ++i) ok = std::isfinite(v[i]);
+            return ok;
+        },
+        [](bool a, bool b) { return a && b; });
+    if (!finite)
             throw NotRepresentable(std::is_same_v<T, float>
                                        ? "the potential exceeds the float32 range; use precision float64"
                                        : "the potential exceeds the float64 range (about 1.8e308): the density "
@@ -154,7 +161,7 @@ std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3
 // ---- free space by FFT -----------------------------------------------------------------
 
 template <class T>
-std::vector<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks, double& factor) {
+SampleArray<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks, double& factor) {
     using C = std::complex<T>;
     const Grid3& g = rho.grid();
     const Dims3 n = g.dims;
@@ -231,8 +238,8 @@ std::vector<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, 
     check_cancel(hooks);
     report(hooks, 0.75);
 
-    // C: back along y, c2r along z, store.
-    std::vector<T> out(g.size());
+    // C: back along y, c2r along z, store (into uninitialised memory: every sample is written).
+    SampleArray<T> out = uninitialised_samples<T>(g.size());
     factor /= static_cast<double>(m[0]) * static_cast<double>(m[1]) * static_cast<double>(m[2]);
     const T f = static_cast<T>(factor);  // may leave float32's normal range: then scale in double
     const bool direct_scale = std::isnormal(f);
@@ -259,7 +266,7 @@ std::vector<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, 
 // ---- free space by direct summation ----------------------------------------------------
 
 template <class T>
-std::vector<T> free_direct(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
+SampleArray<T> free_direct(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
                            double& factor) {
     const Grid3& g = rho.grid();
     const Dims3 n = g.dims;
@@ -281,7 +288,7 @@ std::vector<T> free_direct(const ScalarField3D& rho, double s, const Options& op
         for (size_t i = 0; i < q.size(); ++i) q[i] = load<T>(src[i], s);
     });
     check_cancel(hooks);
-    std::vector<T> out(g.size());
+    SampleArray<T> out = uninitialised_samples<T>(g.size());
     // Each task owns target rows (i, j); the inner loop is an axpy over the target row's k,
     // contiguous in both the accumulator and the mirrored table row: it vectorises. The target
     // x-planes go in chunks so progress is reported (from this thread) while the O(n^2) sum runs.
@@ -321,7 +328,7 @@ std::vector<T> free_direct(const ScalarField3D& rho, double s, const Options& op
 // ---- periodic and Dirichlet spectral solves --------------------------------------------
 
 template <class T>
-std::vector<T> periodic_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
+SampleArray<T> periodic_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
                             double& factor) {
     using C = std::complex<T>;
     const Grid3& g = rho.grid();
@@ -367,17 +374,19 @@ std::vector<T> periodic_fft(const ScalarField3D& rho, double s, const Options& o
     bwd.c2r(B, R);
     check_cancel(hooks);
     factor /= c;
-    std::vector<T> out(g.size());
-    for (size_t i = 0; i < n[0]; ++i)
-        for (size_t j = 0; j < n[1]; ++j)
-            for (size_t k = 0; k < n[2]; ++k)
-                out[g.index(i, j, k)] = static_cast<T>(static_cast<double>(R[(i * n[1] + j) * 2 * hh + k]) * factor);
+    SampleArray<T> out = uninitialised_samples<T>(g.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n[0]), [&](const auto& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i)
+            for (size_t j = 0; j < n[1]; ++j)
+                for (size_t k = 0; k < n[2]; ++k)
+                    out[g.index(i, j, k)] = static_cast<T>(static_cast<double>(R[(i * n[1] + j) * 2 * hh + k]) * factor);
+    });
     factor = 1;
     return out;
 }
 
 template <class T>
-std::vector<T> dirichlet_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
+SampleArray<T> dirichlet_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
                              double& factor) {
     const Grid3& g = rho.grid();
     const Dims3 n = g.dims;
@@ -408,21 +417,23 @@ std::vector<T> dirichlet_fft(const ScalarField3D& rho, double s, const Options& 
     plan.r2r(R, R);
     check_cancel(hooks);
     factor /= c;
-    std::vector<T> out(g.size());
-    for (size_t i = 0; i < g.size(); ++i) out[i] = static_cast<T>(static_cast<double>(R[i]) * factor);
+    SampleArray<T> out = uninitialised_samples<T>(g.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, g.size(), 1 << 16), [&](const auto& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) out[i] = static_cast<T>(static_cast<double>(R[i]) * factor);
+    });
     factor = 1;
     return out;
 }
 
 template <class T>
-std::vector<T> solve(const ScalarField3D& rho, const Options& opt, const Hooks& hooks) {
+SampleArray<T> solve(const ScalarField3D& rho, const Options& opt, const Hooks& hooks) {
     const SampleScan sc = scan_samples(rho);
-    if (sc.max_abs == 0) return std::vector<T>(rho.size(), T(0));  // exactly zero, no transforms
+    if (sc.max_abs == 0) return SampleArray<T>(rho.size(), T(0));  // exactly zero, no transforms
     const int e = scale_exponent(sc.max_abs);
     const double s = std::ldexp(1.0, -e);
     const Vec3& h = rho.grid().spacing;
     const double L = std::max({h[0], h[1], h[2]});
-    std::vector<T> out;
+    SampleArray<T> out;
     if (opt.boundary == Boundary::Free) {
         // Physical factor k V_cell / L, times 2^e: applied once at the end, in double.
         double factor = std::ldexp(kCoulomb * (h[0] * h[1] * h[2]) / L, e);
