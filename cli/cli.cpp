@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <algorithm>
+#include <chrono>
 #include <optional>
 
 #include "cli/edit.hpp"
@@ -24,6 +25,7 @@
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
+#include "nodes/support/fft.hpp"
 #include "nodes/support/opencl/cl_runtime.hpp"
 
 #include <nlohmann/json.hpp>
@@ -49,6 +51,8 @@ const char* kUsage =
     "                 [--allow-writes-anywhere] [--no-requests] [--preview NODE=F ...] [--memory-limit SIZE]\n"
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...] [--memory-limit SIZE]\n"
     "  plasmaflow nodes [--markdown]\n"
+    "  plasmaflow wisdom GRAPH.json [--set NODE.PARAM=VALUE ...]   (measure the FFT plans of GRAPH's grids once,\n"
+    "                 kept in ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM: later runs' transforms are faster)\n"
     "  plasmaflow devices [--json]   (the OpenCL devices the backend=opencl/auto nodes can use)\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
     "  plasmaflow provenance FILE [--json] [--graph OUT.json]   (what made an output: graph, inputs, software)\n"
@@ -379,6 +383,63 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
     return worst;
 }
 
+// plasmaflow wisdom GRAPH.json [--set ...]: runs the graph's FFT nodes (every node with an
+// fft_effort parameter) and what they need, with fft_effort=measure, so that FFTW measures the
+// plans of their transforms and keeps them as wisdom (fft.hpp: wisdom_path). Later runs of the same
+// grids use that wisdom even with the default fft_effort=estimate (FFTW serves an estimate request
+// from measured wisdom), and planning costs them nothing. Once per machine and grid size.
+int cmd_wisdom(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out,
+               std::ostream& err, const std::atomic<bool>* cancel) {
+    RunArgs r;
+    if (auto e = parse_run_args(args, 1, r, false)) {
+        err << "error: wisdom: " << *e << "\n" << kUsage;
+        return kBadInput;
+    }
+    auto g = load_for_cli(r, registry, err);
+    if (!g) return kBadInput;
+    constexpr const char* kEffort = "fft_effort";
+    std::vector<std::string> fft_nodes;
+    for (auto& n : g->nodes)
+        if (const NodeType* t = registry.find(n.type); t && t->decl.find_param(kEffort)) {
+            n.params[kEffort] = std::string("measure");
+            fft_nodes.push_back(n.id);
+        }
+    if (fft_nodes.empty()) {
+        err << "error: wisdom: " << r.graph << " has no node with an " << kEffort << " parameter (no FFT to plan)\n";
+        return kBadInput;
+    }
+    RunOptions opt;
+    opt.targets = fft_nodes;
+    opt.cancel = cancel;
+    opt.memory_limit = r.memory_limit;
+    opt.output_dir = fs::temp_directory_path();  // the FFT nodes' ancestors write nothing
+    const auto t0 = std::chrono::steady_clock::now();
+    RunResult result;
+    try {
+        result = Executor(registry).run(*g, opt);
+    } catch (const UserError& e) {
+        err << "error: " << r.graph << ": " << e.format() << "\n";
+        return kBadInput;
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!result.ok()) {
+        for (const auto& n : result.nodes)
+            if (!n.error.empty()) err << "error: " << n.error << "\n";
+        return kNodeFailed;
+    }
+    out << "measured the FFT plans of";
+    for (const auto& id : fft_nodes) out << " " << id;
+    char line[64];
+    std::snprintf(line, sizeof line, " in %.1f s\n", seconds);
+    out << line;
+    for (const Precision p : {Precision::Float32, Precision::Float64}) {
+        std::error_code ec;
+        if (const auto path = fft::wisdom_path(p); !path.empty() && fs::exists(path, ec)) out << "wisdom: " << path.string() << "\n";
+    }
+    out << "later runs of these grids use it, with fft_effort estimate too\n";
+    return kOk;
+}
+
 int cmd_inspect(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     if (args.size() != 2) {
         err << "error: inspect needs one FILE, FOLDER or PATTERN\n" << kUsage;
@@ -579,6 +640,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         return kOk;
     }
     if (cmd == "devices") return cmd_devices(args, out, err);
+    if (cmd == "wisdom") return cmd_wisdom(args, registry, out, err, cancel);
     if (cmd == "inspect") return cmd_inspect(args, out, err);
     if (cmd == "edit") return cmd_edit(std::vector<std::string>(args.begin() + 1, args.end()), registry, out, err);
     if (cmd == "view") return cmd_view(std::vector<std::string>(args.begin() + 1, args.end()), registry, out, err);

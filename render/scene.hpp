@@ -160,6 +160,19 @@ struct TransferFunction {
     double denormalized(double t) const;  // inverse of normalized on [0,1] (colour-bar labels)
     Rgba lookup_normalized(float t) const;  // NaN -> {0,0,0,0}
     Rgba lookup(double value) const { return lookup_normalized(normalized(value)); }
+    // lookup_normalized(t)[3] with the same arithmetic, inline: for passes over every sample
+    // that need only the opacity (the visible region).
+    float alpha_normalized(float t) const {
+        if (t != t || lut.empty()) return 0.0f;
+        const auto n = static_cast<float>(lut.size());
+        const float c = t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
+        float x = c * n - 0.5f;
+        x = x < 0.0f ? 0.0f : (x > n - 1.0f ? n - 1.0f : x);
+        const auto i0 = static_cast<std::size_t>(x);
+        const std::size_t i1 = i0 + 1 < lut.size() ? i0 + 1 : lut.size() - 1;
+        const float w = x - static_cast<float>(i0);
+        return lut[i0][3] + w * (lut[i1][3] - lut[i0][3]);
+    }
 };
 
 // Opacity of a sample that stands for path length `length_m` (see the top of the file).

@@ -118,103 +118,24 @@ void select_ranks(T* a, std::size_t lo, std::size_t hi, std::span<const std::siz
 
 constexpr std::size_t kDirect = std::size_t{1} << 16;  // up to this many values: std::nth_element on all
 
-// key(a[i]) at each rank (sorted, unique) of key order, exactly. Small inputs: std::nth_element on
-// all. Large ones: brackets [lo, hi] around each rank from a sorted sample, one parallel pass
-// counting values under/inside them, one copying the values inside, std::nth_element on those
-// copies (a few % of n each); `a` is only read. If a bracket misses its rank (a sample unlike the
-// data), std::nth_element on all. Selecting on all reorders: writable() gives a's values in memory
-// that may be reordered (a itself, or a copy made only then).
-template <class T, class Key, class Writable>
-std::vector<T> order_statistics(const T* a, std::size_t n, const std::vector<std::size_t>& ranks, Key key,
-                                const Phases& ph, Writable&& writable) {
-    std::vector<T> out(ranks.size());
-    auto by_key = [&](T x, T y) { return key(x) < key(y); };
-    auto direct = [&] {
-        T* w = writable();
-        select_ranks(w, 0, n, ranks, by_key, ph);
-        for (std::size_t i = 0; i < ranks.size(); ++i) out[i] = key(w[ranks[i]]);
-        return out;
-    };
-    if (n <= kDirect) return direct();
-    // Sample size m; a bracket spans +-4 sqrt(m) sample ranks, over 8 sigma of a sample quantile.
-    const std::size_t m = std::clamp<std::size_t>(n / 64, 4096, 65536);
-    const auto margin = 4 * static_cast<std::size_t>(std::sqrt(static_cast<double>(m)));
-    // One sample per stratum of n / m values, at a hashed offset so that no grid period (a 256^3
-    // grid has step 256: a plain stride would see a single z plane) can mislead it.
-    std::vector<T> s(m);
-    for (std::size_t i = 0, step = n / m; i < m; ++i) {
-        std::uint64_t h = (i + 1) * 0x9E3779B97F4A7C15ull;  // splitmix64 finaliser
-        h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull, h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
-        s[i] = key(a[i * step + (h ^ (h >> 31)) % step]);
+// The key a query ranks, with every sample it leaves out mapped to -inf, below every kept key:
+// the kept keys' order statistic k is then the whole array's order statistic excluded + k, so the
+// samples are ranked in place, with no compact copy of the kept ones. f(key) gets a functor.
+template <class T, class F>
+decltype(auto) with_key(PercentileOf of, F&& f) {
+    constexpr T out = -std::numeric_limits<T>::infinity(), big = std::numeric_limits<T>::max();
+    switch (of) {
+    case PercentileOf::Value: return f([](T x) { return std::abs(x) <= big ? x : out; });
+    case PercentileOf::Magnitude: return f([](T x) { return std::abs(x) <= big ? std::abs(x) : out; });
+    case PercentileOf::NonzeroMagnitude:
+        return f([](T x) { return std::abs(x) <= big && x != T(0) ? std::abs(x) : out; });
+    case PercentileOf::Positive: return f([](T x) { return x > T(0) && x <= big ? x : out; });
     }
-    std::sort(s.begin(), s.end());
-    struct Bracket {
-        T lo, hi;
-        std::vector<std::size_t> which;  // indices into ranks
-        std::size_t under = 0, inside = 0;
-        std::vector<T> values;
-    };
-    std::vector<Bracket> br;
-    for (std::size_t i = 0; i < ranks.size(); ++i) {
-        const auto at = static_cast<std::size_t>(static_cast<double>(ranks[i]) / static_cast<double>(n) * m);
-        const T lo = at < margin ? std::numeric_limits<T>::lowest() : s[at - margin];
-        const T hi = at + margin >= m ? std::numeric_limits<T>::max() : s[at + margin];
-        if (!br.empty() && lo <= br.back().hi) br.back().hi = std::max(br.back().hi, hi);
-        else br.push_back(Bracket{lo, hi, {}, 0, 0, {}});
-        br.back().which.push_back(i);
-    }
-    const std::size_t nb = br.size(), chunks = (n + kChunk - 1) / kChunk;
-    std::vector<std::size_t> under(chunks * nb), inside(chunks * nb);
-    for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
-        for (std::size_t j = 0; j < nb; ++j) {
-            const T lo = br[j].lo, hi = br[j].hi;
-            std::size_t u = 0, w = 0;
-            for (std::size_t i = b; i < b + len; ++i) {
-                const T k = key(a[i]);
-                u += k < lo;
-                w += (k >= lo) & (k <= hi);
-            }
-            under[c * nb + j] = u, inside[c * nb + j] = w;
-        }
-    });
-    if (ph.cancelled()) return out;
-    for (std::size_t c = 0; c < chunks; ++c)
-        for (std::size_t j = 0; j < nb; ++j) {
-            const std::size_t u = under[c * nb + j], w = inside[c * nb + j];
-            under[c * nb + j] = br[j].inside;  // now: offset of chunk c's values in br[j].values
-            br[j].under += u, br[j].inside += w;
-        }
-    for (const auto& b : br)
-        for (std::size_t i : b.which)
-            if (ranks[i] < b.under || ranks[i] >= b.under + b.inside) return direct();
-    for (auto& b : br) b.values.resize(b.lo == b.hi ? 0 : b.inside);  // equal ends: the answer is lo
-    for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
-        for (std::size_t j = 0; j < nb; ++j) {
-            if (br[j].values.empty() || inside[c * nb + j] == 0) continue;
-            const T lo = br[j].lo, hi = br[j].hi;
-            T *dst = br[j].values.data() + under[c * nb + j], *const end = dst + inside[c * nb + j], junk;
-            for (std::size_t i = b; i < b + len; ++i) {  // branch-free: the bracket's values are mixed in
-                const T k = key(a[i]);
-                *(dst < end ? dst : &junk) = k;
-                dst += (k >= lo) & (k <= hi);
-            }
-        }
-    });
-    tbb::parallel_for(std::size_t{0}, nb, [&](std::size_t j) {
-        Bracket& b = br[j];
-        std::vector<std::size_t> local;
-        for (std::size_t i : b.which) local.push_back(ranks[i] - b.under);
-        if (!b.values.empty()) select_ranks(b.values.data(), 0, b.values.size(), local, std::less<T>(), ph);
-        for (std::size_t q = 0; q < local.size(); ++q)
-            out[b.which[q]] = b.values.empty() ? b.lo : b.values[local[q]];
-    });
-    return out;
+    return f([](T x) { return x; });
 }
 
-// Exact percentiles (numpy 'linear') of key(a[i]), i in [0, n); see order_statistics for writable.
-template <class T, class Key, class Writable>
-std::vector<double> percentiles(const T* a, std::size_t n, const std::vector<double>& ps, Key key, const Phases& ph,
-                                Writable&& writable) {
+// The ranks (sorted, unique, among the kept values) that the percentiles ps of n kept values need.
+std::vector<std::size_t> ranks_for(const std::vector<double>& ps, std::size_t n) {
     std::vector<std::size_t> ranks;
     for (double p : ps) {
         auto [k, t] = percentile_rank(p, n);
@@ -223,7 +144,13 @@ std::vector<double> percentiles(const T* a, std::size_t n, const std::vector<dou
     }
     std::sort(ranks.begin(), ranks.end());
     ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-    const std::vector<T> v = order_statistics(a, n, ranks, key, ph, writable);
+    return ranks;
+}
+
+// numpy 'linear' percentiles from the order statistics v at `ranks` (ranks_for(ps, n)).
+template <class T>
+std::vector<double> interpolate(const std::vector<double>& ps, std::size_t n, const std::vector<std::size_t>& ranks,
+                                const std::vector<T>& v) {
     auto at = [&](std::size_t r) {
         const auto i = std::lower_bound(ranks.begin(), ranks.end(), r) - ranks.begin();
         return static_cast<double>(v[static_cast<std::size_t>(i)]);
@@ -232,6 +159,191 @@ std::vector<double> percentiles(const T* a, std::size_t n, const std::vector<dou
     for (double p : ps) {
         auto [k, t] = percentile_rank(p, n);
         out.push_back(t > 0 && k + 1 < n ? lerp_numpy(at(k), at(k + 1), t) : at(k));
+    }
+    return out;
+}
+
+// One query's state between the passes.
+template <class T>
+struct Query {
+    PercentileOf of;
+    std::vector<double> ps;
+    struct Bracket {
+        T lo, hi;  // lo > -inf, so the left-out samples count as under
+        std::size_t under = 0, inside = 0;
+        LargeArray<T> values;  // the keys inside, when it holds a sought rank: uninitialised, pass 2 fills it
+        std::vector<std::size_t> local;  // the ranks sought in it, relative to `under`
+        std::vector<T> found;
+    };
+    std::vector<Bracket> br;
+    std::size_t excluded = 0, kept = 0;
+    std::vector<std::size_t> ranks;  // among the kept values
+    bool fallback = false;           // a bracket missed its rank: select on a compact copy
+};
+
+// Exact percentiles of several queries over a[0, n) (only read), in two passes over the samples
+// for all of them together. Small inputs, and a query whose brackets miss (a sample unlike the
+// data), take a compact copy of the kept keys and std::nth_element on it.
+// Brackets: from a sorted sample of m keys, +-4 sqrt(m) sample ranks (over 8 sigma of a sample
+// quantile) around each sought rank's estimate; pass 1 counts the left-out samples and the keys
+// under and inside each bracket, pass 2 copies the keys inside the brackets that hold a rank (a
+// few % of n each), and std::nth_element on those copies finds the ranks.
+template <class T>
+std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, const std::vector<PercentileQuery>& in,
+                                                   const Phases& ph) {
+    constexpr T minus_inf = -std::numeric_limits<T>::infinity();
+    std::vector<Query<T>> qs;
+    for (const auto& q : in) qs.push_back(Query<T>{q.of, q.ps, {}, 0, 0, {}, false});
+    auto compact_select = [&](Query<T>& q) -> std::vector<double> {
+        std::vector<T> keys;
+        with_key<T>(q.of, [&](auto key) {
+            for (std::size_t i = 0; i < n; ++i)
+                if (const T k = key(a[i]); k != minus_inf) keys.push_back(k);
+        });
+        if (keys.empty() || ph.cancelled()) return {};
+        const auto ranks = ranks_for(q.ps, keys.size());
+        select_ranks(keys.data(), 0, keys.size(), ranks, std::less<T>(), ph);
+        std::vector<T> v;
+        for (std::size_t r : ranks) v.push_back(keys[r]);
+        return interpolate(q.ps, keys.size(), ranks, v);
+    };
+    std::vector<std::vector<double>> out(qs.size());
+    if (n <= kDirect) {
+        for (std::size_t i = 0; i < qs.size(); ++i) out[i] = compact_select(qs[i]);
+        return out;
+    }
+    const std::size_t m = std::clamp<std::size_t>(n / 64, 4096, 65536);
+    const auto margin = 4 * static_cast<std::size_t>(std::sqrt(static_cast<double>(m)));
+    // One sample per stratum of n / m values, at a hashed offset so that no grid period (a 256^3
+    // grid has step 256: a plain stride would see a single z plane) can mislead it.
+    std::vector<std::size_t> at_index(m);
+    for (std::size_t i = 0, step = n / m; i < m; ++i) {
+        std::uint64_t h = (i + 1) * 0x9E3779B97F4A7C15ull;  // splitmix64 finaliser
+        h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull, h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+        at_index[i] = i * step + (h ^ (h >> 31)) % step;
+    }
+    for (auto& q : qs) {
+        std::vector<T> s(m);
+        with_key<T>(q.of, [&](auto key) {
+            for (std::size_t i = 0; i < m; ++i) s[i] = key(a[at_index[i]]);
+        });
+        std::sort(s.begin(), s.end());
+        const auto left_out = static_cast<std::size_t>(std::upper_bound(s.begin(), s.end(), minus_inf) - s.begin());
+        const std::size_t kept_est = std::max<std::size_t>(1, (m - left_out) * (n / m));
+        for (std::size_t r : ranks_for(q.ps, kept_est)) {
+            const double whole = static_cast<double>(left_out) / static_cast<double>(m) * static_cast<double>(n) +
+                                 static_cast<double>(r);
+            const auto at = std::min(m - 1, static_cast<std::size_t>(whole / static_cast<double>(n) * static_cast<double>(m)));
+            T lo = at < margin ? std::numeric_limits<T>::lowest() : s[at - margin];
+            T hi = at + margin >= m ? std::numeric_limits<T>::max() : s[at + margin];
+            lo = std::max(lo, std::numeric_limits<T>::lowest());  // the left-out -inf stay under
+            hi = std::max(hi, lo);
+            if (!q.br.empty() && lo <= q.br.back().hi) q.br.back().hi = std::max(q.br.back().hi, hi);
+            else q.br.push_back({lo, hi, 0, 0, nullptr, {}, {}});
+        }
+    }
+    // Pass 1: per chunk and query, the left-out samples; per bracket, the keys under and inside.
+    std::size_t slots = 0;
+    std::vector<std::size_t> first_slot;  // query q's counters start at first_slot[q]: excluded, then 2 per bracket
+    for (const auto& q : qs) first_slot.push_back(slots), slots += 1 + 2 * q.br.size();
+    const std::size_t chunks = (n + kChunk - 1) / kChunk;
+    std::vector<std::size_t> count(chunks * slots);
+    for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
+        std::size_t* cnt = &count[c * slots];
+        for (std::size_t qi = 0; qi < qs.size(); ++qi) {
+            const auto& q = qs[qi];
+            std::size_t* qc = cnt + first_slot[qi];
+            with_key<T>(q.of, [&](auto key) {
+                std::size_t x = 0;
+                for (std::size_t i = b; i < b + len; ++i) x += key(a[i]) == minus_inf;
+                qc[0] = x;
+                for (std::size_t j = 0; j < q.br.size(); ++j) {
+                    const T lo = q.br[j].lo, hi = q.br[j].hi;
+                    std::size_t u = 0, w = 0;
+                    for (std::size_t i = b; i < b + len; ++i) {
+                        const T k = key(a[i]);
+                        u += k < lo;
+                        w += (k >= lo) & (k <= hi);
+                    }
+                    qc[1 + 2 * j] = u, qc[2 + 2 * j] = w;
+                }
+            });
+        }
+    });
+    if (ph.cancelled()) return out;
+    // Totals, and each chunk's offset into a bracket's copy (in place of its inside count).
+    for (std::size_t qi = 0; qi < qs.size(); ++qi) {
+        auto& q = qs[qi];
+        for (std::size_t c = 0; c < chunks; ++c) {
+            std::size_t* qc = &count[c * slots + first_slot[qi]];
+            q.excluded += qc[0];
+            for (std::size_t j = 0; j < q.br.size(); ++j) {
+                q.br[j].under += qc[1 + 2 * j];
+                const std::size_t w = qc[2 + 2 * j];
+                qc[2 + 2 * j] = q.br[j].inside;
+                q.br[j].inside += w;
+            }
+        }
+        q.kept = n - q.excluded;
+        if (q.kept == 0) continue;
+        q.ranks = ranks_for(q.ps, q.kept);
+        for (std::size_t r : q.ranks) {
+            const std::size_t whole = q.excluded + r;
+            auto it = std::find_if(q.br.begin(), q.br.end(), [&](const auto& b) {
+                return whole >= b.under && whole < b.under + b.inside;
+            });
+            if (it == q.br.end()) {
+                q.fallback = true;
+                break;
+            }
+            it->local.push_back(whole - it->under);
+        }
+        for (auto& b : q.br)
+            if (!q.fallback && !b.local.empty() && b.lo != b.hi && b.inside > 0)
+                b.values = allocate_large<T>(b.inside, false);  // equal ends: the answer is lo
+    }
+    // Pass 2: the keys inside the brackets that hold a sought rank.
+    for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
+        for (std::size_t qi = 0; qi < qs.size(); ++qi) {
+            auto& q = qs[qi];
+            const std::size_t* qc = &count[c * slots + first_slot[qi]];
+            with_key<T>(q.of, [&](auto key) {
+                for (std::size_t j = 0; j < q.br.size(); ++j) {
+                    auto& br = q.br[j];
+                    if (!br.values) continue;
+                    const std::size_t next = c + 1 < chunks ? count[(c + 1) * slots + first_slot[qi] + 2 + 2 * j] : br.inside;
+                    if (next == qc[2 + 2 * j]) continue;
+                    const T lo = br.lo, hi = br.hi;
+                    T *dst = br.values.get() + qc[2 + 2 * j], *const end = br.values.get() + next, junk;
+                    for (std::size_t i = b; i < b + len; ++i) {  // branch-free: the bracket's keys are mixed in
+                        const T k = key(a[i]);
+                        *(dst < end ? dst : &junk) = k;
+                        dst += (k >= lo) & (k <= hi);
+                    }
+                }
+            });
+        }
+    });
+    if (ph.cancelled()) return out;
+    std::vector<typename Query<T>::Bracket*> work;
+    for (auto& q : qs)
+        for (auto& b : q.br)
+            if (!b.local.empty()) work.push_back(&b);
+    tbb::parallel_for(std::size_t{0}, work.size(), [&](std::size_t w) {
+        auto& b = *work[w];
+        if (b.values) select_ranks(b.values.get(), 0, b.inside, b.local, std::less<T>(), ph);
+        for (std::size_t r : b.local) b.found.push_back(b.values ? b.values[r] : b.lo);
+    });
+    for (std::size_t qi = 0; qi < qs.size(); ++qi) {
+        auto& q = qs[qi];
+        if (q.kept == 0) continue;
+        if (q.fallback) {
+            out[qi] = compact_select(q);
+            continue;
+        }
+        std::vector<T> v;  // in rank order: brackets are sorted, and so are their local ranks
+        for (const auto& b : q.br) v.insert(v.end(), b.found.begin(), b.found.end());
+        out[qi] = interpolate(q.ps, q.kept, q.ranks, v);
     }
     return out;
 }
@@ -285,17 +397,6 @@ Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t
     return h;
 }
 
-// Samples that a selection over all of them may reorder: `copy`, made from src's n samples the
-// first time it is needed (a field's samples are shared with other nodes and never reordered).
-template <class T>
-T* writable_copy(const T* src, std::size_t n, LargeArray<T>& copy) {
-    if (!copy) {
-        copy = allocate_large<T>(n);
-        std::copy(src, src + n, copy.get());
-    }
-    return copy.get();
-}
-
 template <class T>
 FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, const Phases& ph) {
     FieldStats st;
@@ -330,7 +431,6 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
         chunk_moments(dst, cs[c].finite, scale, shift, cs[c]);
     });
     const T* values = all_finite ? src.data() : copy.get();
-    auto writable = [&] { return writable_copy(src.data(), n, copy); };
     ph.progress(0.4);
     double cnt = 0, mean = 0, m2 = 0;  // Chan et al. merge, in chunk order
     for (const auto& c : cs) {
@@ -342,16 +442,15 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
     }
     st.mean = std::clamp((mean + shift) / scale, st.min, st.max);
     st.std = std::sqrt(m2 / cnt) / scale;
-    // 3. Percentiles of the values and of |v|, then the histogram.
-    const std::vector<double> ps{50.0, opt.low_percentile, opt.high_percentile};
-    auto p = percentiles(values, st.count, ps, [](T x) { return x; }, ph, writable);
-    st.median = p[0], st.low = p[1], st.high = p[2];
-    ph.progress(0.6);
-    // A selection may have reordered the copy: the same values, so the statistics below hold.
-    if (copy) values = copy.get();
-    st.abs_high = percentiles(values, st.count, {opt.high_percentile}, [](T x) { return std::abs(x); }, ph, writable)[0];
+    // 3. Percentiles of the values and of |v| (two passes for both), then the histogram.
+    const auto p = multi_percentiles(values, st.count,
+                                     {{PercentileOf::Value, {50.0, opt.low_percentile, opt.high_percentile}},
+                                      {PercentileOf::Magnitude, {opt.high_percentile}}},
+                                     ph);
+    if (ph.cancelled()) return st;
+    st.median = p[0][0], st.low = p[0][1], st.high = p[0][2];
+    st.abs_high = p[1][0];
     ph.progress(0.8);
-    if (copy) values = copy.get();
     st.histogram = opt.minmax_range ? histogram(values, st.count, st.min, st.max, opt.bins, ph)
                                     : histogram(values, st.count, st.low, st.high, opt.bins, ph);
     ph.progress(1.0);
@@ -364,29 +463,14 @@ FieldStats field_statistics(const ScalarField3D& field, const StatsOptions& opt,
     return field.visit([&](const auto& v) { return field_statistics(v, opt, ph); });
 }
 
+std::vector<std::vector<double>> field_percentiles(const ScalarField3D& field, const std::vector<PercentileQuery>& queries,
+                                                   const Phases& ph) {
+    return field.visit([&](const auto& src) { return multi_percentiles(src.data(), src.size(), queries, ph); });
+}
+
 std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf what, const std::vector<double>& ps,
                                       const Phases& ph) {
-    return field.visit([&](const auto& src) -> std::vector<double> {
-        using T = typename std::decay_t<decltype(src)>::value_type;
-        auto keep = [what](T x) {
-            if (!std::isfinite(x)) return false;
-            if (what == PercentileOf::Positive) return x > T(0);
-            return what != PercentileOf::NonzeroMagnitude || x != T(0);
-        };
-        const std::size_t n = static_cast<std::size_t>(std::count_if(src.begin(), src.end(), keep));
-        if (n == 0) return {};
-        // Every sample kept: read them in place (a copy only if a selection over all must reorder).
-        LargeArray<T> copy;
-        if (n != src.size()) {
-            copy = allocate_large<T>(n);
-            std::copy_if(src.begin(), src.end(), copy.get(), keep);
-        }
-        const T* values = copy ? copy.get() : src.data();
-        auto writable = [&] { return writable_copy(src.data(), n, copy); };
-        if (what == PercentileOf::Value || what == PercentileOf::Positive)
-            return percentiles(values, n, ps, [](T x) { return x; }, ph, writable);
-        return percentiles(values, n, ps, [](T x) { return std::abs(x); }, ph, writable);
-    });
+    return field_percentiles(field, {{what, ps}}, ph)[0];
 }
 
 }  // namespace pf::kernels

@@ -38,8 +38,17 @@ FieldStats field_statistics(const ScalarField3D& field, const StatsOptions& opt,
 // or the finite positive values.
 enum class PercentileOf { Value, Magnitude, NonzeroMagnitude, Positive };
 // Exact percentiles (numpy 'linear', p in [0,100]) of one kind of the finite samples; one entry
-// per p; empty when no sample qualifies. Copies the qualifying samples once.
+// per p; empty when no sample qualifies. The samples are read in place (no copy of them).
 std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf what, const std::vector<double>& ps,
                                       const Phases& ph);
+
+struct PercentileQuery {
+    PercentileOf of;
+    std::vector<double> ps;
+};
+// Several queries at once, in two passes over the samples for all of them: one result per query,
+// as field_percentiles(field, of, ps, ph) would give it.
+std::vector<std::vector<double>> field_percentiles(const ScalarField3D& field, const std::vector<PercentileQuery>& queries,
+                                                   const Phases& ph);
 
 }  // namespace pf::kernels

@@ -137,7 +137,10 @@ std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3
     }
     const Dims3 H{m[0] / 2 + 1, m[1] / 2 + 1, m[2] / 2 + 1};
     auto buf = std::make_shared<fft::Buffer<T>>(H[0] * H[1] * H[2]);
-    PlanSpec spec{Kind::Redft00, {}, {}, effort, 0};
+    // Always FFTW_ESTIMATE: measuring this 3D DCT-I took 13 s at 244 x 406 x 406 and its transform
+    // was no faster; `effort` applies to the solver's batched 1D transforms, where measuring pays.
+    (void)effort;
+    PlanSpec spec{Kind::Redft00, {}, {}, fft::Effort::Estimate, 0};
     const std::ptrdiff_t st[3] = {static_cast<std::ptrdiff_t>(H[1] * H[2]), static_cast<std::ptrdiff_t>(H[2]), 1};
     for (int a = 0; a < 3; ++a)
         if (H[a] > 1) spec.dims.push_back({static_cast<std::ptrdiff_t>(H[a]), st[a], st[a]});

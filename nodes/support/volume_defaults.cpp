@@ -1,9 +1,12 @@
-// Summary of a field for the render defaults: four exact percentile passes (values, |v|,
-// non-zero |v|, and the positive values only when the data is positive and may need log scale).
+// Summary of a field for the render defaults: exact percentiles of the values, |v| and non-zero |v|
+// (two passes over the samples for the three), and of the positive values only when the data is
+// positive and may need log scale.
 #include "nodes/support/volume_defaults.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include <oneapi/tbb/parallel_for.h>
@@ -25,12 +28,16 @@ render::DataSummary compute_summary(const ScalarField3D& field, const std::funct
     if (r.finite == 0) return s;
     s.min = r.min;
     s.max = r.max;
-    const auto v = field_percentiles(field, PercentileOf::Value, {render::kLowPercentile, render::kHighPercentile}, ph);
-    s.low = v[0];
-    s.high = v[1];
-    s.abs_high = field_percentiles(field, PercentileOf::Magnitude, {render::kHighPercentile}, ph)[0];
-    const auto small = field_percentiles(field, PercentileOf::NonzeroMagnitude, {render::kSmallMagnitudePercentile}, ph);
-    s.nonzero_abs_small = small.empty() ? 0.0 : small[0];
+    const auto p3 = field_percentiles(field,
+                                      {{PercentileOf::Value, {render::kLowPercentile, render::kHighPercentile}},
+                                       {PercentileOf::Magnitude, {render::kHighPercentile}},
+                                       {PercentileOf::NonzeroMagnitude, {render::kSmallMagnitudePercentile}}},
+                                      ph);
+    if (p3[0].size() != 2 || p3[1].size() != 1) return s;  // cancelled (the caller throws)
+    s.low = p3[0][0];
+    s.high = p3[0][1];
+    s.abs_high = p3[1][0];
+    s.nonzero_abs_small = p3[2].empty() ? 0.0 : p3[2][0];
     const bool may_need_log = s.low >= 0.0 && s.nonzero_abs_small > 0.0 &&
                               s.abs_high / s.nonzero_abs_small > render::kManyDecades;
     if (may_need_log && r.max > 0.0) {
@@ -157,20 +164,37 @@ bool compute_visible_region(const ScalarField3D& field, const render::TransferFu
         std::size_t lo[3] = {SIZE_MAX, SIZE_MAX, SIZE_MAX}, hi[3] = {0, 0, 0};
         bool any = false;
     };
-    // Per x-plane boxes, merged: parallel and deterministic.
+    // Per x-plane boxes, merged: parallel and deterministic. The linear scale (the usual one) maps
+    // values inline, with normalized()'s arithmetic; the others call it.
     std::vector<Box> planes(g.dims[0]);
+    const bool linear = tf.scale == render::Scale::Linear;
+    const double lo_v = tf.lo, range = tf.hi - tf.lo;
+    auto t_of = [&](double v) {
+        if (!linear) return tf.normalized(v);
+        if (std::isnan(v)) return std::numeric_limits<float>::quiet_NaN();
+        const double t = (v - lo_v) / range;
+        if (std::isnan(t)) return 0.0f;
+        return static_cast<float>(std::clamp(t, 0.0, 1.0));
+    };
     field.visit([&](const auto& v) {
-    tbb::parallel_for(std::size_t{0}, g.dims[0], [&](std::size_t i) {
-        Box b;
-        for (std::size_t j = 0; j < g.dims[1]; ++j)
-            for (std::size_t k = 0; k < g.dims[2]; ++k) {
-                if (!(tf.lookup(static_cast<double>(v[g.index(i, j, k)]))[3] > threshold)) continue;
-                const std::size_t idx[3] = {i, j, k};
-                for (std::size_t a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], idx[a]), b.hi[a] = std::max(b.hi[a], idx[a]);
+        tbb::parallel_for(std::size_t{0}, g.dims[0], [&](std::size_t i) {
+            Box b;
+            for (std::size_t j = 0; j < g.dims[1]; ++j) {
+                const auto* row = &v[g.index(i, j, 0)];
+                std::size_t first = SIZE_MAX, last = 0;
+                for (std::size_t k = 0; k < g.dims[2]; ++k)
+                    if (tf.alpha_normalized(t_of(static_cast<double>(row[k]))) > threshold) {
+                        first = std::min(first, k);
+                        last = k;
+                    }
+                if (first == SIZE_MAX) continue;
+                b.lo[0] = b.hi[0] = i;
+                b.lo[1] = std::min(b.lo[1], j), b.hi[1] = std::max(b.hi[1], j);
+                b.lo[2] = std::min(b.lo[2], first), b.hi[2] = std::max(b.hi[2], last);
                 b.any = true;
             }
-        planes[i] = b;
-    });
+            planes[i] = b;
+        });
     });
     Box all;
     for (const Box& b : planes) {

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 
+#include "nodes/support/field_statistics.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
@@ -247,6 +248,54 @@ TEST(FieldStatistics, PeriodicDataThatWouldMisleadAStridedSampleGivesExactPercen
     // input (shared with other nodes) is left as it was.
     for (std::size_t i = 0; i < before.size(); ++i) ASSERT_EQ(f->value(i), before[i]) << i;
     EXPECT_NEAR(r.number("abs_high"), Reference(*f).percentile(99), 1e-6);
+}
+
+// field_percentiles, every kind on a field larger than the direct-selection size, with samples
+// each kind leaves out (NaN, +-Inf, zeros, negatives): the in-place ranking (left-out samples
+// as -inf) equals numpy 'linear' on the sorted kept keys, and several queries in one call equal
+// each query alone.
+TEST(FieldPercentiles, EveryKindWithLeftOutSamplesIsExactAndQueriesTogetherEqualAlone) {
+    auto f = make_field({40, 50, 60}, [](auto i, auto j, auto k) {
+        const std::size_t idx = (i * 50 + j) * 60 + k;
+        if (idx % 97 == 0) return kNaN;
+        if (idx % 89 == 0) return idx % 2 ? kInf : -kInf;
+        if (idx % 7 == 0) return 0.0;  // 1/7 zeros: NonzeroMagnitude leaves them out
+        const double h = std::sin(12.9898 * i + 78.233 * j + 37.719 * k) * 43758.5453;
+        return (h - std::floor(h)) * 10.0 - 3.0 + 1e-3 * static_cast<double>(i);  // both signs
+    });
+    using kernels::PercentileOf;
+    const kernels::Phases ph{[](double) {}, [] { return false; }};
+    const std::vector<double> ps{0.0, 0.5, 1.0, 25.0, 50.0, 99.0, 99.5, 100.0};
+    const std::vector<std::pair<PercentileOf, std::function<bool(double)>>> kinds{
+        {PercentileOf::Value, [](double v) { return std::isfinite(v); }},
+        {PercentileOf::Magnitude, [](double v) { return std::isfinite(v); }},
+        {PercentileOf::NonzeroMagnitude, [](double v) { return std::isfinite(v) && v != 0.0; }},
+        {PercentileOf::Positive, [](double v) { return std::isfinite(v) && v > 0.0; }}};
+    for (auto field : {f, to_float32(*f)}) {
+        std::vector<kernels::PercentileQuery> all;
+        std::vector<std::vector<double>> alone;
+        for (const auto& [of, keep] : kinds) {
+            std::vector<long double> keys;
+            for (std::size_t i = 0; i < field->size(); ++i)
+                if (const double v = field->value(i); keep(v))
+                    keys.push_back(of == PercentileOf::Value || of == PercentileOf::Positive ? v : std::abs(v));
+            std::sort(keys.begin(), keys.end());
+            Reference ref(*field);
+            ref.sorted = keys;
+            const auto got = kernels::field_percentiles(*field, of, ps, ph);
+            ASSERT_EQ(got.size(), ps.size());
+            for (std::size_t i = 0; i < ps.size(); ++i)
+                EXPECT_NEAR(got[i], ref.percentile(ps[i]), 1e-11) << "kind " << static_cast<int>(of) << " p " << ps[i];
+            all.push_back({of, ps});
+            alone.push_back(got);
+        }
+        const auto together = kernels::field_percentiles(*field, all, ph);
+        ASSERT_EQ(together.size(), alone.size());
+        for (std::size_t q = 0; q < alone.size(); ++q) EXPECT_EQ(together[q], alone[q]) << "query " << q;
+    }
+    // A kind no sample qualifies for gives no percentiles.
+    auto negative = make_field({60, 50, 40}, [](auto i, auto, auto) { return -1.0 - static_cast<double>(i); });
+    EXPECT_TRUE(kernels::field_percentiles(*negative, PercentileOf::Positive, {50.0}, ph).empty());
 }
 
 TEST(FieldStatistics, NoFiniteSampleIsAnErrorNamingTheInput) {
