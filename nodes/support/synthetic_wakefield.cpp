@@ -256,7 +256,7 @@ ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const
 
     auto fill = [&](auto& samples) {
         using T = typename std::remove_reference_t<decltype(samples)>::value_type;
-        samples = large_sample_vector<T>(grid.size());
+        samples = uninitialised_samples<T>(grid.size());  // every sample is written below, in parallel
         run_chunked(n[0], progress, [&](std::size_t i0, std::size_t i1) {
             tbb::parallel_for(tbb::blocked_range2d<std::size_t>(i0, i1, 1, 0, n[1], 16),
                               [&](const tbb::blocked_range2d<std::size_t>& br) {
@@ -272,11 +272,11 @@ ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const
     };
     SampleBuffer samples;
     if (precision == Precision::Float32) {
-        std::vector<float> v;
+        SampleArray<float> v;
         fill(v);
         samples = std::move(v);
     } else {
-        std::vector<double> v;
+        SampleArray<double> v;
         fill(v);
         samples = std::move(v);
     }
