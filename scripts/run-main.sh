@@ -9,7 +9,7 @@ mkdir -p out
 # FFTW's measured plans for the main job's grid, once per machine (a few seconds, kept in
 # ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM); the run below then plans nothing and its
 # transforms are faster. A failure here is not fatal: the run plans for itself.
-wisdom="${PLASMAFLOW_FFTW_WISDOM:-${XDG_CACHE_HOME:-$HOME/.cache}/plasmaflow}/fftw-wisdom-f"
+wisdom="${PLASMAFLOW_FFTW_WISDOM:-${XDG_CACHE_HOME:-${HOME:-/tmp}/.cache}/plasmaflow}/fftw-wisdom-f"
 [ -s "$wisdom" ] || build/cli/plasmaflow wisdom graphs/wakefield.json || true
 build/cli/plasmaflow run graphs/wakefield.json --out out --report out/report.json "$@"
 echo "outputs: $(pwd)/out (run report: out/report.json)"
