@@ -5,6 +5,9 @@
 #include "core/sample_memory.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -302,8 +305,11 @@ std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, co
             if (!q.fallback && !b.local.empty() && b.lo != b.hi && b.inside > 0)
                 b.values = allocate_large<T>(b.inside, false);  // equal ends: the answer is lo
     }
-    // Pass 2: the keys inside the brackets that hold a sought rank.
+    // Pass 2: the keys inside the brackets that hold a sought rank. A few % of the keys are inside:
+    // per chunk, a byte mask of them (a loop that vectorises), then the mask read 8 bytes at a
+    // time, where all-zero words cost one test, so the copy touches only the keys inside.
     for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
+        alignas(64) std::uint8_t mask[kChunk + 8];  // 64 KiB on the worker's stack
         for (std::size_t qi = 0; qi < qs.size(); ++qi) {
             auto& q = qs[qi];
             const std::size_t* qc = &count[c * slots + first_slot[qi]];
@@ -312,13 +318,23 @@ std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, co
                     auto& br = q.br[j];
                     if (!br.values) continue;
                     const std::size_t next = c + 1 < chunks ? count[(c + 1) * slots + first_slot[qi] + 2 + 2 * j] : br.inside;
-                    if (next == qc[2 + 2 * j]) continue;
+                    if (next == qc[2 + 2 * j]) continue;  // none of this chunk's keys is inside
                     const T lo = br.lo, hi = br.hi;
-                    T *dst = br.values.get() + qc[2 + 2 * j], *const end = br.values.get() + next, junk;
-                    for (std::size_t i = b; i < b + len; ++i) {  // branch-free: the bracket's keys are mixed in
-                        const T k = key(a[i]);
-                        *(dst < end ? dst : &junk) = k;
-                        dst += (k >= lo) & (k <= hi);
+                    const T* src = a + b;
+                    for (std::size_t i = 0; i < len; ++i) {
+                        const T k = key(src[i]);
+                        mask[i] = static_cast<std::uint8_t>((k >= lo) & (k <= hi));
+                    }
+                    std::fill(mask + len, mask + (len + 7) / 8 * 8, std::uint8_t{0});
+                    T* dst = br.values.get() + qc[2 + 2 * j];
+                    for (std::size_t w = 0; w < len; w += 8) {
+                        std::uint64_t word;
+                        std::memcpy(&word, mask + w, 8);
+                        while (word) {
+                            const int byte = std::countr_zero(word) / 8;
+                            *dst++ = key(src[w + static_cast<std::size_t>(byte)]);
+                            word &= word - 1;  // each byte is 0 or 1: this clears the lowest set one
+                        }
                     }
                 }
             });
