@@ -48,7 +48,7 @@ struct Block {
 struct Pool {
     std::mutex mutex;
     std::list<Block> kept;  // front = most recently released
-    std::size_t kept_bytes = 0, reused = 0, fresh = 0;
+    std::size_t kept_bytes = 0, reused = 0;
     const std::size_t capacity = default_capacity();
 
     // Frees kept blocks, oldest first, until `bytes` are gone or nothing is kept. Under the lock.
@@ -75,7 +75,7 @@ std::size_t large_pool_capacity() { return pool().capacity; }
 LargePoolStats large_pool_stats() {
     Pool& pl = pool();
     std::lock_guard lock(pl.mutex);
-    return {pl.kept_bytes, pl.reused, pl.fresh};
+    return {pl.kept_bytes, pl.reused};
 }
 
 void large_pool_release_all() {
@@ -109,7 +109,6 @@ void* large_acquire(std::size_t bytes, bool prefault, bool* reused) {
             return p;
         }
         pl.drop_oldest(want);  // so that kept + live never passes the peak without the pool
-        ++pl.fresh;
     }
     void* p = std::aligned_alloc(kHugePageBytes, want);
     if (!p) throw std::bad_alloc();

@@ -70,7 +70,6 @@ std::size_t large_pool_capacity();
 struct LargePoolStats {
     std::size_t kept_bytes = 0;  // released buffers held now
     std::size_t reused = 0;      // requests served from kept buffers (since the start)
-    std::size_t fresh = 0;       // large requests allocated fresh
 };
 LargePoolStats large_pool_stats();
 void large_pool_release_all();  // frees what is kept (tests; a caller about to need much memory)

@@ -55,8 +55,11 @@
 // no gamma. Pixel (px, py) has its centre at (px + 0.5, py + 0.5); row 0 is the top row.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -155,23 +158,36 @@ struct TransferFunction {
 
     // Maps a value to [0,1]: linear: (v-lo)/(hi-lo); log: log10 of v, lo, hi (v <= 0 -> 0; lo must
     // be > 0); symlog: f(v) = sign(v) log10(1 + |v|/threshold) applied to v, lo, hi. Clamped.
-    // NaN maps to NaN (a renderer draws it transparent).
-    float normalized(double value) const;
+    // NaN maps to NaN (a renderer draws it transparent). Inline for the linear scale: passes over
+    // every sample of a field call it (the visible region).
+    float normalized(double value) const {
+        if (scale != Scale::Linear) return normalized_nonlinear(value);
+        if (std::isnan(value)) return std::numeric_limits<float>::quiet_NaN();
+        const double t = (value - lo) / (hi - lo);
+        if (std::isnan(t)) return 0.0f;  // degenerate range: everything at the bottom of the table
+        return static_cast<float>(std::clamp(t, 0.0, 1.0));
+    }
+    float normalized_nonlinear(double value) const;  // normalized() for the log and symlog scales
     double denormalized(double t) const;  // inverse of normalized on [0,1] (colour-bar labels)
     Rgba lookup_normalized(float t) const;  // NaN -> {0,0,0,0}
     Rgba lookup(double value) const { return lookup_normalized(normalized(value)); }
-    // lookup_normalized(t)[3] with the same arithmetic, inline: for passes over every sample
-    // that need only the opacity (the visible region).
+    // lookup_normalized(t)[3] alone, inline: for passes over every sample that need only the
+    // opacity (the visible region).
     float alpha_normalized(float t) const {
-        if (t != t || lut.empty()) return 0.0f;
+        if (std::isnan(t) || lut.empty()) return 0.0f;
+        const LutPosition p = lut_position(t);
+        return lut[p.i0][3] + p.w * (lut[p.i1][3] - lut[p.i0][3]);
+    }
+    // Where t (not NaN; lut not empty) falls in the table: entries i0 and i1, weight w of i1.
+    struct LutPosition {
+        std::size_t i0, i1;
+        float w;
+    };
+    LutPosition lut_position(float t) const {
         const auto n = static_cast<float>(lut.size());
-        const float c = t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
-        float x = c * n - 0.5f;
-        x = x < 0.0f ? 0.0f : (x > n - 1.0f ? n - 1.0f : x);
+        const float x = std::clamp(std::clamp(t, 0.0f, 1.0f) * n - 0.5f, 0.0f, n - 1.0f);
         const auto i0 = static_cast<std::size_t>(x);
-        const std::size_t i1 = i0 + 1 < lut.size() ? i0 + 1 : lut.size() - 1;
-        const float w = x - static_cast<float>(i0);
-        return lut[i0][3] + w * (lut[i1][3] - lut[i0][3]);
+        return {i0, std::min(i0 + 1, lut.size() - 1), x - static_cast<float>(i0)};
     }
 };
 

@@ -30,13 +30,12 @@ float round_to_half(float f) {
 
 }  // namespace
 
-float TransferFunction::normalized(double value) const {
+float TransferFunction::normalized_nonlinear(double value) const {
     if (std::isnan(value)) return std::numeric_limits<float>::quiet_NaN();
     double t = 0.0;
     switch (scale) {
     case Scale::Linear:
-        t = (value - lo) / (hi - lo);
-        break;
+        return normalized(value);
     case Scale::Log: {
         if (!(value > 0.0)) return 0.0f;
         const double l0 = std::log10(lo);
@@ -70,13 +69,9 @@ double TransferFunction::denormalized(double t) const {
 
 Rgba TransferFunction::lookup_normalized(float t) const {
     if (std::isnan(t) || lut.empty()) return {0.0f, 0.0f, 0.0f, 0.0f};
-    const auto n = static_cast<float>(lut.size());
-    const float x = std::clamp(std::clamp(t, 0.0f, 1.0f) * n - 0.5f, 0.0f, n - 1.0f);
-    const auto i0 = static_cast<std::size_t>(x);
-    const std::size_t i1 = std::min(i0 + 1, lut.size() - 1);
-    const float w = x - static_cast<float>(i0);
+    const LutPosition p = lut_position(t);
     Rgba out{};
-    for (std::size_t c = 0; c < 4; ++c) out[c] = lut[i0][c] + w * (lut[i1][c] - lut[i0][c]);
+    for (std::size_t c = 0; c < 4; ++c) out[c] = lut[p.i0][c] + p.w * (lut[p.i1][c] - lut[p.i0][c]);
     return out;
 }
 

@@ -252,9 +252,10 @@ void Plan<float>::r2r(float* in, float* out) const {
 
 namespace {
 
-void release(void* p, std::size_t bytes, bool huge) {
+// Large buffers (kLargeBytes and more) come from the pool of sample_memory.hpp, others from FFTW.
+void release(void* p, std::size_t bytes) {
     if (!p) return;
-    if (huge)
+    if (bytes >= kLargeBytes)
         large_release(p, bytes);
     else
         Api<double>::free(p);
@@ -268,7 +269,6 @@ Buffer<T>::Buffer(std::size_t n) : n_(n) {
         // The pool's buffers (sample_memory.hpp): a kept one is already faulted in; a fresh one is
         // faulted in by the transform's own (parallel) writes.
         p_ = static_cast<T*>(large_acquire(bytes, false));
-        huge_ = true;
     } else {
         p_ = static_cast<T*>(Api<double>::malloc((bytes + 7) / 8));
     }
@@ -276,13 +276,13 @@ Buffer<T>::Buffer(std::size_t n) : n_(n) {
 }
 template <class T>
 Buffer<T>::~Buffer() {
-    release(p_, n_ * sizeof(T), huge_);
+    release(p_, n_ * sizeof(T));
 }
 template <class T>
 Buffer<T>& Buffer<T>::operator=(Buffer&& o) noexcept {
     if (this != &o) {
-        release(p_, n_ * sizeof(T), huge_);
-        p_ = o.p_, n_ = o.n_, huge_ = o.huge_;
+        release(p_, n_ * sizeof(T));
+        p_ = o.p_, n_ = o.n_;
         o.p_ = nullptr, o.n_ = 0;
     }
     return *this;

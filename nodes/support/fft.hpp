@@ -73,7 +73,7 @@ public:
     Buffer() = default;
     explicit Buffer(std::size_t n);
     ~Buffer();
-    Buffer(Buffer&& o) noexcept : p_(o.p_), n_(o.n_), huge_(o.huge_) { o.p_ = nullptr, o.n_ = 0; }
+    Buffer(Buffer&& o) noexcept : p_(o.p_), n_(o.n_) { o.p_ = nullptr, o.n_ = 0; }
     Buffer& operator=(Buffer&& o) noexcept;
     Buffer(const Buffer&) = delete;
     Buffer& operator=(const Buffer&) = delete;
@@ -84,7 +84,6 @@ public:
 private:
     T* p_ = nullptr;
     std::size_t n_ = 0;
-    bool huge_ = false;  // large buffers: 2 MiB aligned, transparent huge pages requested
 };
 
 // The wisdom file of a precision: $PLASMAFLOW_FFTW_WISDOM/fftw-wisdom-{f,d} when that variable

@@ -123,8 +123,7 @@ KernelCache<T>& kernel_cache() {
 }
 
 template <class T>
-std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3& h, Kernel kernel,
-                                                      fft::Effort effort) {
+std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3& h, Kernel kernel) {
     auto& cache = kernel_cache<T>();
     const typename KernelCache<T>::Key key{m, h, kernel};
     {
@@ -138,8 +137,7 @@ std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3
     const Dims3 H{m[0] / 2 + 1, m[1] / 2 + 1, m[2] / 2 + 1};
     auto buf = std::make_shared<fft::Buffer<T>>(H[0] * H[1] * H[2]);
     // Always FFTW_ESTIMATE: measuring this 3D DCT-I took 13 s at 244 x 406 x 406 and its transform
-    // was no faster; `effort` applies to the solver's batched 1D transforms, where measuring pays.
-    (void)effort;
+    // was no faster; fft_effort applies to the solver's batched 1D transforms, where measuring pays.
     PlanSpec spec{Kind::Redft00, {}, {}, fft::Effort::Estimate, 0};
     const std::ptrdiff_t st[3] = {static_cast<std::ptrdiff_t>(H[1] * H[2]), static_cast<std::ptrdiff_t>(H[2]), 1};
     for (int a = 0; a < 3; ++a)
@@ -174,7 +172,7 @@ SampleArray<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, 
     const size_t ss = (m[1] * h2 + 7) / 8 * 8;  // slab stride, a multiple of 64 bytes: one alignment
     const auto P = [](size_t v) { return static_cast<std::ptrdiff_t>(v); };
 
-    auto K = kernel_spectrum<T>(m, g.spacing, opt.kernel, opt.effort);
+    auto K = kernel_spectrum<T>(m, g.spacing, opt.kernel);
     report(hooks, 0.1);
     check_cancel(hooks);
 

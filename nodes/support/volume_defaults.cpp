@@ -4,9 +4,7 @@
 #include "nodes/support/volume_defaults.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
-#include <limits>
 #include <string>
 
 #include <oneapi/tbb/parallel_for.h>
@@ -164,18 +162,8 @@ bool compute_visible_region(const ScalarField3D& field, const render::TransferFu
         std::size_t lo[3] = {SIZE_MAX, SIZE_MAX, SIZE_MAX}, hi[3] = {0, 0, 0};
         bool any = false;
     };
-    // Per x-plane boxes, merged: parallel and deterministic. The linear scale (the usual one) maps
-    // values inline, with normalized()'s arithmetic; the others call it.
+    // Per x-plane boxes, merged: parallel and deterministic.
     std::vector<Box> planes(g.dims[0]);
-    const bool linear = tf.scale == render::Scale::Linear;
-    const double lo_v = tf.lo, range = tf.hi - tf.lo;
-    auto t_of = [&](double v) {
-        if (!linear) return tf.normalized(v);
-        if (std::isnan(v)) return std::numeric_limits<float>::quiet_NaN();
-        const double t = (v - lo_v) / range;
-        if (std::isnan(t)) return 0.0f;
-        return static_cast<float>(std::clamp(t, 0.0, 1.0));
-    };
     field.visit([&](const auto& v) {
         tbb::parallel_for(std::size_t{0}, g.dims[0], [&](std::size_t i) {
             Box b;
@@ -183,7 +171,7 @@ bool compute_visible_region(const ScalarField3D& field, const render::TransferFu
                 const auto* row = &v[g.index(i, j, 0)];
                 std::size_t first = SIZE_MAX, last = 0;
                 for (std::size_t k = 0; k < g.dims[2]; ++k)
-                    if (tf.alpha_normalized(t_of(static_cast<double>(row[k]))) > threshold) {
+                    if (tf.alpha_normalized(tf.normalized(static_cast<double>(row[k]))) > threshold) {
                         first = std::min(first, k);
                         last = k;
                     }
