@@ -14,6 +14,9 @@ option(PLASMAFLOW_WERROR "Treat warnings in plasmaflow's own code as errors" OFF
 option(PLASMAFLOW_BUILD_TESTS "Build the test suite" ON)
 option(PLASMAFLOW_BUILD_BENCH "Build the benchmarks" ON)
 option(PLASMAFLOW_BUILD_PYTHON "Build the Python module (python/, pybind11) when pybind11 is installed" ON)
+# The MPI flavour (scripts/build.sh mpi): OpenMPI, FFTW-MPI and parallel HDF5 from Debian; the
+# same graphs run on several ranks (core/communicator.hpp, docs/mpi.md). Off: the serial build.
+option(PLASMAFLOW_MPI "Build the MPI flavour" OFF)
 # The Python module links every static library into one shared object, so all of them are
 # position independent. -fno-semantic-interposition keeps GCC inlining and calling our own
 # functions directly, as without -fPIC (with plain -fPIC the executor's per-node overhead doubled:
@@ -28,7 +31,14 @@ add_compile_options($<$<COMPILE_LANG_AND_ID:CXX,GNU>:-fno-semantic-interposition
 find_package(PkgConfig REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+if(PLASMAFLOW_MPI)
+  find_package(MPI REQUIRED COMPONENTS C CXX)
+  set(HDF5_PREFER_PARALLEL TRUE)  # libhdf5-openmpi-dev beside the serial one: take the parallel
+endif()
 find_package(HDF5 REQUIRED COMPONENTS C)
+if(PLASMAFLOW_MPI AND NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "PLASMAFLOW_MPI needs parallel HDF5 (Debian: libhdf5-openmpi-dev); found a serial one")
+endif()
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of input files (provenance)
 find_package(PNG REQUIRED)
 find_package(OpenCL REQUIRED)  # the opencl backend (PoCL on CPUs, any GPU driver); VkFFT for its FFTs
@@ -41,6 +51,11 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_library(FFTW3F_THREADS_LIBRARY fftw3f_threads REQUIRED)
 find_library(FFTW3_THREADS_LIBRARY fftw3_threads REQUIRED)
 add_library(plasmaflow_fftw INTERFACE)
+if(PLASMAFLOW_MPI)  # FFTW-MPI (libfftw3-mpi-dev): also no CMake config or pkg-config file
+  find_library(FFTW3F_MPI_LIBRARY fftw3f_mpi REQUIRED)
+  find_library(FFTW3_MPI_LIBRARY fftw3_mpi REQUIRED)
+  target_link_libraries(plasmaflow_fftw INTERFACE ${FFTW3F_MPI_LIBRARY} ${FFTW3_MPI_LIBRARY} MPI::MPI_C)
+endif()
 target_link_libraries(plasmaflow_fftw INTERFACE ${FFTW3F_THREADS_LIBRARY} ${FFTW3_THREADS_LIBRARY}
                       PkgConfig::FFTW3F PkgConfig::FFTW3)
 

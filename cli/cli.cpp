@@ -490,6 +490,22 @@ RunProvenance make_run_provenance(const Graph& graph, const NodeRegistry& regist
     return p;
 }
 
+// Rank 0's report with each rank's nodes (status, seconds, whether they ran on slabs) under "ranks".
+std::string with_rank_reports(const std::string& report, const std::vector<std::string>& ranks) {
+    auto j = nlohmann::ordered_json::parse(report);
+    auto all = nlohmann::ordered_json::array();
+    for (std::size_t k = 0; k < ranks.size(); ++k) {
+        const auto one = nlohmann::ordered_json::parse(ranks[k]);
+        auto nodes = nlohmann::ordered_json::array();
+        for (const auto& n : one["nodes"])
+            nodes.push_back({{"id", n["id"]}, {"status", n["status"]}, {"wall_seconds", n["wall_seconds"]},
+                             {"distributed", n.value("distributed", false)}});
+        all.push_back({{"rank", k}, {"wall_seconds", one["wall_seconds"]}, {"nodes", nodes}});
+    }
+    j["ranks"] = all;
+    return j.dump(2);
+}
+
 int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry, std::ostream& out,
              std::ostream& err, const std::atomic<bool>* cancel, OutputCache& cache) {
     const Graph* g = &graph;
@@ -510,6 +526,7 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
         opt.use_requests = r.requests;
         opt.output_coarsening = r.previews;
         opt.memory_limit = r.memory_limit;
+        opt.communicator = r.communicator;
         for (const auto& [id, f] : r.previews)
             if (!g->find(id)) {
                 err << "error: " << r.graph << ": --preview: no node '" << id << "' in the graph\n";
@@ -525,9 +542,13 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
     note_auto_backend(*g, result, registry, err);
     for (const auto& n : result.nodes)
         if (!n.error.empty() && n.status != NodeStatus::Failed) err << "error: " << n.error << "\n";
-    if (!r.report.empty()) {
+    const bool ranks = r.communicator && r.communicator->distributed();
+    // MPI runs: every rank's timings in rank 0's report (every rank takes part in the gather).
+    const std::vector<std::string> rank_reports =
+        ranks && !r.report.empty() ? r.communicator->allgather(run_report_json(result)) : std::vector<std::string>{};
+    if (!r.report.empty() && (!ranks || r.communicator->rank() == 0)) {
         try {
-            const std::string text = run_report_json(result);
+            const std::string text = ranks ? with_rank_reports(run_report_json(result), rank_reports) : run_report_json(result);
             write_file_atomically(r.report, [&](const fs::path& tmp) {
                 std::ofstream f(tmp, std::ios::binary);
                 f << text;
@@ -618,7 +639,7 @@ int cmd_devices(const std::vector<std::string>& args, std::ostream& out, std::os
 }
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
-            const std::atomic<bool>* cancel) {
+            const std::atomic<bool>* cancel, const Communicator* comm) {
     NodeRegistry registry;
     register_all_nodes(registry);
     if (args.empty() || args[0] == "-h" || args[0] == "--help" || args[0] == "help") {
@@ -658,6 +679,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         RunArgs r;
         r.command = args;
         r.command.insert(r.command.begin(), "plasmaflow");
+        r.communicator = comm;
         if (auto e = parse_run_args(args, 1, r, cmd == "run")) {
             err << "error: " << cmd << ": " << *e << "\n" << kUsage;
             return kBadInput;

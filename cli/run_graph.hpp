@@ -39,6 +39,7 @@ struct RunArgs {
     std::vector<std::string> command;      // the command line, for the provenance record
     std::optional<std::int64_t> iteration; // the iteration of this run (--iterations)
     std::optional<MemoryLimit> memory_limit;  // --memory-limit; unset = the default fraction of memory
+    const Communicator* communicator = nullptr;  // the ranks of an MPI run (mpirun); nullptr = serial
 };
 
 // "A:B:S" (or "A:B", step 1, or "A") -> A, A+S, ... <= B; nullopt when malformed (--iterations).

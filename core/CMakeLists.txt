@@ -1,6 +1,6 @@
 # The engine: data types, declarations, graph, JSON, validation, executor. Knows no concrete node.
 add_library(plasmaflow_core STATIC
-  atomic_file.cpp cache.cpp data_request.cpp data_types.cpp errors.cpp executor.cpp graph.cpp memory_plan.cpp graph_json.cpp
+  atomic_file.cpp cache.cpp communicator.cpp slabs.cpp data_request.cpp data_types.cpp errors.cpp executor.cpp graph.cpp memory_plan.cpp graph_json.cpp
   sample_memory.cpp
   node_decl.cpp node_type.cpp problems.cpp provenance.cpp sha256.cpp subgraph.cpp validate.cpp value.cpp
   unit_dimension.cpp
@@ -15,6 +15,11 @@ add_custom_target(plasmaflow_version_info
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   COMMENT "" VERBATIM)
 add_dependencies(plasmaflow_core plasmaflow_version_info)
+if(PLASMAFLOW_MPI)
+  target_sources(plasmaflow_core PRIVATE mpi_communicator.cpp)
+  target_link_libraries(plasmaflow_core PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(plasmaflow_core PUBLIC PLASMAFLOW_MPI=1)
+endif()
 
 if(PLASMAFLOW_SANITIZE)
   # oneTBB 2021.8 releases a flow-graph task by running the base destructor and then casting `this`

@@ -21,6 +21,7 @@
 #include <string>
 #include <variant>
 
+#include "core/communicator.hpp"
 #include "core/data_types.hpp"
 #include "core/value.hpp"
 
@@ -139,6 +140,9 @@ struct NodeDataFlow {
     std::uint64_t bytes_read = 0;  // readers: bytes of samples read from files
     bool bytes_noted = false;
     DeviceTransfers transfers;  // copies made by this node (input() to the host, device nodes to the device)
+    // MPI runs: the ranks, and whether this node runs on slabs (else on rank 0 alone, or serial).
+    const Communicator* communicator = nullptr;
+    bool distributed = false;
 };
 
 }  // namespace pf

@@ -18,6 +18,7 @@
 #include <unordered_set>
 
 #include "core/memory_plan.hpp"
+#include "core/slabs.hpp"
 #include "core/validate.hpp"
 
 namespace pf {
@@ -106,13 +107,17 @@ struct Slot {
     std::optional<FieldRequest> wanted;  // what its consumers asked, merged (request pass)
     bool target = false;
     bool linked_params = false;  // a parameter comes from a link: the hooks are not asked
+    // MPI runs, rank 0: inputs gathered from distributed producers, by input port.
+    std::map<std::string, Value, std::less<>> gathered;
 };
 
 class Run {
 public:
     Run(const Graph& graph, const NodeRegistry& registry, const RunOptions& options, bool describe_only = false,
         bool plan_only = false)
-        : graph_(graph), registry_(registry), options_(options), describe_only_(describe_only), plan_only_(plan_only) {}
+        : graph_(graph), registry_(registry), options_(options),
+          comm_(options.communicator ? *options.communicator : serial_communicator()), describe_only_(describe_only),
+          plan_only_(plan_only) {}
 
     // plan_only: the memory plan (execute returns before running anything, and checks nothing).
     MemoryPlan take_plan() { return std::move(plan_); }
@@ -155,6 +160,7 @@ public:
             std::string more = problems.size() > 1 ? " (and " + std::to_string(problems.size() - 1) + " more)" : "";
             throw UserError(ErrorCode::BadGraph, "invalid graph: " + problems.front().format() + more);
         }
+        if (comm_.distributed()) decide_distribution(order);
         request_pass(order);
         const int threads = options_.threads > 0 ? options_.threads : tbb::info::default_concurrency();
         MemoryPlan plan = memory_pass(order, threads);
@@ -162,7 +168,10 @@ public:
             plan_ = std::move(plan);
             return {};
         }
-        if (plan.over()) {
+        // MPI runs: every rank refuses when one must (the others would wait for it forever).
+        const bool over = comm_.allreduce(std::int64_t(plan.over() ? 1 : 0), ReduceOp::Max) != 0;
+        if (over && !plan.over()) throw UserError(ErrorCode::TooLarge, "another rank's memory plan exceeds its limit");
+        if (over) {
             UserError e(ErrorCode::TooLarge, plan.refusal());
             e.where().node_id = plan.nodes[plan.largest].id;
             e.where().node_type = plan.nodes[plan.largest].type;
@@ -171,7 +180,12 @@ public:
 
         tbb::task_arena arena(threads);
         const auto t0 = std::chrono::steady_clock::now();
-        arena.execute([&] {
+        if (comm_.distributed()) {
+            // One node at a time, in the same order on every rank (each node still uses its threads).
+            arena.execute([&] {
+                for (std::size_t i : order) run_on_ranks(i);
+            });
+        } else arena.execute([&] {
             tbb::flow::graph fg;
             using Node = tbb::flow::continue_node<tbb::flow::continue_msg>;
             std::vector<std::unique_ptr<Node>> flow;
@@ -275,6 +289,154 @@ private:
         return nullptr;
     }
 
+    // This rank's rows of a grid, as a box (core/slabs.hpp).
+    Box3 my_slab(const Grid3& g) const { return slab_box(g, comm_.rank(), comm_.size()); }
+
+    // MPI runs: which nodes run on slabs. A node runs distributed when it declares a Distribution,
+    // its parameters are its own, every node it reads from is distributed too (else its inputs
+    // exist on rank 0 only), and the grids of its field outputs and inputs are known and have at
+    // least a row per rank. The others run on rank 0.
+    void decide_distribution(const std::vector<std::size_t>& order) {
+        const auto enough_rows = [&](const PortInfoMap& m) {
+            for (const auto& [key, info] : m)
+                if (const auto* f = std::get_if<FieldInfo>(&info))
+                    if (f->grid.dims[0] < static_cast<std::size_t>(comm_.size())) return false;
+            return true;
+        };
+        for (std::size_t i : order) {
+            Slot& s = slots_[i];
+            const NodeDecl& decl = s.type->decl;
+            s.flow.communicator = &comm_;
+            bool field_outputs = false;
+            for (const auto& out : decl.outputs)
+                field_outputs = field_outputs || out.type == ValueType::ScalarField3D || out.type == ValueType::VectorField3D;
+            bool d = decl.distribution != Distribution::RankZero && !s.linked_params && (decl.describe || !field_outputs);
+            for (const auto& [link, up] : s.inbound) d = d && slots_[up].flow.distributed;
+            for (const auto& out : decl.outputs)
+                if (out.type == ValueType::ScalarField3D || out.type == ValueType::VectorField3D)
+                    d = d && std::holds_alternative<FieldInfo>(s.flow.output_info[out.key]);
+            for (const auto& in : decl.inputs)
+                if (in.type == ValueType::ScalarField3D || in.type == ValueType::VectorField3D) {
+                    auto it = s.flow.input_info.find(in.key);
+                    if (it != s.flow.input_info.end()) d = d && std::holds_alternative<FieldInfo>(it->second);
+                    else if (!in.optional) d = false;
+                }
+            d = d && enough_rows(s.flow.output_info) && enough_rows(s.flow.input_info);
+            // Every rank must decide alike (a file one rank cannot read leaves its information
+            // unknown there): distributed only where it is on all of them.
+            d = comm_.allreduce(std::int64_t(d ? 1 : 0), ReduceOp::Min) != 0;
+            s.flow.distributed = d;
+            s.record.distributed = d;
+        }
+    }
+
+    // MPI runs: one node on every rank. A distributed node runs everywhere and the ranks agree on
+    // its outcome; a node on rank 0 gets its inputs gathered there, and the others take its outcome.
+    void run_on_ranks(std::size_t i) {
+        Slot& s = slots_[i];
+        NodeRecord& rec = s.record;
+        const int me = comm_.rank();
+        agree_on_cancel();
+        if (s.flow.distributed) {
+            run_guarded(i);
+            const bool ok = rec.status == NodeStatus::Computed || rec.status == NodeStatus::Cached;
+            if (!ok && rec.status == NodeStatus::Failed && s.type->decl.distribution == Distribution::Collective &&
+                !rec.error_code) {
+                // Not a UserError (which a collective node raises on every rank alike, after
+                // agreeing): the other ranks may be inside a collective step this one never reaches.
+                std::fprintf(stderr, "plasmaflow: rank %d of %d: %s; stopping every rank\n", me, comm_.size(),
+                             rec.error.c_str());
+                std::fflush(stderr);
+                comm_.abort(3);
+            }
+            agree_on_outcome(s);
+            if (s.type->decl.distribution == Distribution::Collective &&
+                (rec.status == NodeStatus::Computed || rec.status == NodeStatus::Cached))
+                complete_ghost_rows(s);
+            return;
+        }
+        // Gather what distributed producers hold (every rank takes part), unless one failed.
+        bool ups_ok = true;
+        for (const auto& [link, up] : s.inbound) {
+            const auto st = slots_[up].record.status;
+            ups_ok = ups_ok && (st == NodeStatus::Computed || st == NodeStatus::Cached);
+        }
+        std::string gather_error;
+        if (ups_ok)
+            for (const auto& [link, up] : s.inbound) {
+                if (!slots_[up].flow.distributed) continue;
+                auto out = slots_[up].record.outputs.find(link->from.key);
+                const Grid3* whole = output_grid(slots_[up], link->from.key);
+                const Value piece = out == slots_[up].record.outputs.end() ? Value{} : out->second;
+                try {
+                    Value v = whole ? gather_rows(piece, *whole, comm_) : piece;
+                    if (me == 0) s.gathered[link->to.key] = std::move(v);
+                } catch (const std::exception& e) {
+                    gather_error = e.what();
+                }
+            }
+        if (me == 0) {
+            if (!gather_error.empty()) {
+                rec.status = NodeStatus::Failed;
+                rec.error = "node '" + rec.id + "' (" + rec.type + "): its inputs could not be gathered to rank 0: " +
+                            gather_error;
+                finish(s);
+            } else run_guarded(i);
+            s.gathered.clear();
+        }
+        // Rank 0's outcome is the node's outcome (its outputs stay on rank 0).
+        nlohmann::json j;
+        if (me == 0) j = {{"status", static_cast<int>(rec.status)}, {"error", rec.error}, {"seconds", rec.wall_seconds}};
+        j = nlohmann::json::parse(comm_.broadcast(j.dump(), 0));
+        if (me != 0) {
+            rec.status = static_cast<NodeStatus>(j["status"].get<int>());
+            rec.error = j["error"].get<std::string>();
+            rec.on_rank_zero = true;
+            finish(s);
+        }
+    }
+
+    // Cancellation on any rank (Ctrl-C reaches them one by one) cancels the node on all of them.
+    void agree_on_cancel() {
+        const std::int64_t mine = cancelled() ? 1 : 0;
+        if (comm_.allreduce(mine, ReduceOp::Max) && !mine) rank_cancel_.store(true);
+    }
+
+    // A node that failed on some ranks failed on all, with the first failing rank named.
+    void agree_on_outcome(Slot& s) {
+        NodeRecord& rec = s.record;
+        const bool ok = rec.status == NodeStatus::Computed || rec.status == NodeStatus::Cached;
+        const std::int64_t bad = ok ? 0 : 1;
+        if (!comm_.allreduce(bad, ReduceOp::Max)) return;
+        nlohmann::json mine = {{"status", static_cast<int>(rec.status)}, {"error", rec.error}};
+        const std::vector<std::string> all = comm_.allgather(mine.dump());
+        for (int r = 0; r < comm_.size(); ++r) {
+            const auto j = nlohmann::json::parse(all[r]);
+            const auto st = static_cast<NodeStatus>(j["status"].get<int>());
+            if (st == NodeStatus::Computed || st == NodeStatus::Cached) continue;
+            if (r != comm_.rank() || ok) {
+                rec.status = st;
+                rec.outputs.clear();
+            }
+            rec.error = "rank " + std::to_string(r) + " of " + std::to_string(comm_.size()) + ": " +
+                        j["error"].get<std::string>();
+            break;
+        }
+    }
+
+    // A collective node computes its own rows; its consumers on slabs may have asked for ghost rows.
+    void complete_ghost_rows(Slot& s) {
+        for (const auto& out : s.type->decl.outputs) {
+            if (out.type != ValueType::ScalarField3D && out.type != ValueType::VectorField3D) continue;
+            const Grid3* whole = output_grid(s, out.key);
+            auto it = s.record.outputs.find(out.key);
+            const Value piece = it == s.record.outputs.end() ? Value{} : it->second;
+            if (!whole) continue;
+            Value v = complete_rows(piece, s.flow.request.box, *whole, comm_);
+            if (it != s.record.outputs.end()) it->second = std::move(v);
+        }
+    }
+
     // Requests, upstream: consumers before producers.
     void request_pass(const std::vector<std::size_t>& order) {
         for (auto k = order.rbegin(); k != order.rend(); ++k) {
@@ -285,7 +447,8 @@ private:
                 std::optional<FieldRequest> want = s.wanted;
                 if (s.target) {
                     auto it = options_.output_requests.find(s.record.id);
-                    const FieldRequest mine = it == options_.output_requests.end() ? FieldRequest::full() : it->second;
+                    FieldRequest mine = it == options_.output_requests.end() ? FieldRequest::full() : it->second;
+                    if (const Grid3* g = output_grid(s); g && s.flow.distributed) mine.box = mine.box.intersected(my_slab(*g));
                     want = want ? want->merged(mine) : mine;
                 }
                 r = want.value_or(FieldRequest::full());
@@ -305,7 +468,15 @@ private:
             for (const auto& [link, up] : s.inbound) {
                 if (!decl.find_input(link->to.key)) continue;
                 auto it = s.flow.input_requests.find(link->to.key);
-                const FieldRequest q = it == s.flow.input_requests.end() ? FieldRequest::full() : it->second;
+                FieldRequest q = it == s.flow.input_requests.end() ? FieldRequest::full() : it->second;
+                if (comm_.distributed() && slots_[up].flow.distributed) {
+                    // The slabs are decided here. A node on rank 0, and a collective node, need of a
+                    // distributed producer only the rank's own rows (gathered, or exchanged by the
+                    // node); a node on slabs asks for its rows and their ghost rows already.
+                    const bool own_rows = !s.flow.distributed || decl.distribution == Distribution::Collective;
+                    const Grid3* g = output_grid(slots_[up], link->from.key);
+                    if (own_rows && g) q.box = q.box.intersected(my_slab(*g));
+                }
                 auto& w = slots_[up].wanted;
                 w = w ? w->merged(q) : q;
             }
@@ -402,7 +573,9 @@ private:
         }
     }
 
-    bool cancelled() const { return options_.cancel && options_.cancel->load(std::memory_order_relaxed); }
+    bool cancelled() const {
+        return (options_.cancel && options_.cancel->load(std::memory_order_relaxed)) || rank_cancel_.load();
+    }
 
     void finish(Slot& s) {
         if (options_.observer) options_.observer->node_finished(s.record);
@@ -444,8 +617,10 @@ private:
         std::string failure;
         for (const auto& [link, up] : s.inbound) {
             const NodeRecord& u = slots_[up].record;
-            auto out = u.outputs.find(link->from.key);
-            if (out == u.outputs.end() || is_empty(out->second)) {
+            const Value* out = nullptr;
+            if (auto g = s.gathered.find(link->to.key); g != s.gathered.end()) out = &g->second;  // MPI: on rank 0
+            else if (auto o = u.outputs.find(link->from.key); o != u.outputs.end()) out = &o->second;
+            if (!out || is_empty(*out)) {
                 failure = "upstream node '" + u.id + "' produced no output '" + link->from.key + "'";
                 continue;
             }
@@ -453,18 +628,18 @@ private:
                 // A field whose dimension became known only now (read from a file) must still
                 // match what the port expects.
                 std::optional<UnitDimension> have;
-                if (auto f = value_as<ScalarField3D>(out->second)) have = f->dimension();
-                if (auto f = value_as<VectorField3D>(out->second)) have = f->dimension();
+                if (auto f = value_as<ScalarField3D>(*out)) have = f->dimension();
+                if (auto f = value_as<VectorField3D>(*out)) have = f->dimension();
                 if (in->dimension && have && *have != *in->dimension) {
                     failure = "input '" + in->key + "' expects " + dimension_text(*in->dimension) + " but " + u.id +
                               "." + link->from.key + " gives " + dimension_text(*have);
                     continue;
                 }
-                inputs[link->to.key] = out->second;
+                inputs[link->to.key] = *out;
             } else {
                 const ParamDecl* pd = decl.find_param(link->to.key);
-                std::string why = check_param_value(*pd, out->second);
-                auto v = coerce_plain(out->second, pd->type);
+                std::string why = check_param_value(*pd, *out);
+                auto v = coerce_plain(*out, pd->type);
                 if (!why.empty()) {
                     failure = "parameter '" + pd->key + "' (linked from " + u.id + "." + link->from.key + "): " + why;
                     continue;
@@ -507,7 +682,8 @@ private:
             rec.error = "node '" + rec.id + "' (" + rec.type + "): " + failure;
             return finish(s);
         }
-        OutputCache* cache = decl.cacheable ? options_.cache : nullptr;
+        // MPI runs keep no cache: a rank's outputs are pieces, which the keys do not say.
+        OutputCache* cache = decl.cacheable && !comm_.distributed() ? options_.cache : nullptr;
         if (cache) {
             std::optional<OutputCache::Hit> hit = cache->find_with_files(key);
             if (!hit && by_request)
@@ -531,8 +707,11 @@ private:
         ValueMap outputs;
         InputFileHasher own_files(rec.id, options_.provenance && options_.provenance->hash_inputs, options_.cancel);
         try {
-            ComputeContext ctx(decl, rec.id, inputs, params, outputs, options_.cancel, &events, graph_.base_dir,
-                               options_.output_dir);
+            // A collective node is not cancelled half-way on one rank (the others would wait for it):
+            // MPI runs cancel between nodes (agree_on_cancel).
+            const bool collective = comm_.distributed() && s.flow.distributed && decl.distribution == Distribution::Collective;
+            ComputeContext ctx(decl, rec.id, inputs, params, outputs, collective ? nullptr : options_.cancel, &events,
+                               graph_.base_dir, options_.output_dir);
             ctx.attach_provenance(options_.provenance, &upstream_files, &own_files);
             ctx.attach_dataflow(&s.flow, true);
             // Hashing starts now, beside the node's own reading of the same files.
@@ -588,6 +767,8 @@ private:
     const Graph& graph_;
     const NodeRegistry& registry_;
     const RunOptions& options_;
+    const Communicator& comm_;
+    std::atomic<bool> rank_cancel_{false};  // MPI runs: another rank was cancelled
     bool describe_only_ = false;
     bool plan_only_ = false;
     MemoryPlan plan_;
@@ -707,6 +888,7 @@ std::string run_report_json(const RunResult& result) {
         }
         if (!grids.empty()) jn["grid"] = std::move(grids);
         if (n.bytes_read) jn["bytes_read"] = *n.bytes_read;
+        if (n.distributed) jn["distributed"] = true;  // MPI runs: on every rank's slab
         if (n.transfers.any())
             jn["transfers"] = {{"to_device", {{"copies", n.transfers.to_device}, {"bytes", n.transfers.to_device_bytes}}},
                                {"to_host", {{"copies", n.transfers.to_host}, {"bytes", n.transfers.to_host_bytes}}}};

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/cache.hpp"
+#include "core/communicator.hpp"
 #include "core/graph.hpp"
 #include "core/memory_plan.hpp"
 #include "core/node_type.hpp"
@@ -41,6 +42,10 @@ struct NodeRecord {
     PortInfoMap output_info;  // what its outputs would be without requests (the information pass)
     std::optional<std::uint64_t> bytes_read;  // readers: bytes of samples read from files
     DeviceTransfers transfers;  // host <-> device copies this node made (OpenCL backend)
+    // MPI runs: whether the node ran on every rank's slab; on ranks > 0, true when it ran on rank 0
+    // alone (its status is rank 0's, its outputs are there).
+    bool distributed = false;
+    bool on_rank_zero = false;
 };
 
 struct RunResult {
@@ -87,6 +92,12 @@ struct RunOptions {
     // The memory budget the plan must fit before anything runs (core/memory_plan.hpp); unset =
     // default_memory_limit() (a fraction of physical memory), bytes 0 = no check.
     std::optional<MemoryLimit> memory_limit;
+    // The ranks of an MPI run (core/communicator.hpp); nullptr or one rank = a serial run. With
+    // several ranks every rank runs the same graph (SPMD): nodes that declare a Distribution run
+    // on x-slabs, the others on rank 0 with their inputs gathered, one node at a time in the same
+    // order on all ranks (so that their collective steps meet), and a failure on any rank is the
+    // node's failure on all of them (docs/mpi.md).
+    const Communicator* communicator = nullptr;
 };
 
 class Executor {

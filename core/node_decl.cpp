@@ -109,4 +109,13 @@ ParamDecl path_param(std::string key, std::string def, FileRole role, std::strin
     return p;
 }
 
+const char* distribution_name(Distribution d) {
+    switch (d) {
+        case Distribution::RankZero: return "rank 0";
+        case Distribution::Slabs: return "slabs";
+        case Distribution::Collective: return "collective";
+    }
+    return "?";
+}
+
 }  // namespace pf

@@ -57,6 +57,22 @@ struct MemoryNeed {
     std::string what;
 };
 
+// How a node runs when the graph runs on several MPI ranks (core/communicator.hpp, docs/mpi.md).
+enum class Distribution {
+    // Its inputs are gathered to rank 0, which runs it alone (what no distributed code exists for:
+    // alpha shapes, field lines, renderers and writers for now). The default.
+    RankZero,
+    // Every rank runs it on its x-slab (core/slabs.hpp) without talking to the others: readers
+    // read their rows, stencils get ghost rows through their requests, pointwise nodes are local.
+    Slabs,
+    // Every rank runs it on its slab and compute talks to the other ranks (ctx.communicator()):
+    // FFT transposes, reductions. Its UserErrors must be raised on all ranks alike (decided with
+    // the communicator first); any other failure ends the run on every rank, since the others
+    // could be waiting for this one inside a collective step.
+    Collective,
+};
+const char* distribution_name(Distribution d);
+
 struct NodeDecl {
     std::string type;      // stable type id used in saved graphs, e.g. "SomeReader"
     std::string label;
@@ -102,6 +118,10 @@ struct NodeDecl {
     // what compute allocates by more than small buffers. An exception means "unknown". Absent:
     // the outputs' size from their information and no working memory.
     std::function<MemoryNeed(ComputeContext&)> memory;
+    // MPI runs: see Distribution. A Slabs or Collective node with field outputs must have a
+    // describe hook (the slabs are rows of its outputs' grids); one whose information is unknown
+    // runs on rank 0.
+    Distribution distribution = Distribution::RankZero;
 
     const PortDecl* find_input(std::string_view key) const;
     const PortDecl* find_output(std::string_view key) const;

@@ -47,6 +47,11 @@ const FieldInfo* ComputeContext::input_info(std::string_view key) const {
     return it == flow_->input_info.end() ? nullptr : std::get_if<FieldInfo>(&it->second);
 }
 
+const Communicator& ComputeContext::communicator() const {
+    if (flow_ && flow_->distributed && flow_->communicator) return *flow_->communicator;
+    return serial_communicator();
+}
+
 const FieldRequest& ComputeContext::request() const {
     static const FieldRequest kFull;  // immutable
     // In compute, only a node that says it reads the request gets it (its cache key holds it).

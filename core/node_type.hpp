@@ -113,6 +113,10 @@ public:
     const FieldInfo* output_info(std::string_view key) const;
     // request hooks: what this node needs of field input `key`.
     void request_input(std::string_view key, FieldRequest r);
+    // The ranks of an MPI run when this node runs distributed (Distribution::Slabs or Collective
+    // in a run of several ranks); the one-rank communicator otherwise. Hooks may ask it their rank
+    // and size (the request and memory passes), never call a collective.
+    const Communicator& communicator() const;
     // Readers: bytes of samples read from files (summed; the run report's bytes_read).
     void note_bytes_read(std::uint64_t bytes);
     // Device nodes: a copy of samples from the host to a device (the run report's transfers;

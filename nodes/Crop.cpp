@@ -32,6 +32,7 @@ NodeDecl declare() {
     };
     d.describe = [](ComputeContext& ctx) { describe(ctx); };
     d.request_inputs = [](ComputeContext& ctx) { request_inputs(ctx); };
+    d.distribution = Distribution::Slabs;  // MPI runs: each rank crops its rows
     return d;
 }
 

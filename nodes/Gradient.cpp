@@ -60,6 +60,7 @@ NodeDecl declare() {
     };
     d.describe = [](ComputeContext& ctx) { describe(ctx); };
     d.request_inputs = [](ComputeContext& ctx) { request_inputs(ctx); };
+    d.distribution = Distribution::Slabs;  // MPI runs: the ghost rows come with the request (request_inputs)
     return d;
 }
 

@@ -46,6 +46,7 @@ NodeDecl declare() {
     d.params = {opencl::backend_param(), opencl::device_param()};
     d.describe = describe;
     d.request_inputs = [](ComputeContext& ctx) { ctx.request_input(kField, ctx.request()); };
+    d.distribution = Distribution::Slabs;  // pointwise
     return d;
 }
 

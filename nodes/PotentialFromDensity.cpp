@@ -17,6 +17,7 @@
 // potential stays on the device for the next device node. Agrees with the CPU to 2e-5 (float32) and
 // 1e-11 (float64) of max V (tests/nodes/OpenCLBackend_test.cpp).
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -25,6 +26,10 @@
 #include "core/node_type.hpp"
 #include "nodes/support/opencl/cl_spectral.hpp"
 #include "nodes/support/poisson.hpp"
+#ifdef PLASMAFLOW_MPI
+#include "core/slabs.hpp"
+#include "nodes/support/poisson_mpi.hpp"
+#endif
 
 namespace pf {
 namespace {
@@ -93,8 +98,13 @@ NodeDecl declare() {
     };
     d.describe = describe;
     d.memory = memory_need;
+#ifdef PLASMAFLOW_MPI
+    d.distribution = Distribution::Collective;  // MPI runs: FFTW-MPI on x-slabs (poisson_mpi.hpp)
+#endif
     d.request_inputs = [](ComputeContext& ctx) {
-        if (ctx.string(kResolution) != "follow") return;  // the default: the whole density
+        // The default: the whole density (on several ranks the executor cuts it to each rank's rows,
+        // always at full resolution).
+        if (ctx.string(kResolution) != "follow" || ctx.communicator().distributed()) return;
         FieldRequest r;
         r.max_spacing = ctx.request().max_spacing;
         ctx.request_input(kDensity, r);
@@ -130,10 +140,65 @@ MemoryNeed memory_need(ComputeContext& ctx) {
     const auto opt = kernels::potential_options(ctx.string(kBoundary), ctx.string(kKernel), ctx.string(kPrecision),
                                                 ctx.string(kMethod), ctx.string(kFftEffort));
     MemoryNeed need;
-    need.outputs = in->grid.size() * (opt.precision == Precision::Float32 ? 4 : 8);
+    const std::size_t sample = opt.precision == Precision::Float32 ? 4 : 8;
+#ifdef PLASMAFLOW_MPI
+    if (const Communicator& comm = ctx.communicator(); comm.distributed()) {
+        const std::size_t rows = slab_rows(in->grid.dims[0], comm.rank(), comm.size()).count;
+        need.outputs = rows * in->grid.dims[1] * in->grid.dims[2] * sample;
+        need.working = poisson::distributed_working_bytes(in->grid.dims, opt, comm.rank(), comm.size(), &need.what);
+        return need;
+    }
+#endif
+    need.outputs = in->grid.size() * sample;
     need.working = poisson::working_bytes(in->grid.dims, opt, tbb::info::default_concurrency(), &need.what);
     return need;
 }
+
+#ifdef PLASMAFLOW_MPI
+// On several ranks: each rank solves for its own rows with FFTW-MPI (the executor then brings the
+// ghost rows its consumers asked for). Every failure is decided on all ranks alike first.
+void compute_on_ranks(ComputeContext& ctx, const poisson::Options& opt, const Communicator& comm) {
+    const FieldInfo* info = ctx.input_info(kDensity);
+    if (!info) throw std::logic_error("a distributed potential without the density's grid");
+    const Grid3& global = info->grid;
+    if (opt.method == poisson::Method::Direct)
+        throw ctx.error(ErrorCode::BadParameter, kMethod, "method 'direct' runs on one rank only: use method fft");
+    if (ctx.string(opencl::kBackendParam) == "opencl")
+        throw ctx.error(ErrorCode::BadParameter, opencl::kBackendParam,
+                        "the OpenCL backend runs on one rank only: use backend cpu or auto on several ranks");
+    auto piece = ctx.input<ScalarField3D>(kDensity);
+    const Value own = cut_rows(Value{piece}, owned_rows(piece->grid(), global, comm.rank(), comm.size()));
+    auto rho = value_as<ScalarField3D>(own);
+    // Non-finite samples: counted over all ranks, the first one in the whole grid's storage order.
+    const auto scan = poisson::scan_samples(*rho);
+    const std::size_t plane = global.dims[1] * global.dims[2];
+    const RowRange rows = slab_rows(global.dims[0], comm.rank(), comm.size());
+    const std::int64_t bad = comm.allreduce(static_cast<std::int64_t>(scan.bad), ReduceOp::Sum);
+    const std::int64_t first = comm.allreduce(
+        scan.bad ? static_cast<std::int64_t>(rows.begin * plane + scan.first_bad) : INT64_MAX, ReduceOp::Min);
+    if (bad) {
+        const auto f = static_cast<std::size_t>(first);
+        const std::string where = "(" + std::to_string(f / plane) + ", " + std::to_string(f / global.dims[2] % global.dims[1]) +
+                                  ", " + std::to_string(f % global.dims[2]) + ")";
+        const std::string what = std::to_string(bad) + " non-finite sample(s) (NaN or Inf), the first at voxel " + where;
+        if (ctx.string(kNonfinite) == "error")
+            throw ctx.error(ErrorCode::BadInput, kDensity, what, {}, "set nonfinite=zero to treat them as zero charge");
+        if (comm.rank() == 0) ctx.warn("input 'density': " + what + " treated as zero charge");
+    }
+    try {
+        // Progress only: a cancel must not stop one rank inside the transposes (the executor
+        // cancels MPI runs between nodes).
+        poisson::Hooks hooks{{}, [&](double f) { ctx.progress(f); }};
+        auto potential = std::make_shared<ScalarField3D>(poisson::potential_distributed(*rho, global, opt, comm, hooks));
+        FieldMetadata meta = rho->metadata();
+        meta.dimension = dimension::potential();
+        potential->set_metadata(std::move(meta));
+        ctx.set_output(kPotential, std::shared_ptr<const ScalarField3D>(std::move(potential)));
+    } catch (const poisson::NotRepresentable& e) {  // raised on every rank alike
+        throw ctx.error(ErrorCode::BadParameter, kPrecision, e.what());
+    }
+}
+#endif
 
 void compute(ComputeContext& ctx) {
     auto rho = ctx.input<ScalarField3D>(kDensity);
@@ -141,6 +206,9 @@ void compute(ComputeContext& ctx) {
                                                 ctx.string(kMethod), ctx.string(kFftEffort));
     if (opt.method == poisson::Method::Direct && opt.boundary != poisson::Boundary::Free)
         throw ctx.error(ErrorCode::BadParameter, kMethod, "method 'direct' supports boundary 'free' only");
+#ifdef PLASMAFLOW_MPI
+    if (const Communicator& comm = ctx.communicator(); comm.distributed()) return compute_on_ranks(ctx, opt, comm);
+#endif
     const auto scan = poisson::scan_samples(*rho);
     if (scan.bad) {
         const Dims3& n = rho->grid().dims;

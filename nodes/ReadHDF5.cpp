@@ -50,6 +50,7 @@ NodeDecl declare() {
                  port(kShape, ValueType::Int3, "shape of the whole dataset in the file (before the hyperslab)")};
     d.describe = describe;
     d.reads_request = true;  // reads only what is asked: a hyperslab and stride
+    d.distribution = Distribution::Slabs;  // MPI runs: each rank reads its rows (independent reads)
     d.params = {
         path_param(kFile, "", FileRole::Input,
                    "HDF5 file to read (relative paths: from the graph's folder); empty = the built-in synthetic "

@@ -73,6 +73,7 @@ NodeDecl declare() {
     d.cache_identity = on::selected_identity;
     d.describe = describe;
     d.reads_request = true;  // reads only what is asked: a hyperslab and stride
+    d.distribution = Distribution::Slabs;  // MPI runs: each rank reads its rows (independent reads)
     return d;
 }
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages plasmaflow needs. Idempotent: prints nothing when all are there.
 # `scripts/setup.sh bench` also installs what the benchmarks' reference columns use (scipy, numpy,
-# scikit-image, VTK, ParaView, Xvfb).
+# scikit-image, VTK, ParaView, Xvfb); `scripts/setup.sh mpi` what the MPI flavour needs.
 set -euo pipefail
 
 packages=(
@@ -16,6 +16,9 @@ packages=(
   clang libclang-rt-14-dev
   libglfw3-dev libimgui-dev xvfb xauth xdotool
 )
+if [ "${1:-}" = "mpi" ]; then  # the MPI flavour (scripts/build.sh mpi)
+  packages+=(libopenmpi-dev openmpi-bin libfftw3-mpi-dev libhdf5-openmpi-dev)
+fi
 if [ "${1:-}" = "bench" ]; then
   packages+=(python3-scipy python3-numpy python3-skimage python3-vtk9 paraview python3-paraview)
 fi

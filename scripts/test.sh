@@ -2,7 +2,8 @@
 # Sets up, builds and runs the whole test suite with CTest: a Release build, then a Debug build
 # under AddressSanitizer + UBSan, then a ThreadSanitizer build of the executor, cache and render
 # tests (against a oneTBB built with TSan: scripts/tsan-tbb.sh), then the libFuzzer targets (clang)
-# for PLASMAFLOW_FUZZ_SECONDS each. PLASMAFLOW_SKIP_SANITIZE=1 skips the sanitizer and fuzz stages
+# for PLASMAFLOW_FUZZ_SECONDS each, then the MPI flavour (scripts/build.sh mpi) under mpirun on 1-4
+# ranks. PLASMAFLOW_SKIP_SANITIZE=1 skips the sanitizer and fuzz stages, PLASMAFLOW_SKIP_MPI=1 the MPI one,
 # for a quicker local loop. Each stage prints its time; a sanitizer report
 # fails its test (tests/CMakeLists.txt).
 set -euo pipefail
@@ -64,6 +65,14 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   fuzz fuzz_mesh_read build-fuzz/corpus/mesh build-fuzz/seeds/mesh tests/fuzz/seeds
   fuzz fuzz_hdf5_read build-fuzz/corpus/hdf5 build-fuzz/seeds/hdf5
   fuzz fuzz_openpmd build-fuzz/corpus/openpmd build-fuzz/seeds/hdf5
+fi
+if [ "${PLASMAFLOW_SKIP_MPI:-0}" != "1" ]; then
+  # Last: installing parallel HDF5 beside the serial one must not change what the other flavours found.
+  stage "mpi setup and build (OpenMPI, FFTW-MPI, parallel HDF5; the CLI and the MPI tests only)"
+  scripts/setup.sh mpi
+  scripts/build.sh mpi
+  stage "mpi tests (mpirun -np 1, 2, 3 and 4; the CLI on the efield graph; a killed rank)"
+  ctest --test-dir build-mpi --output-on-failure
 fi
 stage "end"
 echo "all tests passed"

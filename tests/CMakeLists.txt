@@ -5,6 +5,12 @@ include(GoogleTest)
 # thread cut off by the main thread's exit).
 set(sanitizer_report "ERROR: AddressSanitizer;ERROR: LeakSanitizer;WARNING: ThreadSanitizer;SUMMARY: UndefinedBehaviorSanitizer")
 
+if(PLASMAFLOW_MPI)
+  # The MPI flavour runs the MPI tests only (the serial suite runs in the other flavours).
+  add_subdirectory(mpi)
+  return()
+endif()
+
 if(PLASMAFLOW_TSAN)
   # The ThreadSanitizer flavour tests what runs on several threads: the executor and its cache (and
   # the input-file hashing threads of provenance),

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# The CLI under mpirun (ctest: mpi_cli_*): `plasmaflow run` of the efield graph, unchanged, on 1-4
+# ranks writes what the serial run writes (checked by the gtest binary's compare mode), the report
+# holds every rank's timings, and a rank that is killed stops the others (no hang).
+# usage: run_graphs.sh PLASMAFLOW_EXE MPI_TESTS_EXE MODE   (MODE: ranks | killed)
+set -euo pipefail
+exe=$1 tests_exe=$2 mode=$3
+src="$(cd "$(dirname "$0")/../.." && pwd)"
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+mpirun=(mpirun --allow-run-as-root --oversubscribe --mca btl self,vader --mca btl_vader_single_copy_mechanism none)
+
+# A small density, written by a serial run (no mpirun: the MPI build runs serially).
+"$exe" run "$src/tests/mpi/small_density.json" --out "$dir" > "$dir/density.log" 2>&1 || { cat "$dir/density.log"; exit 1; }
+
+if [ "$mode" = ranks ]; then
+  # The reference: the default (serial) build when it is there, as CI builds it first; -np 1 must
+  # give its values bit for bit.
+  serial_exe="$exe"
+  [ -x "$src/build/cli/plasmaflow" ] && serial_exe="$src/build/cli/plasmaflow"
+  "$serial_exe" run "$src/graphs/efield.json" --set read.file="$dir/rho.h5" --set read.dataset=/rho --out "$dir/serial" \
+    > "$dir/serial.log" 2>&1 || { cat "$dir/serial.log"; exit 1; }
+  for n in 1 2 3 4; do
+    timeout 240 "${mpirun[@]}" -np $n "$exe" run "$src/graphs/efield.json" --set read.file="$dir/rho.h5" \
+      --set read.dataset=/rho --out "$dir/np$n" --report "$dir/np$n.json" > "$dir/np$n.log" 2>&1 ||
+      { echo "mpirun -np $n failed:"; cat "$dir/np$n.log"; exit 1; }
+    grep -q "done in" "$dir/np$n.log" || { echo "-np $n: no summary from rank 0"; cat "$dir/np$n.log"; exit 1; }
+    # Rank 0 alone prints the summary.
+    [ "$(grep -c "done in" "$dir/np$n.log")" = 1 ] || { echo "-np $n: more than one rank printed"; cat "$dir/np$n.log"; exit 1; }
+    ranks=$(python3 -c "import json,sys; print(len(json.load(open(sys.argv[1])).get('ranks', [None])))" "$dir/np$n.json")
+    [ "$ranks" = "$n" ] || { echo "-np $n: the report lists $ranks ranks"; exit 1; }
+    tolerance=1e-5  # float32 output: the distributed transforms round differently
+    [ "$n" = 1 ] && tolerance=0
+    "$tests_exe" --compare-h5 "$dir/serial/efield.h5" "$dir/np$n/efield.h5" $tolerance /V /E ||
+      { echo "-np $n: efield.h5 differs from the serial run's"; exit 1; }
+    echo "-np $n: efield.h5 equals $serial_exe's (relative tolerance $tolerance); the report lists $n ranks"
+  done
+  exit 0
+fi
+
+if [ "$mode" = killed ]; then
+  # The built-in 241 x 401 x 401 density takes seconds: kill rank 1 while the graph runs.
+  "${mpirun[@]}" -np 2 "$exe" run "$src/graphs/efield.json" --out "$dir/killed" > "$dir/killed.log" 2>&1 &
+  launcher=$!
+  for _ in $(seq 100); do
+    pids=$(pgrep -f "$exe run $src/graphs/efield.json --out $dir/killed" | grep -v "^$launcher\$" || true)
+    [ "$(echo "$pids" | wc -w)" -ge 2 ] && break
+    sleep 0.1
+  done
+  sleep 1
+  victim=$(echo "$pids" | tail -n 1)
+  [ -n "$victim" ] || { echo "no rank to kill"; cat "$dir/killed.log"; exit 1; }
+  kill -9 "$victim"
+  start=$SECONDS
+  rc=0
+  timeout 120 tail --pid="$launcher" -f /dev/null || { echo "mpirun did not stop within 120 s of a killed rank"; kill -9 $launcher; exit 1; }
+  wait "$launcher" || rc=$?
+  [ "$rc" != 0 ] || { echo "mpirun exited 0 after a rank was killed"; cat "$dir/killed.log"; exit 1; }
+  echo "a killed rank stopped the run in $((SECONDS - start)) s (mpirun exit $rc):"
+  tail -n 5 "$dir/killed.log"
+  exit 0
+fi
+echo "usage: run_graphs.sh PLASMAFLOW_EXE MPI_TESTS_EXE ranks|killed" >&2
+exit 2
