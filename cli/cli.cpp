@@ -269,6 +269,7 @@ int cmd_validate(const RunArgs& r, const NodeRegistry& registry, std::ostream& o
     }
     RunOptions options;
     options.memory_limit = r.memory_limit;
+    options.communicator = r.communicator;  // under mpirun: the plan of each rank's pieces
     MemoryPlan plan;
     try {
         plan = plan_memory(*g, registry, options);

@@ -20,7 +20,8 @@ function(plasmaflow_link_hdf5_reader target)
   find_library(PLASMAFLOW_LIBSZ sz)
   find_library(PLASMAFLOW_LIBZ z)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
-  if(hdf5_static AND PLASMAFLOW_LIBSZ AND PLASMAFLOW_LIBZ)
+  # The MPI flavour's HDF5 is the parallel one, whose static library needs MPI's: the shared one then.
+  if(hdf5_static AND PLASMAFLOW_LIBSZ AND PLASMAFLOW_LIBZ AND NOT PLASMAFLOW_MPI)
     target_include_directories(${target} PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
     target_compile_definitions(${target} PRIVATE ${HDF5_DEFINITIONS})
     target_link_libraries(${target} PRIVATE "${hdf5_static}" ${PLASMAFLOW_LIBSZ} ${PLASMAFLOW_LIBZ} ${CMAKE_DL_LIBS} m

@@ -42,7 +42,9 @@ TEST(Slabs, RowsCoverTheGridOnceInOrder) {
                 const RowRange rows = slab_rows(n, r, p);
                 EXPECT_EQ(rows.begin, next);
                 EXPECT_LE(rows.count, n / static_cast<std::size_t>(p) + 1);
-                if (n >= static_cast<std::size_t>(p)) EXPECT_GE(rows.count, 1u);
+                if (n >= static_cast<std::size_t>(p)) {
+                    EXPECT_GE(rows.count, 1u);
+                }
                 next = rows.end();
             }
             EXPECT_EQ(next, n);

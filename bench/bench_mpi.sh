@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Issue 18's figures, printed as tables: the full 241 x 401 x 401 free-space potential (float32,
+# point kernel) read from a file and summarised (bench/mpi_potential.json) on N = 1, 2 and 4 MPI
+# ranks (4 oversubscribes this 2-core machine), each rank's peak resident memory (VmHWM, from GNU
+# time) and the wall time of the whole process; the serial build's run of the same graph as the
+# reference, in the same run. Then the largest cubic grid whose potential the memory plan admits
+# per rank under 24 GiB at N = 1 and 4 (plasmaflow validate, the plan each rank checks).
+# Usage: bench/bench_mpi.sh [MPI_BUILD_DIR] [SERIAL_BUILD_DIR]   (scripts/build.sh mpi and release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mpi_exe="$(pwd)/${1:-build-mpi}/cli/plasmaflow"
+serial_exe="$(pwd)/${2:-build}/cli/plasmaflow"
+[ -x "$mpi_exe" ] || { echo "bench_mpi: scripts/build.sh mpi first ($mpi_exe missing)" >&2; exit 2; }
+work="$(mktemp -d /tmp/pf_bench_mpi.XXXXXX)"
+trap 'rm -rf "$work"' EXIT
+mpirun=(mpirun --allow-run-as-root --oversubscribe --mca btl self,vader --mca btl_vader_single_copy_mechanism none)
+
+# The main job's density, written once (the built-in wakefield, 241 x 401 x 401 float32).
+cat > "$work/density.json" <<'JSON'
+{"format": "plasmaflow-graph", "version": 1,
+ "nodes": [{"id": "wake", "type": "SyntheticWakefield", "params": {"particles_per_species": 0}},
+           {"id": "write", "type": "WriteHDF5", "params": {"file": "rho.h5", "field_name": "/rho"}}],
+ "links": [{"from": "wake.rho", "to": "write.field"}]}
+JSON
+"$mpi_exe" run "$work/density.json" --out "$work" > "$work/density.log" 2>&1 || { cat "$work/density.log"; exit 1; }
+
+run() {  # label, command...: prints "label  seconds  peak per rank (GiB)"
+  local label=$1
+  shift
+  local t0 t1
+  t0=$(date +%s.%N)
+  "$@" > "$work/run.log" 2>&1 || { cat "$work/run.log"; exit 1; }
+  t1=$(date +%s.%N)
+  local peaks
+  peaks=$(grep -o "rank-peak-kB [0-9]*" "$work/run.log" | awk '{printf "%.2f ", $2 / 1048576}')
+  printf "| %-34s | %7.2f | %-24s |\n" "$label" "$(echo "$t1 - $t0" | bc)" "$peaks"
+}
+echo "Potential of 241 x 401 x 401 (float32, free, point kernel), read from HDF5, whole process:"
+echo "| run                                | seconds | peak RSS per rank (GiB)  |"
+echo "|---|---|---|"
+time_rank=(/usr/bin/time -f "rank-peak-kB %M")
+[ -x "$serial_exe" ] && run "serial build" "${time_rank[@]}" "$serial_exe" run bench/mpi_potential.json --set read.file="$work/rho.h5" --out "$work/o"
+for n in 1 2 4; do
+  run "mpirun -np $n" "${mpirun[@]}" -np $n "${time_rank[@]}" "$mpi_exe" run bench/mpi_potential.json \
+    --set read.file="$work/rho.h5" --out "$work/o"
+done
