@@ -4,6 +4,10 @@ file(GLOB node_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 # The HDF5 reader helper is an executable of its own (below), not part of the library.
 list(REMOVE_ITEM support_sources ${CMAKE_CURRENT_SOURCE_DIR}/support/hdf5_reader_main.cpp)
+# The distributed potential (FFTW-MPI) exists in the MPI flavour only (added below).
+list(REMOVE_ITEM support_sources ${CMAKE_CURRENT_SOURCE_DIR}/support/poisson_mpi.cpp)
+# So does the parallel HDF5 writer (serial HDF5 has no MPI-IO driver).
+list(REMOVE_ITEM support_sources ${CMAKE_CURRENT_SOURCE_DIR}/support/hdf5_parallel.cpp)
 
 set(decls "")
 set(calls "")
@@ -60,6 +64,12 @@ target_include_directories(plasmaflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core plasmaflow_opencl
   PRIVATE plasmaflow_cgal HDF5::HDF5 plasmaflow_fftw PNG::PNG nlohmann_json::nlohmann_json plasmaflow_warnings)
 target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render)
+if(PLASMAFLOW_MPI)
+  target_sources(plasmaflow_nodes PRIVATE support/poisson_mpi.cpp)
+endif()
+if(PLASMAFLOW_MPI)
+  target_sources(plasmaflow_nodes PRIVATE support/hdf5_parallel.cpp)
+endif()
 if(TARGET plasmaflow_render_gl)
   target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render_gl)
 endif()

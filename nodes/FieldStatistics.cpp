@@ -13,14 +13,20 @@
 // Knobs: low/high_percentile; bins (1..1e6, at most 64 MiB of partial counts); histogram_range:
 // percentiles = [low, high], values outside counted in below/above, or minmax = [min, max].
 // A zero-width range is widened to v +- |v|/2 (+-0.5 when v = 0): the values land mid-range.
+// MPI runs: every rank summarises the rows it owns and the ranks combine their counts, sums and
+// percentile brackets into the whole field's exact statistics (field_statistics_ranks.hpp), the
+// same numbers on every rank; no rank gathers the field.
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "core/memory_plan.hpp"
 #include "core/node_type.hpp"
+#include "core/slabs.hpp"
 #include "nodes/support/field_statistics.hpp"
+#include "nodes/support/field_statistics_ranks.hpp"
 
 namespace pf {
 namespace {
@@ -44,12 +50,17 @@ constexpr const char* kHistogramRange = "histogram_range";
 constexpr const char* kRangePercentiles = "percentiles";
 constexpr const char* kRangeMinMax = "minmax";
 
-// A copy of the samples when some are not finite (errs high: all finite are read in place).
+// A copy of the samples when some are not finite (errs high: all finite are read in place). On
+// several ranks no copy: the passes read the rank's own rows in place.
 MemoryNeed memory_need(ComputeContext& ctx) {
     const FieldInfo* in = ctx.input_info(kField);
     if (!in) throw std::runtime_error("the field's grid is unknown");
     MemoryNeed need;
     need.outputs = std::uint64_t{0};
+    if (ctx.communicator().distributed()) {
+        need.what = "the rank's own rows are read in place";
+        return need;
+    }
     need.working = field_bytes(*in);
     need.what = "a copy of the finite samples when some are not finite";
     return need;
@@ -85,12 +96,30 @@ NodeDecl declare() {
                    "histogram range: [low, high] (outliers in below/above) or [min, max]"),
     };
     d.memory = memory_need;
+    d.distribution = Distribution::Collective;
     return d;
 }
 
 }  // namespace
 
 namespace {
+
+// Rows r of a field as a field that views its samples: the statistics only read them, and a
+// rank's rows are most of its piece (a copy would double the node's memory).
+std::shared_ptr<const ScalarField3D> row_view(const std::shared_ptr<const ScalarField3D>& f, RowRange r) {
+    if (r.begin == 0 && r.count == f->grid().dims[0]) return f;
+    Grid3 g = f->grid();
+    const std::size_t plane = g.dims[1] * g.dims[2];
+    g.dims[0] = r.count;
+    g.origin[0] += static_cast<double>(r.begin) * g.spacing[0];
+    SampleBuffer rows = f->visit([&](const auto& all) -> SampleBuffer {
+        using T = typename std::decay_t<decltype(all)>::value_type;
+        // Never written: the view lives inside a const field. The owner handle keeps f alive.
+        T* first = const_cast<T*>(all.data()) + r.begin * plane;
+        return SampleArray<T>::external(first, r.count * plane, std::shared_ptr<void>(f, first));
+    });
+    return std::make_shared<const ScalarField3D>(g, std::move(rows), f->name(), f->unit());
+}
 
 std::string voxel_text(const Grid3& g, std::size_t index) {
     const std::size_t i = index / (g.dims[1] * g.dims[2]), j = index / g.dims[2] % g.dims[1], k = index % g.dims[2];
@@ -106,19 +135,33 @@ void compute(ComputeContext& ctx) {
         throw ctx.error(ErrorCode::BadParameter, kLowPercentile,
                         "low_percentile " + plain_to_string(opt.low_percentile) + " exceeds high_percentile " +
                             plain_to_string(opt.high_percentile));
-    const kernels::Phases ph{[&](double f) { ctx.progress(f); }, [&] { return ctx.cancelled(); }};
-    auto st = kernels::field_statistics(*field, opt, ph);
-    ctx.check_cancelled();
+    const Communicator& comm = ctx.communicator();
+    kernels::FieldStats st;
+    Grid3 whole = field->grid();
+    if (comm.distributed()) {
+        // Each sample counted once: the piece may hold ghost rows another consumer asked for.
+        const FieldInfo* info = ctx.input_info(kField);
+        if (!info) throw std::logic_error("a distributed FieldStatistics without the field's grid");
+        whole = info->grid;
+        const auto own = row_view(field, owned_rows(field->grid(), whole, comm.rank(), comm.size()));
+        // Progress only: a cancel must not stop one rank inside a collective step (the executor
+        // cancels MPI runs between nodes).
+        st = kernels::field_statistics_on_ranks(*own, opt, comm, {[&](double f) { ctx.progress(f); }, {}});
+    } else {
+        const kernels::Phases ph{[&](double f) { ctx.progress(f); }, [&] { return ctx.cancelled(); }};
+        st = kernels::field_statistics(*field, opt, ph);
+        ctx.check_cancelled();
+    }
+    // From here on every rank has the same numbers, so the same error or outputs.
     const std::uint64_t bad = st.nan_count + st.inf_count;
     if (st.count == 0)
         throw ctx.error(ErrorCode::BadInput, kField,
                         bad ? "no finite sample: all " + std::to_string(bad) + " are NaN or Inf"
                             : "the field has no samples");
-    if (bad > 0)
-        ctx.warn(std::to_string(bad) + " of " + std::to_string(field->size()) + " samples are NaN or Inf (" +
+    if (bad > 0 && comm.rank() == 0)
+        ctx.warn(std::to_string(bad) + " of " + std::to_string(whole.size()) + " samples are NaN or Inf (" +
                  std::to_string(st.nan_count) + " NaN, " + std::to_string(st.inf_count) +
-                 " Inf) and left out of every statistic; first at voxel " +
-                 voxel_text(field->grid(), st.first_nonfinite));
+                 " Inf) and left out of every statistic; first at voxel " + voxel_text(whole, st.first_nonfinite));
     st.histogram.unit = field->unit();
     using Out = std::pair<const char*, double>;
     for (auto [key, x] : {Out{kMin, st.min}, Out{kMax, st.max}, Out{kMean, st.mean}, Out{kStd, st.std},

@@ -21,14 +21,29 @@
 // Knobs: file, a dataset/group name per input (empty = "/" + the data's name, or "/<input>" when
 // that is taken), compression (gzip level with shuffle, ~1 MiB chunks), xdmf.
 // Limits: replaces the whole file (no appending); not cached, runs every time.
+// MPI runs (the MPI flavour): when its fields come from nodes on slabs, every rank writes its own
+// rows of them into the one file through parallel HDF5 (support/hdf5_parallel.hpp); the file is
+// the one the serial writer makes of the whole fields (chunked differently when compressed).
 #include <algorithm>
 #include <fstream>
+#include <map>
 
 #include "core/atomic_file.hpp"
 #include "core/node_type.hpp"
 #include "nodes/support/hdf5_file.hpp"
 #include "nodes/support/provenance_io.hpp"
 #include "nodes/support/xdmf.hpp"
+
+#ifdef PLASMAFLOW_MPI
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <optional>
+#include <stdexcept>
+
+#include "core/slabs.hpp"
+#include "nodes/support/hdf5_parallel.hpp"
+#endif
 
 namespace pf {
 namespace {
@@ -72,6 +87,9 @@ NodeDecl declare() {
     d.params.push_back(bool_param(kXdmf, true,
                                   "writes NAME.xdmf beside the file, describing its fields for ParaView/VisIt's XDMF readers"));
     d.cacheable = false;
+#ifdef PLASMAFLOW_MPI
+    d.distribution = Distribution::Collective;
+#endif
     return d;
 }
 
@@ -272,15 +290,24 @@ fs::path xdmf_path(const fs::path& h5_file) { return fs::path(h5_file).replace_e
 
 int sample_bytes(Precision p) { return p == Precision::Float32 ? 4 : 8; }
 
+// The grid each field input was written on, by input, where that is not the input's own grid (an
+// MPI run's rank holds a piece of each field).
+using WrittenGrids = std::map<std::string, Grid3, std::less<>>;
+
 // What the .xdmf describes: every item written, as written (histograms are left out there).
-xdmf::Contents xdmf_contents(const ComputeContext& ctx, const std::vector<Item>& items, const fs::path& h5_file) {
+xdmf::Contents xdmf_contents(const ComputeContext& ctx, const std::vector<Item>& items, const fs::path& h5_file,
+                             const WrittenGrids& written) {
     xdmf::Contents c;
     c.h5_name = h5_file.filename().string();
+    const auto grid_of = [&](const Item& it, const Grid3& own) {
+        auto w = written.find(it.input);
+        return w == written.end() ? own : w->second;
+    };
     for (const Item& it : items) {
         if (auto s = ctx.optional_input<ScalarField3D>(it.input)) {
-            c.fields.push_back({it.path, s->grid(), sample_bytes(s->precision()), false});
+            c.fields.push_back({it.path, grid_of(it, s->grid()), sample_bytes(s->precision()), false});
         } else if (auto v = ctx.optional_input<VectorField3D>(it.input)) {
-            c.fields.push_back({it.path, v->grid(), sample_bytes(v->precision()), true});
+            c.fields.push_back({it.path, grid_of(it, v->grid()), sample_bytes(v->precision()), true});
         } else if (auto p = ctx.optional_input<Particles>(it.input)) {
             xdmf::ParticlesGroup g{it.path, p->count(), {}};
             for (const auto& [name, attr] : p->attributes) g.attributes.push_back(name);
@@ -295,9 +322,10 @@ xdmf::Contents xdmf_contents(const ComputeContext& ctx, const std::vector<Item>&
 }
 
 // After the .h5 is in place: a failure here leaves the new .h5 and any older .xdmf intact.
-void write_xdmf(const ComputeContext& ctx, const std::vector<Item>& items, const fs::path& h5_file) {
+void write_xdmf(const ComputeContext& ctx, const std::vector<Item>& items, const fs::path& h5_file,
+                const WrittenGrids& written = {}) {
     const fs::path file = xdmf_path(h5_file);
-    const std::string text = xdmf::document(xdmf_contents(ctx, items, h5_file));
+    const std::string text = xdmf::document(xdmf_contents(ctx, items, h5_file, written));
     h5::for_key(ctx, kXdmf, [&] {
         write_file_atomically(file, [&](const fs::path& tmp) {
             std::ofstream out(tmp, std::ios::binary);
@@ -307,6 +335,297 @@ void write_xdmf(const ComputeContext& ctx, const std::vector<Item>& items, const
         });
     });
 }
+
+#ifdef PLASMAFLOW_MPI
+// MPI runs: the ranks take the serial writer's steps together on one file. Whatever fails in a
+// step, on any rank, is raised on every rank after the step (the ranks must keep making the same
+// collective calls); rank 0 alone handles the folder, the temporary name, the rename and the
+// XDMF description, and tells the others how that went.
+
+// A UserError as bytes, so that every rank can raise the one some rank found: its code, then each
+// text as its length and its bytes (paths need not be UTF-8, so no JSON).
+std::string error_text(const UserError& e) {
+    const ErrorContext& w = e.where();
+    std::string out = std::to_string(static_cast<int>(e.code()));
+    for (const std::string* t : {&e.message(), &w.node_id, &w.node_type, &w.key, &w.file, &w.hint})
+        out += ' ' + std::to_string(t->size()) + ':' + *t;
+    return out;
+}
+
+UserError error_from_text(const std::string& text) {
+    std::size_t at = 0;
+    const auto number = [&](char end) {
+        const std::size_t stop = text.find(end, at);
+        if (stop == std::string::npos) throw std::runtime_error("a rank sent a malformed error");
+        const long long v = std::stoll(text.substr(at, stop - at));
+        at = stop + 1;
+        return v;
+    };
+    const auto code = static_cast<ErrorCode>(number(' '));
+    std::string t[6];
+    for (int i = 0; i < 6; ++i) {
+        const auto n = static_cast<std::size_t>(number(':'));
+        t[i] = text.substr(at, n);
+        at += n + 1;
+    }
+    return UserError(code, t[0], ErrorContext{t[1], t[2], t[3], t[4], t[5]});
+}
+
+// Raises the first failing rank's error on every rank; returns when no rank failed.
+void agree(const Communicator& comm, const std::optional<UserError>& mine) {
+    for (const std::string& e : comm.allgather(mine ? error_text(*mine) : std::string()))
+        if (!e.empty()) throw error_from_text(e);
+}
+
+// Rank 0's outcome (the others' argument is not looked at), raised on every rank when it failed.
+void announce(const Communicator& comm, const std::optional<UserError>& on_rank_zero) {
+    const std::string e = comm.broadcast(on_rank_zero ? error_text(*on_rank_zero) : std::string(), 0);
+    if (!e.empty()) throw error_from_text(e);
+}
+
+// f() on this rank, then agree(): a UserError from f names the node and `key`.
+template <class F>
+void on_every_rank(const ComputeContext& ctx, const Communicator& comm, std::string_view key, F&& f) {
+    std::optional<UserError> failed;
+    try {
+        h5::for_key(ctx, key, f);
+    } catch (const UserError& e) {
+        failed = e;
+    }
+    agree(comm, failed);
+}
+
+// One field input as this rank writes it.
+struct FieldRows {
+    const Item* item = nullptr;
+    std::shared_ptr<const void> field;            // the piece, holding the samples below
+    std::vector<const SampleBuffer*> components;  // 1 (scalar) or 3 (vector)
+    Precision precision = Precision::Float32;
+    std::string name, unit;
+    std::size_t piece_row = 0, rows = 0;  // rows [piece_row, piece_row + rows) of this rank's piece
+    hsize_t file_row = 0;                 // ... are rows [file_row, file_row + rows) of the dataset
+    hsize_t most_rows = 0;                // the most rows any rank writes
+    std::vector<hsize_t> rank_starts;     // every writing rank's file_row (chunk alignment)
+    Grid3 grid;                           // the whole field, as written
+};
+
+// What a rank tells the others of its rows of one field (sent as bytes).
+struct RowsHeader {
+    std::int64_t first = 0, stride = 1;  // its first row, as a row of the whole field; the piece's stride
+    std::int64_t rows = 0, ny = 0, nz = 0, components = 0, precision = 0;
+    double dx = 0, dy = 0, dz = 0, y0 = 0, z0 = 0;
+};
+
+bool same_lattice(const RowsHeader& a, const RowsHeader& b) {
+    return a.stride == b.stride && a.ny == b.ny && a.nz == b.nz && a.components == b.components &&
+           a.precision == b.precision && a.dy == b.dy && a.dz == b.dz && a.y0 == b.y0 && a.z0 == b.z0;
+}
+
+// Each field input's rows on this rank, cut from its piece (which may hold ghost rows another
+// consumer asked for) and placed in the whole field from what every rank holds, as gather_rows
+// would assemble it (a preview's stride included).
+std::vector<FieldRows> rows_on_ranks(const ComputeContext& ctx, const Communicator& comm, const std::vector<Item>& items) {
+    std::vector<FieldRows> out(items.size());
+    std::vector<RowsHeader> mine(items.size());
+    std::vector<Grid3> wholes(items.size());
+    on_every_rank(ctx, comm, kFile, [&] {
+        for (std::size_t i = 0; i < items.size(); ++i) {
+            FieldRows& r = out[i];
+            r.item = &items[i];
+            Grid3 piece;
+            if (auto s = ctx.optional_input<ScalarField3D>(r.item->input)) {
+                piece = s->grid();
+                r.field = s;
+                r.components = {&s->samples()};
+                r.precision = s->precision();
+                r.name = s->name();
+                r.unit = s->unit();
+            } else if (auto v = ctx.optional_input<VectorField3D>(r.item->input)) {
+                piece = v->grid();
+                r.field = v;
+                r.components = {&v->component(0), &v->component(1), &v->component(2)};
+                r.precision = v->precision();
+                r.name = v->name();
+                r.unit = v->unit();
+            } else {
+                // Particles, histograms and lines come from nodes on rank 0, which runs this node then.
+                throw ctx.error(ErrorCode::Internal, r.item->input, "only fields are written from several ranks");
+            }
+            const FieldInfo* info = ctx.input_info(r.item->input);
+            if (!info) throw ctx.error(ErrorCode::Internal, r.item->input, "the whole field's grid is unknown");
+            wholes[i] = info->grid;
+            const Grid3& whole = info->grid;
+            const RowRange own = owned_rows(piece, whole, comm.rank(), comm.size());
+            r.piece_row = own.begin;
+            r.rows = own.count;
+            RowsHeader& h = mine[i];
+            const double x = piece.origin[0] + static_cast<double>(own.begin) * piece.spacing[0];
+            h.first = own.count ? std::llround((x - whole.origin[0]) / whole.spacing[0]) : 0;
+            h.stride = std::max<std::int64_t>(1, std::llround(piece.spacing[0] / whole.spacing[0]));
+            h.rows = static_cast<std::int64_t>(own.count);
+            h.ny = static_cast<std::int64_t>(piece.dims[1]);
+            h.nz = static_cast<std::int64_t>(piece.dims[2]);
+            h.components = static_cast<std::int64_t>(r.components.size());
+            h.precision = r.precision == Precision::Float32 ? 0 : 1;
+            h.dx = piece.spacing[0];
+            h.dy = piece.spacing[1];
+            h.dz = piece.spacing[2];
+            h.y0 = piece.origin[1];
+            h.z0 = piece.origin[2];
+            r.grid = piece;
+        }
+    });
+    std::string bytes(mine.size() * sizeof(RowsHeader), '\0');
+    if (!mine.empty()) std::memcpy(bytes.data(), mine.data(), bytes.size());
+    const std::vector<std::string> all = comm.allgather(bytes);
+    // From here on every rank decides from the same headers, so it decides alike.
+    const auto header = [&](int rank, std::size_t i) {
+        RowsHeader h;
+        if (all[rank].size() != bytes.size()) throw std::runtime_error("a rank sent a malformed header");
+        std::memcpy(&h, all[rank].data() + i * sizeof h, sizeof h);
+        return h;
+    };
+    for (std::size_t i = 0; i < items.size(); ++i) {
+        FieldRows& r = out[i];
+        std::vector<std::pair<RowsHeader, int>> writers;  // the ranks with rows, in x order
+        for (int k = 0; k < comm.size(); ++k)
+            if (RowsHeader h = header(k, i); h.rows > 0) writers.emplace_back(h, k);
+        std::sort(writers.begin(), writers.end(), [](const auto& a, const auto& b) { return a.first.first < b.first.first; });
+        if (writers.empty()) {
+            r.grid.dims[0] = 0;
+            continue;
+        }
+        const RowsHeader& ref = writers.front().first;
+        std::int64_t next = ref.first;
+        hsize_t total = 0;
+        for (const auto& [h, k] : writers) {
+            if (!same_lattice(h, ref) || h.first != next)
+                throw ctx.error(ErrorCode::Internal, r.item->input,
+                                "the ranks' pieces of the field do not make one field (rank " + std::to_string(k) +
+                                    "'s rows do not follow on)");
+            if (k == comm.rank()) r.file_row = total;
+            r.rank_starts.push_back(total);
+            r.most_rows = std::max(r.most_rows, static_cast<hsize_t>(h.rows));
+            total += static_cast<hsize_t>(h.rows);
+            next += h.rows * h.stride;
+        }
+        const Grid3& whole = wholes[i];
+        r.grid.dims = {static_cast<std::size_t>(total), static_cast<std::size_t>(ref.ny), static_cast<std::size_t>(ref.nz)};
+        r.grid.spacing = {ref.dx, ref.dy, ref.dz};
+        r.grid.origin = {whole.origin[0] + static_cast<double>(ref.first) * whole.spacing[0], ref.y0, ref.z0};
+    }
+    return out;
+}
+
+// Writes every field's rows into `tmp` together with the other ranks; returns once every rank
+// has closed the file (the last step's agreement waits for all of them).
+void write_on_ranks(ComputeContext& ctx, const Communicator& comm, const std::vector<FieldRows>& fields,
+                    const fs::path& tmp, const fs::path& dest, int level, const std::string& record) {
+    h5::File f;
+    on_every_rank(ctx, comm, kFile, [&] {
+        f = h5::create_file_on_ranks(tmp, comm, dest);
+        kernels::write_hdf5_provenance(f, record, dest);
+    });
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+        const FieldRows& r = fields[i];
+        const bool vector = r.components.size() == 3;
+        const Dims3& n = r.grid.dims;
+        const std::vector<hsize_t> shape = vector ? std::vector<hsize_t>{3, n[0], n[1], n[2]} : std::vector<hsize_t>{n[0], n[1], n[2]};
+        const std::size_t row_axis = vector ? 1 : 0;
+        const auto bytes = static_cast<std::size_t>(sample_bytes(r.precision));
+        h5::Dataset ds;
+        on_every_rank(ctx, comm, r.item->input, [&] {
+            // Compressed fields are written in place too, not gathered to rank 0 (which would need
+            // the whole field's memory there): parallel HDF5 1.10.8 writes through filters in
+            // collective calls, each chunk compressed by one rank that is sent the others' samples
+            // of it, and its file equals the serial one at -np 1 to 4 (tests/mpi). Chunks keep to
+            // one rank's rows where that leaves them large enough; as in the serial writer, a
+            // vector's chunks hold one component, and a field without samples has none.
+            std::vector<hsize_t> chunk;
+            if (level > 0 && r.grid.size() > 0)
+                chunk = h5::rank_aligned_chunk(shape, bytes, row_axis, r.rank_starts, vector ? 1 : 0);
+            ds = h5::create_dataset_on_ranks(f, r.item->path, kernels::file_type(r.precision), shape, chunk, level, dest);
+            kernels::write_grid_attributes(ds, r.grid, r.name, r.unit, dest);
+            if (vector) h5::write_string_attribute(ds, "components", "x,y,z", dest);
+        });
+        on_every_rank(ctx, comm, r.item->input, [&] {
+            if (r.grid.size() == 0) return;
+            std::optional<UserError> failed;  // kept until every component's collective write is made
+            for (std::size_t c = 0; c < r.components.size(); ++c) {
+                const SampleBuffer& b = *r.components[c];
+                const char* first = static_cast<const char*>(kernels::data_of(b)) + r.piece_row * n[1] * n[2] * bytes;
+                std::vector<hsize_t> start{r.file_row, 0, 0}, count{r.rows, n[1], n[2]};
+                if (vector) {
+                    start.insert(start.begin(), c);
+                    count.insert(count.begin(), 1);
+                }
+                try {
+                    h5::write_rows(ds, kernels::memory_type(b), start, count, row_axis, r.most_rows, first,
+                                   h5::kDefaultTransfer, r.item->path, dest);
+                } catch (const UserError& e) {
+                    if (!failed) failed = e;
+                }
+            }
+            if (failed) throw *failed;
+        });
+        ds.reset();
+        ctx.progress(0.95 * static_cast<double>(i + 1) / static_cast<double>(fields.size()));
+    }
+    on_every_rank(ctx, comm, kFile, [&] { h5::close_written(f, dest); });
+}
+
+void compute_on_ranks(ComputeContext& ctx, const std::vector<Item>& items, const fs::path& dest_here, int level,
+                      bool xdmf) {
+    const Communicator& comm = ctx.communicator();
+    const bool root = comm.rank() == 0;
+    const fs::path dest = comm.broadcast(dest_here.string(), 0);  // rank 0's, should the others' folders differ
+    const std::vector<FieldRows> fields = rows_on_ranks(ctx, comm, items);
+    const std::string record = comm.broadcast(root ? ctx.provenance(dest) : std::string(), 0);
+    ctx.progress(0.0);
+    if (root) {
+        enum class Stage { Starting, Writing, Renaming } stage = Stage::Starting;
+        try {
+            h5::for_key(ctx, kFile, [&] {
+                write_file_atomically(dest, [&](const fs::path& tmp) {
+                    // MPI-IO's own error for a folder it cannot create files in says little.
+                    std::optional<UserError> unwritable;
+                    if (!std::ofstream(tmp, std::ios::binary))
+                        unwritable = ctx.error(ErrorCode::WriteFailed, kFile, "cannot create a file in the output folder",
+                                               dest.string());
+                    stage = Stage::Writing;
+                    announce(comm, unwritable);
+                    comm.broadcast(tmp.string(), 0);
+                    write_on_ranks(ctx, comm, fields, tmp, dest, level, record);
+                    stage = Stage::Renaming;
+                });
+            });
+        } catch (const UserError& e) {
+            // Writing: every rank raised it already. Otherwise the others wait to hear it.
+            if (stage != Stage::Writing) announce(comm, e);
+            throw;
+        }
+        std::optional<UserError> xdmf_failed;
+        if (xdmf) {
+            WrittenGrids written;
+            for (const FieldRows& r : fields) written[r.item->input] = r.grid;
+            try {
+                write_xdmf(ctx, items, dest, written);
+            } catch (const UserError& e) {
+                xdmf_failed = e;
+            }
+        }
+        announce(comm, xdmf_failed);
+    } else {
+        announce(comm, std::nullopt);  // rank 0 could make the folder and a file in it
+        const fs::path tmp = comm.broadcast(std::string(), 0);
+        write_on_ranks(ctx, comm, fields, tmp, dest, level, record);
+        announce(comm, std::nullopt);  // the rename and the XDMF description
+    }
+    ctx.set_output(kFile, dest.string());
+    ctx.set_output(kXdmfFile, xdmf ? xdmf_path(dest).string() : std::string());
+    ctx.progress(1.0);
+}
+#endif
 
 void compute(ComputeContext& ctx) {
     h5::Silence silence;
@@ -318,6 +637,9 @@ void compute(ComputeContext& ctx) {
     if (xdmf && xdmf_path(dest) == dest)
         throw ctx.error(ErrorCode::BadParameter, kFile, "the XDMF description NAME.xdmf would replace the file itself",
                         dest.string(), "name the file NAME.h5, or set xdmf to false");
+#ifdef PLASMAFLOW_MPI
+    if (ctx.communicator().distributed()) return compute_on_ranks(ctx, items, dest, level, xdmf);
+#endif
     const std::string record = ctx.provenance(dest);
     ctx.progress(0.0);
     h5::for_key(ctx, kFile, [&] {

@@ -10,6 +10,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdlib>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <span>
@@ -121,49 +122,16 @@ void select_ranks(T* a, std::size_t lo, std::size_t hi, std::span<const std::siz
 
 constexpr std::size_t kDirect = std::size_t{1} << 16;  // up to this many values: std::nth_element on all
 
-// The key a query ranks, with every sample it leaves out mapped to -inf, below every kept key:
-// the kept keys' order statistic k is then the whole array's order statistic excluded + k, so the
-// samples are ranked in place, with no compact copy of the kept ones. f(key) gets a functor.
-template <class T, class F>
-decltype(auto) with_key(PercentileOf of, F&& f) {
-    constexpr T out = -std::numeric_limits<T>::infinity(), big = std::numeric_limits<T>::max();
-    switch (of) {
-    case PercentileOf::Value: return f([](T x) { return std::abs(x) <= big ? x : out; });
-    case PercentileOf::Magnitude: return f([](T x) { return std::abs(x) <= big ? std::abs(x) : out; });
-    case PercentileOf::NonzeroMagnitude:
-        return f([](T x) { return std::abs(x) <= big && x != T(0) ? std::abs(x) : out; });
-    case PercentileOf::Positive: return f([](T x) { return x > T(0) && x <= big ? x : out; });
-    }
-    return f([](T x) { return x; });
-}
+// The key a query ranks is detail::with_key's, with every sample it leaves out mapped to -inf,
+// below every kept key: the kept keys' order statistic k is then the whole array's order statistic
+// excluded + k, so the samples are ranked in place, with no compact copy of the kept ones.
+using detail::with_key;
 
-// The ranks (sorted, unique, among the kept values) that the percentiles ps of n kept values need.
-std::vector<std::size_t> ranks_for(const std::vector<double>& ps, std::size_t n) {
-    std::vector<std::size_t> ranks;
-    for (double p : ps) {
-        auto [k, t] = percentile_rank(p, n);
-        ranks.push_back(k);
-        if (t > 0 && k + 1 < n) ranks.push_back(k + 1);
-    }
-    std::sort(ranks.begin(), ranks.end());
-    ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-    return ranks;
-}
-
-// numpy 'linear' percentiles from the order statistics v at `ranks` (ranks_for(ps, n)).
+// percentiles_from_ranks() with the order statistics in the samples' own type.
 template <class T>
 std::vector<double> interpolate(const std::vector<double>& ps, std::size_t n, const std::vector<std::size_t>& ranks,
                                 const std::vector<T>& v) {
-    auto at = [&](std::size_t r) {
-        const auto i = std::lower_bound(ranks.begin(), ranks.end(), r) - ranks.begin();
-        return static_cast<double>(v[static_cast<std::size_t>(i)]);
-    };
-    std::vector<double> out;
-    for (double p : ps) {
-        auto [k, t] = percentile_rank(p, n);
-        out.push_back(t > 0 && k + 1 < n ? lerp_numpy(at(k), at(k + 1), t) : at(k));
-    }
-    return out;
+    return percentiles_from_ranks(ps, n, ranks, std::vector<double>(v.begin(), v.end()));
 }
 
 // One query's state between the passes.
@@ -204,7 +172,7 @@ std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, co
                 if (const T k = key(a[i]); k != minus_inf) keys.push_back(k);
         });
         if (keys.empty() || ph.cancelled()) return {};
-        const auto ranks = ranks_for(q.ps, keys.size());
+        const auto ranks = percentile_ranks(q.ps, keys.size());
         select_ranks(keys.data(), 0, keys.size(), ranks, std::less<T>(), ph);
         std::vector<T> v;
         for (std::size_t r : ranks) v.push_back(keys[r]);
@@ -233,7 +201,7 @@ std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, co
         std::sort(s.begin(), s.end());
         const auto left_out = static_cast<std::size_t>(std::upper_bound(s.begin(), s.end(), minus_inf) - s.begin());
         const std::size_t kept_est = std::max<std::size_t>(1, (m - left_out) * (n / m));
-        for (std::size_t r : ranks_for(q.ps, kept_est)) {
+        for (std::size_t r : percentile_ranks(q.ps, kept_est)) {
             const double whole = static_cast<double>(left_out) / static_cast<double>(m) * static_cast<double>(n) +
                                  static_cast<double>(r);
             const auto at = std::min(m - 1, static_cast<std::size_t>(whole / static_cast<double>(n) * static_cast<double>(m)));
@@ -289,7 +257,7 @@ std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, co
         }
         q.kept = n - q.excluded;
         if (q.kept == 0) continue;
-        q.ranks = ranks_for(q.ps, q.kept);
+        q.ranks = percentile_ranks(q.ps, q.kept);
         for (std::size_t r : q.ranks) {
             const std::size_t whole = q.excluded + r;
             auto it = std::find_if(q.br.begin(), q.br.end(), [&](const auto& b) {
@@ -365,8 +333,8 @@ std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, co
 }
 
 // Equal bins over [lo, hi]; values outside go to below/above. Bin b holds edges[b] <= v < edges[b+1]
-// (the last bin also v == hi).
-template <class T>
+// (the last bin also v == hi). kFiniteOnly: NaN and Inf are skipped (else a[] must be all finite).
+template <bool kFiniteOnly = false, class T>
 Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t bins, const Phases& ph) {
     if (!(hi > lo)) {
         const double w = lo == 0 ? 0.5 : std::abs(lo) * 0.5;
@@ -391,6 +359,8 @@ Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t
         for (std::size_t c0 = begin; c0 < end && !ph.cancelled(); c0 += kChunk)
             for (std::size_t i = c0; i < std::min(end, c0 + kChunk); ++i) {
                 const double v = static_cast<double>(a[i]);
+                if constexpr (kFiniteOnly)
+                    if (!std::isfinite(v)) continue;
                 std::size_t b;
                 if (v < lo) b = 0;
                 else if (v > hi) b = bins + 1;
@@ -413,28 +383,59 @@ Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t
     return h;
 }
 
+// Counts, min, max, max|v| per chunk (each chunk's offset: where its finite values start in a
+// compact copy of them), and over all.
+template <class T>
+SampleScan scan_chunks(const T* a, std::size_t n, const Phases& ph, std::vector<ChunkScan>& cs) {
+    cs.assign((n + kChunk - 1) / kChunk, ChunkScan{});
+    for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) { scan_chunk(a + b, len, b, cs[c]); });
+    SampleScan s;
+    for (auto& c : cs) {
+        c.offset = s.count;
+        s.count += c.finite, s.nan_count += c.nan, s.inf_count += c.inf;
+        s.first_nonfinite = std::min(s.first_nonfinite, c.first_bad);
+        s.min = std::min(s.min, c.min), s.max = std::max(s.max, c.max), s.max_abs = std::max(s.max_abs, c.maxabs);
+    }
+    return s;
+}
+
+// The finite values' moments chunk by chunk, as field_statistics() sums them from its compact copy.
+template <class T>
+Moments finite_moments(const T* a, std::size_t n, double scale, double shift, const Phases& ph) {
+    std::vector<ChunkScan> cs((n + kChunk - 1) / kChunk);
+    for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
+        const T* v = a + b;
+        std::size_t finite = 0;
+        for (std::size_t i = 0; i < len; ++i) finite += std::isfinite(v[i]);
+        cs[c].finite = finite;
+        if (finite == len) return chunk_moments(v, len, scale, shift, cs[c]);
+        std::vector<T> kept;
+        kept.reserve(finite);
+        std::copy_if(v, v + len, std::back_inserter(kept), [](T x) { return std::isfinite(x); });
+        chunk_moments(kept.data(), finite, scale, shift, cs[c]);
+    });
+    Moments m;
+    for (const auto& c : cs)
+        if (c.finite) merge_moments(m, static_cast<double>(c.finite), c.sum / static_cast<double>(c.finite), c.m2);
+    return m;
+}
+
 template <class T>
 FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, const Phases& ph) {
     FieldStats st;
     const std::size_t n = src.size();
-    std::vector<ChunkScan> cs((n + kChunk - 1) / kChunk);
+    std::vector<ChunkScan> cs;
     // 1. Counts, min, max, max|v| per chunk.
-    for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) { scan_chunk(&src[b], len, b, cs[c]); });
+    const SampleScan scan = scan_chunks(src.data(), n, ph, cs);
     ph.progress(0.2);
-    double maxabs = 0;
-    st.min = std::numeric_limits<double>::infinity(), st.max = -st.min;
-    st.first_nonfinite = std::numeric_limits<std::size_t>::max();
-    for (auto& c : cs) {
-        c.offset = st.count;
-        st.count += c.finite, st.nan_count += c.nan, st.inf_count += c.inf;
-        st.first_nonfinite = std::min(st.first_nonfinite, c.first_bad);
-        st.min = std::min(st.min, c.min), st.max = std::max(st.max, c.max), maxabs = std::max(maxabs, c.maxabs);
-    }
+    st.count = scan.count, st.nan_count = scan.nan_count, st.inf_count = scan.inf_count;
+    st.first_nonfinite = scan.first_nonfinite;
+    st.min = scan.min, st.max = scan.max;
     if (st.count == 0) return st;
     // 2. Per-chunk moments of (v * scale - shift). The percentiles read the samples in place when
     //    all are finite (the usual case: no copy of the field to allocate and fault in); otherwise
     //    from a compact copy of the finite ones.
-    const double scale = maxabs > 0 ? std::ldexp(1.0, std::clamp(-std::ilogb(maxabs), -1000, 1000)) : 1.0;
+    const double scale = moment_scale(scan.max_abs);
     const double shift = st.min * scale;
     const bool all_finite = st.count == n;
     LargeArray<T> copy;
@@ -448,16 +449,10 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
     });
     const T* values = all_finite ? src.data() : copy.get();
     ph.progress(0.4);
-    double cnt = 0, mean = 0, m2 = 0;  // Chan et al. merge, in chunk order
-    for (const auto& c : cs) {
-        if (c.finite == 0) continue;
-        const double nb = static_cast<double>(c.finite), mb = c.sum / nb, tot = cnt + nb, d = mb - mean;
-        mean += d * (nb / tot);
-        m2 += c.m2 + d * d * (cnt * (nb / tot));
-        cnt = tot;
-    }
-    st.mean = std::clamp((mean + shift) / scale, st.min, st.max);
-    st.std = std::sqrt(m2 / cnt) / scale;
+    Moments moments;  // in chunk order
+    for (const auto& c : cs)
+        if (c.finite) merge_moments(moments, static_cast<double>(c.finite), c.sum / static_cast<double>(c.finite), c.m2);
+    set_mean_and_std(st, moments, scale, shift);
     // 3. Percentiles of the values and of |v| (two passes for both), then the histogram.
     const auto p = multi_percentiles(values, st.count,
                                      {{PercentileOf::Value, {50.0, opt.low_percentile, opt.high_percentile}},
@@ -474,6 +469,62 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
 }
 
 }  // namespace
+
+SampleScan scan_samples(const ScalarField3D& field, const Phases& ph) {
+    std::vector<ChunkScan> cs;
+    return field.visit([&](const auto& v) { return scan_chunks(v.data(), v.size(), ph, cs); });
+}
+
+double moment_scale(double max_abs) {
+    return max_abs > 0 ? std::ldexp(1.0, std::clamp(-std::ilogb(max_abs), -1000, 1000)) : 1.0;
+}
+
+void merge_moments(Moments& m, double count, double mean, double m2) {
+    if (count == 0) return;
+    const double tot = m.count + count, d = mean - m.mean;
+    m.mean += d * (count / tot);
+    m.m2 += m2 + d * d * (m.count * (count / tot));
+    m.count = tot;
+}
+
+Moments finite_moments(const ScalarField3D& field, double scale, double shift, const Phases& ph) {
+    return field.visit([&](const auto& v) { return finite_moments(v.data(), v.size(), scale, shift, ph); });
+}
+
+void set_mean_and_std(FieldStats& st, const Moments& m, double scale, double shift) {
+    st.mean = std::clamp((m.mean + shift) / scale, st.min, st.max);
+    st.std = std::sqrt(m.m2 / m.count) / scale;
+}
+
+std::vector<std::size_t> percentile_ranks(const std::vector<double>& ps, std::size_t n) {
+    std::vector<std::size_t> ranks;
+    for (double p : ps) {
+        auto [k, t] = percentile_rank(p, n);
+        ranks.push_back(k);
+        if (t > 0 && k + 1 < n) ranks.push_back(k + 1);
+    }
+    std::sort(ranks.begin(), ranks.end());
+    ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
+    return ranks;
+}
+
+std::vector<double> percentiles_from_ranks(const std::vector<double>& ps, std::size_t n,
+                                           const std::vector<std::size_t>& ranks, const std::vector<double>& values) {
+    auto at = [&](std::size_t r) {
+        const auto i = std::lower_bound(ranks.begin(), ranks.end(), r) - ranks.begin();
+        return values[static_cast<std::size_t>(i)];
+    };
+    std::vector<double> out;
+    for (double p : ps) {
+        auto [k, t] = percentile_rank(p, n);
+        out.push_back(t > 0 && k + 1 < n ? lerp_numpy(at(k), at(k + 1), t) : at(k));
+    }
+    return out;
+}
+
+Histogram finite_histogram(const ScalarField3D& field, double lo, double hi, std::size_t bins, const Phases& ph) {
+    return field.visit([&](const auto& v) { return histogram<true>(v.data(), v.size(), lo, hi, bins, ph); });
+}
 
 FieldStats field_statistics(const ScalarField3D& field, const StatsOptions& opt, const Phases& ph) {
     return field.visit([&](const auto& v) { return field_statistics(v, opt, ph); });
