@@ -218,36 +218,27 @@ TEST(ExecutorMpi, AFailureOnOneRankFailsTheNodeOnEveryRankAndNamesTheRank) {
 TEST(ExecutorMpi, NodesWithoutDistributedCodeRunOnRankZeroOnTheGatheredField) {
     SharedDir dir;
     write_density(dir);
-    // Slice has no distributed code: it runs on rank 0 on the gathered density (read = field: all
-    // of it, for the colour range).
+    // Downsample has no distributed code: it runs on rank 0 on the gathered density.
     const Graph g = test::graph_from(R"("nodes": [
         {"id": "read", "type": "ReadHDF5", "params": {"file": "rho.h5", "dataset": "/rho"}},
-        {"id": "slice", "type": "Slice", "params": {"read": "field"}}],
-      "links": [{"from": "read.field", "to": "slice.field"}])",
+        {"id": "coarse", "type": "Downsample"}],
+      "links": [{"from": "read.field", "to": "coarse.field"}])",
                                      dir.path());
     const RunResult r = run_graph(g, dir.path(), true);
-    ASSERT_TRUE(r.ok()) << r.find("slice")->error;
+    ASSERT_TRUE(r.ok()) << r.find("coarse")->error;
     EXPECT_EQ(r.find("read")->distributed, world().size() > 1);
-    EXPECT_FALSE(r.find("slice")->distributed);
+    EXPECT_FALSE(r.find("coarse")->distributed);
     if (world().rank() != 0) {
-        EXPECT_TRUE(r.find("slice")->on_rank_zero);
+        EXPECT_TRUE(r.find("coarse")->on_rank_zero);
+        EXPECT_TRUE(r.find("coarse")->outputs.empty());
         return;
     }
     const RunResult serial = run_graph(g, dir.path(), false);
-    ASSERT_TRUE(serial.ok());
-    for (const auto& [port, v] : serial.find("slice")->outputs) {
-        const Value& got = r.find("slice")->outputs.at(port);
-        if (auto d = std::get_if<double>(&v)) {
-            EXPECT_EQ(*d, std::get<double>(got)) << port;
-        }
-        if (auto image = value_as<Image>(v)) {
-            auto got_image = value_as<Image>(got);
-            ASSERT_TRUE(got_image) << port;
-            EXPECT_EQ(got_image->width, image->width);
-            EXPECT_EQ(got_image->height, image->height);
-            EXPECT_TRUE(got_image->rgba == image->rgba) << port << ": the pixels differ";
-        }
-    }
+    auto want = scalar_out(serial, "coarse", "field");
+    auto got = scalar_out(r, "coarse", "field");
+    ASSERT_TRUE(want && got);
+    ASSERT_EQ(got->grid(), want->grid());
+    for (std::size_t i = 0; i < want->size(); ++i) ASSERT_EQ(got->value(i), want->value(i)) << "sample " << i;
 }
 
 }  // namespace
