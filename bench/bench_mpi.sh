@@ -4,7 +4,8 @@
 # ranks (4 oversubscribes this 2-core machine), each rank's peak resident memory (VmHWM, from GNU
 # time) and the wall time of the whole process; the serial build's run of the same graph as the
 # reference, in the same run. Then the largest cubic grid whose potential the memory plan admits
-# per rank under 24 GiB at N = 1 and 4 (plasmaflow validate, the plan each rank checks).
+# per rank at N = 1 (24 GiB) and N = 4 (6 GiB each on this machine, 24 GiB each on four), from the
+# plan each rank checks (plasmaflow validate).
 # Usage: bench/bench_mpi.sh [MPI_BUILD_DIR] [SERIAL_BUILD_DIR]   (scripts/build.sh mpi and release)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -44,3 +45,31 @@ for n in 1 2 4; do
   run "mpirun -np $n" "${mpirun[@]}" -np $n "${time_rank[@]}" "$mpi_exe" run bench/mpi_potential.json \
     --set read.file="$work/rho.h5" --out "$work/o"
 done
+
+# The largest cube n^3 whose potential the memory plan admits (plasmaflow validate: every node's
+# outputs and working memory on each rank, against its limit), by bisection on n, reading only the
+# metadata of a file that declares the grid (never written).
+tests_exe="$(pwd)/${1:-build-mpi}/tests/mpi/plasmaflow_mpi_tests"
+fits() {  # ranks, limit, n
+  "$tests_exe" --empty-h5 "$work/big.h5" "$3" "$3" "$3" || exit 1
+  "${mpirun[@]}" -np "$1" "$mpi_exe" validate bench/mpi_potential.json --set read.file="$work/big.h5" \
+    --memory-limit "$2" > "$work/validate.log" 2>&1
+}
+largest() {  # ranks, limit
+  local lo=64 hi=4096 mid
+  while [ $((hi - lo)) -gt 4 ]; do
+    mid=$(((lo + hi) / 2))
+    if fits "$1" "$2" "$mid"; then lo=$mid; else hi=$mid; fi
+  done
+  echo "$lo"
+}
+echo
+echo "Largest n^3 potential (float32, free) the memory plan admits:"
+echo "| ranks | memory per rank | largest n | cells (billions) |"
+echo "|---|---|---|---|"
+for case in "1 24G" "4 6G" "4 24G"; do
+  set -- $case
+  n=$(largest "$1" "$2")
+  printf "| %d | %s | %d | %.2f |\n" "$1" "$2" "$n" "$(echo "$n^3 / 10^9" | bc -l)"
+done
+echo "(4 ranks at 6G: this 24 GiB machine shared by 4 ranks; at 24G: four 24-GiB machines.)"

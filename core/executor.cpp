@@ -163,7 +163,8 @@ public:
         if (comm_.distributed()) decide_distribution(order);
         request_pass(order);
         const int threads = options_.threads > 0 ? options_.threads : tbb::info::default_concurrency();
-        MemoryPlan plan = memory_pass(order, threads);
+        // MPI runs: one node at a time, so no two nodes' working memory coincides.
+        MemoryPlan plan = memory_pass(order, comm_.distributed() ? 1 : threads);
         if (plan_only_) {
             plan_ = std::move(plan);
             return {};
@@ -499,13 +500,25 @@ private:
             const NodeDecl& decl = s.type->decl;
             NodeDataFlow flow;
             flow.request = s.flow.request;
+            flow.communicator = s.flow.communicator;  // MPI runs: the hooks plan this rank's share
+            flow.distributed = s.flow.distributed;
             for (const auto& [link, up] : s.inbound) {
                 if (!decl.find_input(link->to.key)) continue;
                 if (auto it = planned[up].find(link->from.key); it != planned[up].end())
                     flow.input_info[link->to.key] = it->second;
             }
             NodeMemory m{s.record.id, s.record.type, false, 0, 0, {}};
-            if (s.linked_params) {
+            if (s.flow.distributed && decl.distribution == Distribution::Collective) {
+                // Its hook plans this rank's share of the whole (a slab of the FFT's arrays), so it
+                // sees the whole grids; what it passes on is its piece, as its request shapes it.
+                flow.input_info = s.flow.input_info;
+                flow.output_info = s.flow.output_info;
+                estimate(s, flow, m);
+                planned[i] = s.flow.output_info;
+                for (auto& [port, info] : planned[i])
+                    if (auto* f = std::get_if<FieldInfo>(&info))
+                        f->grid = selected_grid(f->grid, select_samples(f->grid, s.flow.request));
+            } else if (s.linked_params) {
                 m.what = "a parameter comes from a link: sizes known only when it runs";
             } else {
                 if (decl.reads_request || s.inbound.empty() || !decl.describe) {

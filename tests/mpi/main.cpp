@@ -74,7 +74,33 @@ int compare_h5(int argc, char** argv) {
     return rc;
 }
 
+// --empty-h5 FILE NX NY NZ: a float32 dataset /rho of that shape (spacing attribute 1e-7 m), chunked
+// and never written, so that a file of any size costs nothing: bench/bench_mpi.sh asks the memory
+// plan (plasmaflow validate) which grids fit, which reads the metadata only.
+int empty_h5(char** argv) {
+    const hsize_t dims[3] = {std::stoull(argv[3]), std::stoull(argv[4]), std::stoull(argv[5])};
+    const hsize_t chunk[3] = {std::min<hsize_t>(dims[0], 64), std::min<hsize_t>(dims[1], 64), std::min<hsize_t>(dims[2], 64)};
+    hid_t f = H5Fcreate(argv[2], H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (f < 0) return 1;
+    hid_t space = H5Screate_simple(3, dims, nullptr), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 3, chunk);
+    H5Pset_fill_time(dcpl, H5D_FILL_TIME_NEVER);
+    hid_t d = H5Dcreate2(f, "/rho", H5T_NATIVE_FLOAT, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    const hsize_t three = 3;
+    const double spacing[3] = {1e-7, 1e-7, 1e-7};
+    hid_t aspace = H5Screate_simple(1, &three, nullptr);
+    hid_t a = H5Acreate2(d, "spacing", H5T_NATIVE_DOUBLE, aspace, H5P_DEFAULT, H5P_DEFAULT);
+    const herr_t rc = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, spacing);
+    H5Aclose(a);
+    H5Sclose(aspace);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    return H5Fclose(f) < 0 || d < 0 || rc < 0 ? 1 : 0;
+}
+
 int main(int argc, char** argv) {
+    if (argc == 6 && std::strcmp(argv[1], "--empty-h5") == 0) return empty_h5(argv);
     if (argc >= 6 && std::strcmp(argv[1], "--compare-h5") == 0) return compare_h5(argc, argv);
     pf::MpiSession mpi(&argc, &argv);
     g_world = &mpi.world();
