@@ -18,28 +18,9 @@ namespace pf {
 namespace {
 
 namespace fs = std::filesystem;
+using test::SharedDir;
 using test::world;
 
-// One folder for all ranks (rank 0 makes it and says where), removed at the end.
-class SharedDir {
-public:
-    SharedDir() {
-        std::string p;
-        if (world().rank() == 0) {
-            test::TempDir* t = new test::TempDir();  // kept until the destructor (its own dtor removes it)
-            own_.reset(t);
-            p = t->path().string();
-        }
-        path_ = world().broadcast(p, 0);
-    }
-    ~SharedDir() { world().barrier(); }
-    fs::path operator/(const std::string& n) const { return path_ / n; }
-    const fs::path& path() const { return path_; }
-
-private:
-    std::unique_ptr<test::TempDir> own_;
-    fs::path path_;
-};
 
 // A charge density with structure along every axis, 17 x 11 x 9 (17 rows: uneven on 2-4 ranks).
 std::shared_ptr<const ScalarField3D> density() {

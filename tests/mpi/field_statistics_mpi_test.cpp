@@ -34,6 +34,7 @@ namespace fs = std::filesystem;
 using kernels::FieldStats;
 using kernels::PercentileOf;
 using kernels::StatsOptions;
+using test::SharedDir;
 using test::world;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -329,24 +330,6 @@ TEST(FieldStatisticsMpi, LargeFieldsAndThePassesTheyTake) {
 
 // ---- The node through the executor ---------------------------------------------------------
 
-// One folder for all ranks (rank 0 makes it and says where).
-class SharedDir {
-public:
-    SharedDir() {
-        std::string p;
-        if (world().rank() == 0) {
-            own_ = std::make_unique<test::TempDir>();
-            p = own_->path().string();
-        }
-        path_ = world().broadcast(p, 0);
-    }
-    ~SharedDir() { world().barrier(); }
-    const fs::path& path() const { return path_; }
-
-private:
-    std::unique_ptr<test::TempDir> own_;
-    fs::path path_;
-};
 
 RunResult run_graph(const Graph& g, const fs::path& out, bool distributed) {
     static const NodeRegistry reg = [] {

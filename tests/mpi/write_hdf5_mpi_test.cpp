@@ -35,29 +35,9 @@ namespace pf {
 namespace {
 
 namespace fs = std::filesystem;
+using test::SharedDir;
 using test::world;
 
-// One folder for all ranks (rank 0 makes it and says where), removed at the end.
-class SharedDir {
-public:
-    SharedDir() {
-        std::string p;
-        if (world().rank() == 0) {
-            own_ = std::make_unique<test::TempDir>();
-            p = own_->path().string();
-        }
-        path_ = world().broadcast(p, 0);
-    }
-    ~SharedDir() { world().barrier(); }
-    SharedDir(const SharedDir&) = delete;
-    SharedDir& operator=(const SharedDir&) = delete;
-    fs::path operator/(const std::string& n) const { return path_ / n; }
-    const fs::path& path() const { return path_; }
-
-private:
-    std::unique_ptr<test::TempDir> own_;
-    fs::path path_;
-};
 
 // 23 rows: uneven on 2, 3 and 4 ranks.
 constexpr Dims3 kDims{23, 13, 11};
