@@ -38,16 +38,7 @@ void write_density(const SharedDir& dir) {
     world().barrier();
 }
 
-const NodeRegistry& builtins() {
-    static const NodeRegistry r = [] {
-        NodeRegistry reg;
-        register_all_nodes(reg);
-        return reg;
-    }();
-    return r;
-}
-
-RunResult run_graph(const Graph& g, const fs::path& out, bool distributed, const NodeRegistry& reg = builtins()) {
+RunResult run_graph(const Graph& g, const fs::path& out, bool distributed, const NodeRegistry& reg = test::registry()) {
     RunOptions o;
     o.output_dir = out;
     o.threads = 1;

@@ -61,15 +61,6 @@ void write_inputs(const SharedDir& dir) {
     world().barrier();
 }
 
-const NodeRegistry& builtins() {
-    static const NodeRegistry r = [] {
-        NodeRegistry reg;
-        register_all_nodes(reg);
-        return reg;
-    }();
-    return r;
-}
-
 // The same on every rank and in both runs, so that only the output folder and the wall time
 // differ between the records.
 const RunProvenance& provenance() {
@@ -90,7 +81,7 @@ RunResult run_graph(const Graph& g, const fs::path& out, bool distributed) {
     o.threads = 1;
     o.provenance = &provenance();
     if (distributed) o.communicator = &world();
-    return Executor(builtins()).run(g, o);
+    return Executor(test::registry()).run(g, o);
 }
 
 // A float32 field, a float64 field (with ghost rows: the gradient asks for them too) and a
@@ -380,7 +371,7 @@ TEST(WriteHDF5Mpi, AnOutputFolderWithoutRoomForAFileFailsEveryRank) {
     o.output_dir = folder;
     o.threads = 1;
     o.communicator = &world();
-    const RunResult r = Executor(builtins()).run(fields_graph(dir, false, R"("file": "out.h5")"), o);
+    const RunResult r = Executor(test::registry()).run(fields_graph(dir, false, R"("file": "out.h5")"), o);
     const NodeRecord* w = r.find("write");
     ASSERT_TRUE(w);
     EXPECT_EQ(w->status, NodeStatus::Failed);
