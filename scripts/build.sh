@@ -13,7 +13,8 @@ targets=()
 shift || true
 case "$flavour" in
   release) dir=build; flags=(-DCMAKE_BUILD_TYPE=Release) ;;
-  asan) dir=build-asan; flags=(-DCMAKE_BUILD_TYPE=Debug -DPLASMAFLOW_SANITIZE=ON -DPLASMAFLOW_BUILD_BENCH=OFF) ;;
+  asan) dir=build-asan  # -g1: line tables are all a sanitizer stack trace needs (and 10% less compile time)
+        flags=(-DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g1" "-DCMAKE_C_FLAGS_DEBUG=-g1" -DPLASMAFLOW_SANITIZE=ON -DPLASMAFLOW_BUILD_BENCH=OFF) ;;
   tsan) dir=build-tsan; target=plasmaflow_tsan_tests
         # against a oneTBB built with TSan (scripts/tsan-tbb.sh says why)
         tbb_dir=$(scripts/tsan-tbb.sh)

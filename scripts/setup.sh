@@ -5,7 +5,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build pkg-config
+  build-essential cmake ninja-build pkg-config ccache
   libtbb-dev nlohmann-json3-dev libhdf5-dev libfftw3-dev
   ocl-icd-opencl-dev opencl-headers pocl-opencl-icd libvkfft-dev clinfo
   libcgal-dev libgmp-dev libmpfr-dev

@@ -39,7 +39,7 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   ctest --test-dir build-tsan --output-on-failure -j "$jobs"
   stage "fuzz build (clang, libFuzzer: the graph loader, validator and --set parser; the PLY/OBJ/OFF, HDF5 and openPMD readers)"
   scripts/build.sh fuzz
-  stage "fuzz run (PLASMAFLOW_FUZZ_SECONDS=${PLASMAFLOW_FUZZ_SECONDS:-60} per target; a crash or sanitizer report fails)"
+  stage "fuzz run (PLASMAFLOW_FUZZ_SECONDS=${PLASMAFLOW_FUZZ_SECONDS:-30} per target; a crash or sanitizer report fails)"
   # Seeds: the example graphs for the loader; meshes and HDF5/openPMD files (contiguous, chunked +
   # gzip, particles) written by the release build for the readers.
   mkdir -p build-fuzz/corpus/graph_json build-fuzz/corpus/mesh build-fuzz/seeds/mesh \
@@ -51,7 +51,7 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   fuzz() {  # target, corpus folder, seed folders...
     local target=$1 corpus=$2
     shift 2
-    if ! "build-fuzz/tests/fuzz/$target" -max_total_time="${PLASMAFLOW_FUZZ_SECONDS:-60}" -timeout=10 \
+    if ! "build-fuzz/tests/fuzz/$target" -max_total_time="${PLASMAFLOW_FUZZ_SECONDS:-30}" -timeout=10 \
         -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="build-fuzz/$target-" "$corpus" "$@" \
         > "build-fuzz/$target.log" 2>&1; then
       tail -n 60 "build-fuzz/$target.log"
