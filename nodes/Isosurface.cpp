@@ -21,11 +21,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "core/node_type.hpp"
+#include "core/slabs.hpp"
+#include "nodes/support/isosurface_ranks.hpp"
 #include "nodes/support/marching_cubes.hpp"
 
 namespace pf {
@@ -65,6 +68,13 @@ MemoryNeed memory_need(ComputeContext& ctx) {
     need.outputs = triangles * 32;
     need.working = triangles * 16;
     need.what = "a mesh estimated at " + std::to_string(triangles) + " triangles";
+    if (const Communicator& comm = ctx.communicator(); comm.distributed()) {
+        // MPI runs: each rank extracts its share (the mesh and its tables); rank 0 joins them all.
+        const auto p = static_cast<std::uint64_t>(comm.size());
+        need.working = triangles * (16 + 32) / p;
+        need.outputs = comm.rank() == 0 ? triangles * 32 : 0;
+        need.what += ", each rank extracting 1/" + std::to_string(p) + " and rank 0 joining them";
+    }
     return need;
 }
 
@@ -100,6 +110,9 @@ NodeDecl declare() {
     };
     d.request_inputs = request_inputs;
     d.memory = memory_need;
+    // MPI runs: each rank extracts the cells of its x-rows and rank 0 joins the pieces, equal to
+    // the serial surface (nodes/support/isosurface_ranks.hpp).
+    d.distribution = Distribution::Collective;
     return d;
 }
 
@@ -129,22 +142,33 @@ std::size_t stride_left(const ComputeContext& ctx, const ScalarField3D& field) {
     return left;
 }
 
+kernels::IsosurfaceOptions options(const ComputeContext& ctx, double iso, std::size_t stride,
+                                   const ScalarField3D* color) {
+    kernels::IsosurfaceOptions opt;
+    opt.iso = iso;
+    opt.method = ctx.string(kMethod) == kTetrahedra ? kernels::IsosurfaceMethod::Tetrahedra
+                                                    : kernels::IsosurfaceMethod::Cubes;
+    opt.stride = stride;
+    opt.normals = ctx.boolean(kComputeNormals);
+    opt.color = color;
+    if (color) opt.scalar_name = color->name().empty() ? std::string(kColorField) : color->name();
+    else opt.scalar_name = kScalarName;
+    return opt;
+}
+
+void set_outputs(ComputeContext& ctx, std::shared_ptr<TriangleMesh> mesh, std::int64_t triangles, double iso,
+                 const kernels::IsosurfaceStats& stats, const kernels::FieldRange& range);
+void compute_on_ranks(ComputeContext& ctx);
+
 void compute(ComputeContext& ctx) {
+    if (ctx.communicator().distributed()) return compute_on_ranks(ctx);
     auto field = ctx.input<ScalarField3D>(kField);
     auto color = ctx.optional_input<ScalarField3D>(kColorField);
     if (color && color->grid().dims != field->grid().dims)
         throw ctx.error(ErrorCode::BadInput, kColorField, "the color field's dims differ from the field's");
     const kernels::FieldRange range = kernels::field_range(*field);
     const double iso = ctx.string(kMode) == kAuto ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
-    kernels::IsosurfaceOptions opt;
-    opt.iso = iso;
-    opt.method = ctx.string(kMethod) == kTetrahedra ? kernels::IsosurfaceMethod::Tetrahedra
-                                                    : kernels::IsosurfaceMethod::Cubes;
-    opt.stride = stride_left(ctx, *field);
-    opt.normals = ctx.boolean(kComputeNormals);
-    opt.color = color.get();
-    if (color) opt.scalar_name = color->name().empty() ? std::string(kColorField) : color->name();
-    else opt.scalar_name = kScalarName;
+    const kernels::IsosurfaceOptions opt = options(ctx, iso, stride_left(ctx, *field), color.get());
     kernels::IsosurfaceStats stats;
     const kernels::IsosurfacePhases phases{[&](double done) {
                                                ctx.progress(done);
@@ -153,16 +177,101 @@ void compute(ComputeContext& ctx) {
                                            [&] { return ctx.cancelled(); }};
     auto mesh = std::make_shared<TriangleMesh>(kernels::isosurface(*field, opt, phases, stats));
     ctx.check_cancelled();
+    const auto triangles = static_cast<std::int64_t>(mesh->triangles.size());
+    set_outputs(ctx, std::move(mesh), triangles, iso, stats, range);
+}
+
+// MPI runs (Distribution::Collective): every rank extracts the slabs of its rows from its piece
+// and the ghost rows they read; rank 0 joins the pieces (nodes/support/isosurface_ranks.hpp).
+// Errors are decided from what all ranks know alike, so all raise them. No cancel half-way: the
+// executor cancels MPI runs between nodes.
+void compute_on_ranks(ComputeContext& ctx) {
+    const Communicator& comm = ctx.communicator();
+    auto field = ctx.input<ScalarField3D>(kField);
+    auto color = ctx.optional_input<ScalarField3D>(kColorField);
+    const FieldInfo* whole_info = ctx.input_info(kField);
+    if (!whole_info) throw std::logic_error("a distributed Isosurface without the field's grid");
+    const Grid3 whole = whole_info->grid;
+    if (color) {
+        const FieldInfo* c = ctx.input_info(kColorField);
+        if (!c || c->grid.dims != whole.dims)
+            throw ctx.error(ErrorCode::BadInput, kColorField, "the color field's dims differ from the field's");
+    }
+    // The lattice the pieces lie on: every lattice_stride-th row of the whole (the request's stride).
+    const auto piece_stride = [&](const ScalarField3D& f) {
+        return f.grid().dims[0] ? std::max<std::int64_t>(1, std::llround(f.grid().spacing[0] / whole.spacing[0])) : 1;
+    };
+    const std::int64_t lattice_stride = comm.allreduce(piece_stride(*field), ReduceOp::Max);
+    if (color && comm.allreduce(std::int64_t(piece_stride(*color) != lattice_stride), ReduceOp::Max))
+        throw ctx.error(ErrorCode::BadInput, kColorField, "the color field arrived at another resolution than the field");
+    const auto t = static_cast<std::size_t>(lattice_stride);
+    Grid3 lattice = field->grid();
+    lattice.dims[0] = (whole.dims[0] - 1) / t + 1;
+    lattice.origin[0] = whole.origin[0];
+    lattice.spacing[0] = whole.spacing[0] * static_cast<double>(t);
+    if (field->grid().dims[0]) lattice.spacing[0] = field->grid().spacing[0];  // as the serial field has it
+
+    const RowRange own = owned_rows(field->grid(), whole, comm.rank(), comm.size());
+    const kernels::FieldRange range = kernels::field_range_on_ranks(*field, own, comm);
+    const double iso =
+        ctx.string(kMode) == kAuto ? kernels::auto_iso_value_on_ranks(*field, own, range, comm) : ctx.number(kValue);
+
+    const std::size_t s = stride_left(ctx, *field);
+    const std::size_t planes = kernels::isosurface_dims(lattice.dims, s)[0];
+    const auto [first, end] = kernels::isosurface_rank_planes(whole.dims[0], t, s, planes, comm.rank(), comm.size());
+    // The rows these slabs read, as a box of the whole grid (the rank's own rows when none).
+    Box3 wanted = slab_box(whole, comm.rank(), comm.size());
+    if (first < end) {
+        const auto [lo, hi] = kernels::isosurface_piece_rows(lattice.dims[0], s, first, end);
+        const double a = whole.origin[0] + static_cast<double>(lo * t) * whole.spacing[0];
+        const double b = whole.origin[0] + static_cast<double>((hi - 1) * t) * whole.spacing[0];
+        wanted.lo[0] = std::min(a, b);
+        wanted.hi[0] = std::max(a, b);
+    }
+    const Value full = complete_rows(Value{field}, wanted, whole, comm);
+    const Value full_color = color ? complete_rows(Value{color}, wanted, whole, comm) : Value{};
+    const auto piece = value_as<ScalarField3D>(full);
+    const auto piece_color = color ? value_as<ScalarField3D>(full_color) : nullptr;
+    const auto row_of = [&](const ScalarField3D& f) {
+        return f.grid().dims[0] ? static_cast<std::size_t>(std::llround((f.grid().origin[0] - whole.origin[0]) /
+                                                                        lattice.spacing[0]))
+                                : 0;
+    };
+    const kernels::IsosurfaceOptions opt = options(ctx, iso, s, piece_color.get());
+    const kernels::IsosurfacePiece where{lattice, row_of(*piece), piece_color ? row_of(*piece_color) : 0, first, end};
+    kernels::IsosurfaceStats stats;
+    const kernels::IsosurfacePhases phases{[&](double done) { ctx.progress(0.9 * done); }, {}};
+    TriangleMesh mine = kernels::isosurface_planes(*piece, opt, where, phases, stats);
+    std::int64_t totals[3] = {static_cast<std::int64_t>(mine.vertices.size()),
+                              static_cast<std::int64_t>(mine.triangles.size()), static_cast<std::int64_t>(stats.nan_cells)};
+    comm.allreduce(totals, 3, ReduceOp::Sum);
+    stats.nan_cells = static_cast<std::size_t>(totals[2]);
+    stats.too_many = comm.allreduce(std::int64_t(stats.too_many), ReduceOp::Max) != 0 ||
+                     totals[0] > std::int64_t{std::numeric_limits<std::uint32_t>::max()};
+    auto mesh = std::make_shared<TriangleMesh>();
+    if (!stats.too_many) {
+        *mesh = kernels::gather_surface(mine, comm);
+        if (comm.rank() == 0 && stats.nan_cells > 0) kernels::drop_unused_vertices(*mesh);
+    }
+    ctx.progress(1.0);
+    set_outputs(ctx, std::move(mesh), totals[1], iso, stats, range);
+}
+
+// The outputs, and the errors and warnings of what the surface came out as. MPI runs: the
+// numbers are every rank's alike, the mesh is rank 0's (the others have an empty one).
+void set_outputs(ComputeContext& ctx, std::shared_ptr<TriangleMesh> mesh, std::int64_t triangles, double iso,
+                 const kernels::IsosurfaceStats& stats, const kernels::FieldRange& range) {
+    const bool speaks = ctx.communicator().rank() == 0;
     if (stats.too_many)
         throw ctx.error(ErrorCode::TooLarge, kStride, "the surface has over 2^32 - 1 vertices", {},
                         "raise stride or crop the field");
-    if (stats.nan_cells > 0)
+    if (stats.nan_cells > 0 && speaks)
         ctx.warn("skipped " + std::to_string(stats.nan_cells) + " cells touching NaN/Inf samples (" +
                  std::to_string(range.nonfinite) + " such samples)");
-    if (range.finite > 0 && (iso < range.min || iso > range.max))
+    if (range.finite > 0 && (iso < range.min || iso > range.max) && speaks)
         ctx.warn("iso value " + plain_to_string(iso) + " outside the data range [" + plain_to_string(range.min) +
                  ", " + plain_to_string(range.max) + "]: empty mesh");
-    ctx.set_output(kTriangleCount, static_cast<std::int64_t>(mesh->triangles.size()));
+    ctx.set_output(kTriangleCount, triangles);
     ctx.set_output(kIsoValue, iso);
     ctx.set_output(kMesh, std::shared_ptr<const TriangleMesh>(std::move(mesh)));
 }

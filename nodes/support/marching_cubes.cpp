@@ -22,7 +22,7 @@ namespace {
 // ---- data range and automatic iso-value ----
 
 template <class T>
-FieldRange range_of(const SampleArray<T>& v) {
+FieldRange range_of(const SampleArray<T>& v, std::size_t begin, std::size_t end) {
     auto join = [](FieldRange a, const FieldRange& b) {
         if (b.finite) {
             a.min = a.finite ? std::min(a.min, b.min) : b.min;
@@ -34,7 +34,7 @@ FieldRange range_of(const SampleArray<T>& v) {
         return a;
     };
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, v.size(), std::size_t{1} << 16), FieldRange{},
+        tbb::blocked_range<std::size_t>(begin, end, std::size_t{1} << 16), FieldRange{},
         [&](const auto& r, FieldRange acc) {
             double lo = std::numeric_limits<double>::infinity(), hi = -lo;
             std::size_t finite = 0;
@@ -56,11 +56,11 @@ constexpr std::size_t kBins = 4096;
 
 // Counts of |v| in kBins bins over [0, max_abs]: [0, kBins) negative values, [kBins, 2 kBins) the others.
 template <class T>
-std::vector<std::uint64_t> abs_histogram(const SampleArray<T>& v, double max_abs) {
+std::vector<std::uint64_t> abs_histogram(const SampleArray<T>& v, double max_abs, std::size_t begin, std::size_t end) {
     using Hist = std::vector<std::uint64_t>;
     const double scale = static_cast<double>(kBins) / max_abs;
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, v.size(), std::size_t{1} << 18), Hist(2 * kBins, 0),
+        tbb::blocked_range<std::size_t>(begin, end, std::size_t{1} << 18), Hist(2 * kBins, 0),
         [&](const auto& r, Hist h) {
             for (std::size_t i = r.begin(); i != r.end(); ++i) {
                 const double x = static_cast<double>(v[i]);
@@ -199,9 +199,11 @@ class Extractor {
     using L = Layout<Cubes>;
 
 public:
-    Extractor(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color)
+    // g: the whole field's grid; f (and color) hold its rows from row0 (color_row0) on.
+    Extractor(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color,
+              std::size_t row0, std::size_t color_row0)
         : f_(f), g_(g), opt_(opt), color_(color), s_(opt.stride), n_(isosurface_dims(g.dims, opt.stride)),
-          threshold_(threshold(opt.iso)) {
+          threshold_(threshold(opt.iso)), row0_(row0), color_row0_(color_row0) {
         sx_ = g.dims[1] * g.dims[2];
         sy_ = g.dims[2];
     }
@@ -349,7 +351,7 @@ public:
 
 private:
     double at(std::size_t i, std::size_t j, std::size_t k) const {  // fine indices
-        return static_cast<double>(f_[i * sx_ + j * sy_ + k]);
+        return static_cast<double>(f_[(i - row0_) * sx_ + j * sy_ + k]);
     }
 
     // The asymptotic decider of each ambiguous face (bit f of faces) of cell (i, j, k) (coarse
@@ -374,7 +376,7 @@ private:
         const T thr = threshold_;
         const std::size_t nz = n_[2], s = s_;
         for (std::size_t j = 0; j < n_[1]; ++j) {
-            const T* row = f_.data() + i * s_ * sx_ + j * s_ * sy_;
+            const T* row = f_.data() + (i * s_ - row0_) * sx_ + j * s_ * sy_;
             std::uint8_t* o = out.data() + j * nz;
             unsigned any = 0;
             for (std::size_t k = 0; k < nz; ++k) {  // branch-free: x - x is 0 exactly when x is finite
@@ -413,7 +415,7 @@ private:
     // d f / d x_a at fine sample (i, j, k): central differences, one-sided at the ends.
     Vec3 gradient(std::size_t i, std::size_t j, std::size_t k) const {
         const std::array<std::size_t, 3> p{i, j, k}, stride{sx_, sy_, 1};
-        const std::size_t here = i * sx_ + j * sy_ + k;
+        const std::size_t here = (i - row0_) * sx_ + j * sy_ + k;
         Vec3 gr{0, 0, 0};
         for (std::size_t a = 0; a < 3; ++a) {
             const std::size_t n = g_.dims[a];
@@ -444,7 +446,7 @@ private:
                 wt *= up ? w[a] : 1 - w[a];
                 q[a] = std::min(i0[a] + (up ? 1 : 0), g_.dims[a] - 1);
             }
-            if (wt != 0) sum += wt * static_cast<double>((*color_)[q[0] * sx_ + q[1] * sy_ + q[2]]);
+            if (wt != 0) sum += wt * static_cast<double>((*color_)[(q[0] - color_row0_) * sx_ + q[1] * sy_ + q[2]]);
         }
         return sum;
     }
@@ -483,14 +485,15 @@ private:
     std::size_t s_;
     Dims3 n_;
     T threshold_;
+    std::size_t row0_ = 0, color_row0_ = 0;
     std::size_t sx_ = 0, sy_ = 0;
 };
 
 template <bool Cubes, class T, class C>
-TriangleMesh extract(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOptions& opt, const SampleArray<C>* color,
-                     const IsosurfacePhases& ph, IsosurfaceStats& stats) {
+TriangleMesh extract(const SampleArray<T>& f, const IsosurfaceOptions& opt, const SampleArray<C>* color,
+                     const IsosurfacePiece& where, const IsosurfacePhases& ph, IsosurfaceStats& stats) {
     TriangleMesh mesh;
-    const Extractor<T, C, Cubes> ex(f, g, opt, color);
+    const Extractor<T, C, Cubes> ex(f, where.lattice, opt, color, where.row0, where.color_row0);
     const Dims3 n = ex.dims();
     auto between = [&](double done) {
         if (ph.between) ph.between(done);
@@ -498,22 +501,26 @@ TriangleMesh extract(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOp
     auto cancelled = [&] { return ph.cancelled && ph.cancelled(); };
     between(0.0);
     if (n[0] < 2 || n[1] < 2 || n[2] < 2) return mesh;
-    std::vector<Slab> slabs(n[0]);
+    const std::size_t first = std::min(where.first_plane, n[0]), end = std::clamp(where.end_plane, first, n[0]);
+    const std::size_t count = end - first;
+    if (count == 0) return mesh;
+    std::vector<Slab> slabs(count);
     tbb::enumerable_thread_specific<Scratch> scratch;
-    const std::size_t chunks = std::clamp<std::size_t>(opt.chunks, 1, n[0]);
+    const std::size_t chunks = std::clamp<std::size_t>(opt.chunks, 1, count);
     for (std::size_t c = 0; c < chunks; ++c) {
         if (c > 0) between(0.9 * double(c) / double(chunks));
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(n[0] * c / chunks, n[0] * (c + 1) / chunks, 1),
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(first + count * c / chunks, first + count * (c + 1) / chunks, 1),
                           [&](const auto& r) {
                               for (std::size_t i = r.begin(); i != r.end() && !cancelled(); ++i)
-                                  ex.run(i, slabs[i], scratch.local());
+                                  ex.run(i, slabs[i - first], scratch.local());
                           });
     }
     between(0.9);
     if (cancelled()) return mesh;
-    // Global numbering: a prefix sum over the slabs.
-    std::vector<std::uint64_t> vfirst(n[0] + 1, 0), tfirst(n[0] + 1, 0);
-    for (std::size_t i = 0; i < n[0]; ++i) {
+    // Numbering: a prefix sum over the slabs. The last slab's references to the next plane's
+    // vertices (when planes follow that another piece extracts) land at count and beyond.
+    std::vector<std::uint64_t> vfirst(count + 1, 0), tfirst(count + 1, 0);
+    for (std::size_t i = 0; i < count; ++i) {
         vfirst[i + 1] = vfirst[i] + slabs[i].own;
         tfirst[i + 1] = tfirst[i] + slabs[i].tris.size();
         stats.nan_cells += slabs[i].nan_cells;
@@ -528,7 +535,7 @@ TriangleMesh extract(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOp
     if (opt.normals) mesh.normals = large_sample_vector<std::array<float, 3>>(vfirst.back());
     std::vector<float> scalar = large_sample_vector<float>(vfirst.back());
     mesh.triangles = large_sample_vector<std::array<std::uint32_t, 3>>(tfirst.back());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n[0], 1), [&](const auto& r) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1), [&](const auto& r) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             Slab& s = slabs[i];
             std::copy(s.pos.begin(), s.pos.end(), mesh.vertices.begin() + std::ptrdiff_t(vfirst[i]));
@@ -543,25 +550,6 @@ TriangleMesh extract(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOp
             s = Slab{};
         }
     });
-    if (stats.nan_cells > 0) {  // vertices on edges whose cells were all skipped: drop them
-        std::vector<std::uint32_t> remap(mesh.vertices.size(), std::numeric_limits<std::uint32_t>::max());
-        for (const auto& t : mesh.triangles)
-            for (auto v : t) remap[v] = 0;
-        std::uint32_t kept = 0;
-        for (std::size_t v = 0; v < remap.size(); ++v) {
-            if (remap[v] != 0) continue;
-            remap[v] = kept;
-            mesh.vertices[kept] = mesh.vertices[v];
-            if (opt.normals) mesh.normals[kept] = mesh.normals[v];
-            scalar[kept] = scalar[v];
-            ++kept;
-        }
-        for (auto& t : mesh.triangles)
-            for (auto& v : t) v = remap[v];
-        mesh.vertices.resize(kept);
-        if (opt.normals) mesh.normals.resize(kept);
-        scalar.resize(kept);
-    }
     mesh.vertex_scalars[opt.scalar_name] = std::move(scalar);
     between(1.0);
     return mesh;
@@ -569,13 +557,19 @@ TriangleMesh extract(const SampleArray<T>& f, const Grid3& g, const IsosurfaceOp
 
 }  // namespace
 
-FieldRange field_range(const ScalarField3D& f) {
-    return f.visit([](const auto& v) { return range_of(v); });
+FieldRange field_range(const ScalarField3D& f, std::size_t begin, std::size_t end) {
+    return f.visit([&](const auto& v) { return range_of(v, std::min(begin, v.size()), std::clamp(end, begin, v.size())); });
 }
 
-double auto_iso_value(const ScalarField3D& f, const FieldRange& range) {
-    if (range.finite == 0 || !(range.max_abs > 0)) return 0.0;
-    const auto h = f.visit([&](const auto& v) { return abs_histogram(v, range.max_abs); });
+std::vector<std::uint64_t> abs_value_histogram(const ScalarField3D& f, double max_abs, std::size_t begin, std::size_t end) {
+    if (!(max_abs > 0)) return std::vector<std::uint64_t>(2 * kBins, 0);
+    return f.visit([&](const auto& v) {
+        return abs_histogram(v, max_abs, std::min(begin, v.size()), std::clamp(end, begin, v.size()));
+    });
+}
+
+double iso_from_abs_histogram(const std::vector<std::uint64_t>& h, const FieldRange& range) {
+    if (range.finite == 0 || !(range.max_abs > 0) || h.size() != 2 * kBins) return 0.0;
     const double target = std::ceil(0.99 * double(range.finite));
     const double width = range.max_abs / double(kBins);
     double cum = 0;
@@ -593,23 +587,65 @@ double auto_iso_value(const ScalarField3D& f, const FieldRange& range) {
     return 0.5 * range.max_abs;  // not reached: the bins hold every finite sample
 }
 
+double auto_iso_value(const ScalarField3D& f, const FieldRange& range) {
+    if (range.finite == 0 || !(range.max_abs > 0)) return 0.0;
+    return iso_from_abs_histogram(abs_value_histogram(f, range.max_abs), range);
+}
+
 Dims3 isosurface_dims(const Dims3& dims, std::size_t stride) {
     Dims3 n{};
     for (std::size_t a = 0; a < 3; ++a) n[a] = dims[a] == 0 ? 0 : (dims[a] - 1) / std::max<std::size_t>(stride, 1) + 1;
     return n;
 }
 
-TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const IsosurfacePhases& phases,
-                        IsosurfaceStats& stats) {
+std::pair<std::size_t, std::size_t> isosurface_piece_rows(std::size_t rows, std::size_t stride, std::size_t first_plane,
+                                                          std::size_t end_plane) {
+    if (rows == 0 || end_plane <= first_plane) return {0, 0};
+    const std::size_t s = std::max<std::size_t>(stride, 1);
+    const std::size_t lo = first_plane * s, hi = std::min(rows - 1, end_plane * s + 1);
+    return {lo > 0 ? lo - 1 : 0, hi + 1};
+}
+
+TriangleMesh isosurface_planes(const ScalarField3D& piece, const IsosurfaceOptions& opt, const IsosurfacePiece& where,
+                               const IsosurfacePhases& phases, IsosurfaceStats& stats) {
     stats = {};
     auto run = [&](const auto& v, const auto* c) {
-        return opt.method == IsosurfaceMethod::Cubes ? extract<true>(v, f.grid(), opt, c, phases, stats)
-                                                     : extract<false>(v, f.grid(), opt, c, phases, stats);
+        return opt.method == IsosurfaceMethod::Cubes ? extract<true>(v, opt, c, where, phases, stats)
+                                                     : extract<false>(v, opt, c, where, phases, stats);
     };
-    return f.visit([&](const auto& v) {
+    return piece.visit([&](const auto& v) {
         if (!opt.color) return run(v, static_cast<const SampleArray<float>*>(nullptr));
         return opt.color->visit([&](const auto& c) { return run(v, &c); });
     });
+}
+
+void drop_unused_vertices(TriangleMesh& mesh) {
+    std::vector<std::uint32_t> remap(mesh.vertices.size(), std::numeric_limits<std::uint32_t>::max());
+    for (const auto& t : mesh.triangles)
+        for (auto v : t) remap[v] = 0;
+    std::uint32_t kept = 0;
+    const bool normals = mesh.normals.size() == mesh.vertices.size();
+    for (std::size_t v = 0; v < remap.size(); ++v) {
+        if (remap[v] != 0) continue;
+        remap[v] = kept;
+        mesh.vertices[kept] = mesh.vertices[v];
+        if (normals) mesh.normals[kept] = mesh.normals[v];
+        for (auto& [name, values] : mesh.vertex_scalars) values[kept] = values[v];
+        ++kept;
+    }
+    for (auto& t : mesh.triangles)
+        for (auto& v : t) v = remap[v];
+    mesh.vertices.resize(kept);
+    if (normals) mesh.normals.resize(kept);
+    for (auto& [name, values] : mesh.vertex_scalars) values.resize(kept);
+}
+
+TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const IsosurfacePhases& phases,
+                        IsosurfaceStats& stats) {
+    const IsosurfacePiece whole{f.grid(), 0, 0, 0, isosurface_dims(f.grid().dims, opt.stride)[0]};
+    TriangleMesh mesh = isosurface_planes(f, opt, whole, phases, stats);
+    if (stats.nan_cells > 0) drop_unused_vertices(mesh);
+    return mesh;
 }
 
 }  // namespace pf::kernels
