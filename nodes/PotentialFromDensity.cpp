@@ -186,9 +186,9 @@ void compute_on_ranks(ComputeContext& ctx, const poisson::Options& opt, const Co
         if (comm.rank() == 0) ctx.warn("input 'density': " + what + " treated as zero charge");
     }
     try {
-        // Progress only: a cancel must not stop one rank inside the transposes (the executor
-        // cancels MPI runs between nodes).
-        poisson::Hooks hooks{{}, [&](double f) { ctx.progress(f); }};
+        // A cancel (Ctrl-C, a scheduler's SIGTERM) stops every rank at the same point between
+        // the transform's phases: the kernel agrees on it with an allreduce (agree_on_cancel).
+        poisson::Hooks hooks{[&] { return ctx.cancelled(); }, [&](double f) { ctx.progress(f); }};
         auto potential = std::make_shared<ScalarField3D>(poisson::potential_distributed(*rho, global, opt, comm, hooks));
         FieldMetadata meta = rho->metadata();
         meta.dimension = dimension::potential();

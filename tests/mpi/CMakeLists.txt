@@ -14,7 +14,7 @@ foreach(n 1 2 3 4)
   add_test(NAME mpi_tests_np${n} COMMAND ${mpirun} ${MPIEXEC_NUMPROC_FLAG} ${n} $<TARGET_FILE:plasmaflow_mpi_tests>)
   set_tests_properties(mpi_tests_np${n} PROPERTIES TIMEOUT 300 ENVIRONMENT "OMPI_MCA_rmaps_base_oversubscribe=1")
 endforeach()
-foreach(mode ranks killed)
+foreach(mode ranks killed interrupted)
   add_test(NAME mpi_cli_${mode} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_graphs.sh $<TARGET_FILE:plasmaflow>
            $<TARGET_FILE:plasmaflow_mpi_tests> ${mode})
   set_tests_properties(mpi_cli_${mode} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The CLI under mpirun (ctest: mpi_cli_*): `plasmaflow run` of the efield graph, unchanged, on 1-4
 # ranks writes what the serial run writes (checked by the gtest binary's compare mode), the report
-# holds every rank's timings, and a rank that is killed stops the others (no hang).
-# usage: run_graphs.sh PLASMAFLOW_EXE MPI_TESTS_EXE MODE   (MODE: ranks | killed)
+# holds every rank's timings, a rank that is killed stops the others (no hang), and an interrupt
+# (SIGTERM to every rank, as a batch scheduler sends; Ctrl-C, SIGINT to mpirun) stops all ranks
+# without a file written.
+# usage: run_graphs.sh PLASMAFLOW_EXE MPI_TESTS_EXE MODE   (MODE: ranks | killed | interrupted)
 set -euo pipefail
 exe=$1 tests_exe=$2 mode=$3
 src="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -60,5 +62,46 @@ if [ "$mode" = killed ]; then
   tail -n 5 "$dir/killed.log"
   exit 0
 fi
-echo "usage: run_graphs.sh PLASMAFLOW_EXE MPI_TESTS_EXE ranks|killed" >&2
+if [ "$mode" = interrupted ]; then
+  # The built-in density (seconds of work): interrupt while the ranks are in the graph.
+  ranks_of() { pgrep -f "$exe run $src/graphs/efield.json --out $1" | grep -v "^$2\$" || true; }
+  start_run() {  # out folder; sets launcher
+    "${mpirun[@]}" -np 2 "$exe" run "$src/graphs/efield.json" --out "$1" > "$1.log" 2>&1 &
+    launcher=$!
+    for _ in $(seq 100); do
+      [ "$(ranks_of "$1" "$launcher" | wc -w)" -ge 2 ] && break
+      sleep 0.1
+    done
+    sleep 1.5
+  }
+  finish_run() {  # out folder, what was sent; sets rc
+    rc=0
+    timeout 120 tail --pid="$launcher" -f /dev/null || { echo "$2: mpirun did not stop within 120 s"; kill -9 $launcher; exit 1; }
+    wait "$launcher" || rc=$?
+    [ -z "$(ranks_of "$1" "$launcher")" ] || { echo "$2: ranks still run after mpirun stopped"; exit 1; }
+    [ "$rc" != 0 ] || { echo "$2: mpirun exited 0"; cat "$1.log"; exit 1; }
+    # Nothing written, not even in part (writers write a temporary file and rename it).
+    if [ -d "$1" ] && [ -n "$(ls -A "$1")" ]; then echo "$2: files left in the output folder:"; ls -la "$1"; exit 1; fi
+  }
+  # SIGTERM to every rank (a scheduler's cancel or time limit): the ranks agree to stop after the
+  # running node, exit 130 and say so once.
+  start_run "$dir/term"
+  ranks=$(ranks_of "$dir/term" "$launcher")
+  [ -n "$ranks" ] || { echo "no ranks to signal"; cat "$dir/term.log"; exit 1; }
+  start=$SECONDS
+  kill -TERM $ranks
+  finish_run "$dir/term" "SIGTERM to the ranks"
+  [ "$rc" = 130 ] || { echo "SIGTERM to the ranks: mpirun exit $rc, not 130 (cancelled)"; cat "$dir/term.log"; exit 1; }
+  [ "$(grep -c "^cancelled after" "$dir/term.log")" = 1 ] || { echo "SIGTERM: no single 'cancelled' summary"; cat "$dir/term.log"; exit 1; }
+  echo "SIGTERM to both ranks stopped the run in $((SECONDS - start)) s, exit 130: $(grep "^cancelled after" "$dir/term.log")"
+  # Ctrl-C (SIGINT to mpirun): mpirun ends the ranks (SIGTERM, then SIGKILL after
+  # odls_base_sigkill_timeout, 1 s by default, when a collective node is still running).
+  start_run "$dir/int"
+  start=$SECONDS
+  kill -INT "$launcher"
+  finish_run "$dir/int" "SIGINT to mpirun"
+  echo "Ctrl-C (SIGINT to mpirun) stopped both ranks in $((SECONDS - start)) s (mpirun exit $rc), nothing written"
+  exit 0
+fi
+echo "usage: run_graphs.sh PLASMAFLOW_EXE MPI_TESTS_EXE ranks|killed|interrupted" >&2
 exit 2
