@@ -364,16 +364,13 @@ void read_builtin(ComputeContext& ctx) {
     const ReadPlan plan = plan_builtin(ctx);
     const kernels::Hyperslab slab = requested_read(plan, ctx.request()).slab;
     check_memory(ctx, slab, plan.precision, "the built-in wakefield", {});
-    auto full = std::make_shared<const ScalarField3D>(
-        kernels::wakefield_rho(kernels::WakefieldParams{}, plan.precision, [&](double f) { ctx.progress(0.9 * f); }));
-    const Grid3& g = full->grid();
-    ctx.set_output(kShape, Int3{static_cast<std::int64_t>(g.dims[0]), static_cast<std::int64_t>(g.dims[1]),
-                                static_cast<std::int64_t>(g.dims[2])});
-    if (slab.count == g.dims) {  // the whole grid: no copy
-        ctx.set_output(kField, full);
-        return ctx.progress(1.0);
-    }
-    ctx.set_output(kField, restrict_field(full, SampleSelection{slab.offset, slab.count, slab.stride}));
+    // Only the samples read (an MPI rank's rows, a preview's strides), as a file read would.
+    const SampleSelection selection{slab.offset, slab.count, slab.stride};
+    ctx.set_output(kShape, Int3{static_cast<std::int64_t>(plan.shape[0]), static_cast<std::int64_t>(plan.shape[1]),
+                                static_cast<std::int64_t>(plan.shape[2])});
+    ctx.set_output(kField, std::make_shared<const ScalarField3D>(kernels::wakefield_rho(
+                               kernels::WakefieldParams{}, plan.precision, [&](double f) { ctx.progress(0.9 * f); },
+                               selection.is_all(plan.grid) && slab.count == plan.shape ? nullptr : &selection)));
     ctx.progress(1.0);
 }
 

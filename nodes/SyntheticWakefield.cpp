@@ -102,6 +102,11 @@ NodeDecl declare() {
                       "macro-particles per species (electrons, protons); 0 gives empty particle sets"),
     };
     d.describe = describe;
+    // Makes only the samples asked for (each rho sample and particle is a function of its index
+    // and the seed): a crop or a preview downstream costs what it shows, and on MPI ranks each
+    // rank makes its own rows. The particles are the same on every rank.
+    d.reads_request = true;
+    d.distribution = Distribution::Slabs;
     return d;
 }
 
@@ -161,7 +166,9 @@ void compute(ComputeContext& ctx) {
     auto stage = [&](double from, double to) {
         return [&ctx, from, to](double f) { ctx.progress(from + (to - from) * f); };
     };
-    auto rho = kernels::wakefield_rho(p, precision, stage(0.0, 0.8));
+    const FieldRequest& request = ctx.request();
+    const SampleSelection selection = select_samples(kernels::wakefield_geometry(p).grid, request);
+    auto rho = kernels::wakefield_rho(p, precision, stage(0.0, 0.8), request.is_full() ? nullptr : &selection);
     auto electrons = kernels::wakefield_electrons(p, count, stage(0.8, 0.9));
     auto protons = kernels::wakefield_protons(p, count, stage(0.9, 1.0));
     rho.set_dimension(dimension::charge_density());  // as the port declares

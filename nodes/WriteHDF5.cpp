@@ -294,6 +294,22 @@ int sample_bytes(Precision p) { return p == Precision::Float32 ? 4 : 8; }
 // MPI run's rank holds a piece of each field).
 using WrittenGrids = std::map<std::string, Grid3, std::less<>>;
 
+// One item into an open file, as the serial writer writes it.
+void write_item(const ComputeContext& ctx, hid_t f, const Item& it, const fs::path& dest, int level, bool xdmf) {
+    h5::for_key(ctx, it.input, [&] {
+        if (auto s = ctx.optional_input<ScalarField3D>(it.input))
+            kernels::write_field(f, it.path, *s, level, dest);
+        else if (auto v = ctx.optional_input<VectorField3D>(it.input))
+            kernels::write_vector(f, it.path, *v, level, dest);
+        else if (auto p = ctx.optional_input<Particles>(it.input))
+            kernels::write_particles(f, it.path, *p, level, dest);
+        else if (auto h = ctx.optional_input<Histogram>(it.input))
+            kernels::write_histogram(f, it.path, *h, dest);
+        else if (auto l = ctx.optional_input<Polylines>(it.input))
+            kernels::write_lines(f, it.path, *l, level, dest, xdmf);
+    });
+}
+
 // What the .xdmf describes: every item written, as written (histograms are left out there).
 xdmf::Contents xdmf_contents(const ComputeContext& ctx, const std::vector<Item>& items, const fs::path& h5_file,
                              const WrittenGrids& written) {
@@ -579,7 +595,17 @@ void compute_on_ranks(ComputeContext& ctx, const std::vector<Item>& items, const
     const Communicator& comm = ctx.communicator();
     const bool root = comm.rank() == 0;
     const fs::path dest = comm.broadcast(dest_here.string(), 0);  // rank 0's, should the others' folders differ
-    const std::vector<FieldRows> fields = rows_on_ranks(ctx, comm, items);
+    // Fields are written by every rank, its own rows. The other items (particles, histograms,
+    // lines) come from distributed nodes, which give every rank the same ones: rank 0 adds them to
+    // the file alone, serially, once the collective writes are done.
+    std::vector<Item> field_items, other_items;
+    for (const Item& it : items)
+        (it.input == std::string_view(kField) || it.input == std::string_view(kField2) ||
+                 it.input == std::string_view(kVector)
+             ? field_items
+             : other_items)
+            .push_back(it);
+    const std::vector<FieldRows> fields = rows_on_ranks(ctx, comm, field_items);
     const std::string record = comm.broadcast(root ? ctx.provenance(dest) : std::string(), 0);
     ctx.progress(0.0);
     if (root) {
@@ -596,7 +622,12 @@ void compute_on_ranks(ComputeContext& ctx, const std::vector<Item>& items, const
                     announce(comm, unwritable);
                     comm.broadcast(tmp.string(), 0);
                     write_on_ranks(ctx, comm, fields, tmp, dest, level, record);
-                    stage = Stage::Renaming;
+                    stage = Stage::Renaming;  // the others wait to hear how the rest went
+                    if (!other_items.empty()) {
+                        h5::File f = h5::open_to_append(tmp, dest);
+                        for (const Item& it : other_items) write_item(ctx, f, it, dest, level, xdmf);
+                        h5::close_written(f, dest);
+                    }
                 });
             });
         } catch (const UserError& e) {
@@ -647,19 +678,7 @@ void compute(ComputeContext& ctx) {
             h5::File f = h5::create_file(tmp, dest);
             kernels::write_hdf5_provenance(f, record, dest);
             for (std::size_t i = 0; i < items.size(); ++i) {
-                const Item& it = items[i];
-                h5::for_key(ctx, it.input, [&] {
-                    if (auto s = ctx.optional_input<ScalarField3D>(it.input))
-                        kernels::write_field(f, it.path, *s, level, dest);
-                    else if (auto v = ctx.optional_input<VectorField3D>(it.input))
-                        kernels::write_vector(f, it.path, *v, level, dest);
-                    else if (auto p = ctx.optional_input<Particles>(it.input))
-                        kernels::write_particles(f, it.path, *p, level, dest);
-                    else if (auto h = ctx.optional_input<Histogram>(it.input))
-                        kernels::write_histogram(f, it.path, *h, dest);
-                    else if (auto l = ctx.optional_input<Polylines>(it.input))
-                        kernels::write_lines(f, it.path, *l, level, dest, xdmf);
-                });
+                write_item(ctx, f, items[i], dest, level, xdmf);
                 ctx.progress(0.95 * static_cast<double>(i + 1) / static_cast<double>(items.size()));
             }
             h5::close_written(f, dest);

@@ -113,6 +113,15 @@ File create_file(const fs::path& path, const fs::path& shown) {
     return f;
 }
 
+File open_to_append(const fs::path& path, const fs::path& shown) {
+    PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
+    H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+    H5Pset_file_locking(fapl, 1, 1);
+    File f(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl));
+    if (!f.valid()) throw write_error("HDF5 cannot reopen the file to add to it", shown.empty() ? path : shown);
+    return f;
+}
+
 void close_written(File& file, const fs::path& path) {
     if (!file.close()) throw write_error("HDF5 could not finish writing the file", path);
 }

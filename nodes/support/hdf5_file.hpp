@@ -98,6 +98,9 @@ File open_file(const std::filesystem::path& path);
 // Creates (truncates) a file for writing; every object is closed when the file is. Errors name
 // `shown` (the destination of an atomic write), or path when shown is empty.
 File create_file(const std::filesystem::path& path, const std::filesystem::path& shown = {});
+// Opens a file this process just wrote, to add to it (every object closed with the file). Errors
+// name `shown`, or path when empty.
+File open_to_append(const std::filesystem::path& path, const std::filesystem::path& shown = {});
 // Closes a written file, throwing WriteFailed when HDF5 cannot flush it.
 void close_written(File& file, const std::filesystem::path& path);
 

@@ -178,7 +178,8 @@ std::size_t wakefield_bunch_count(const WakefieldParams& p, std::size_t count) {
     return std::min(count, static_cast<std::size_t>(std::llround(p.bunch_fraction * static_cast<double>(count))));
 }
 
-ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const ProgressFn& progress) {
+ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const ProgressFn& progress,
+                            const SampleSelection* selection) {
     const WakefieldGeometry geo = wakefield_geometry(p);
     const Grid3& grid = geo.grid;
     const Dims3 n = grid.dims;
@@ -254,18 +255,23 @@ ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const
         }
     };
 
+    // The samples made: all, or the selection's (each row computed whole, the selected k kept).
+    const SampleSelection sel = selection ? *selection : SampleSelection{{0, 0, 0}, n, {1, 1, 1}};
+    const Grid3 out_grid = selection ? selected_grid(grid, sel) : grid;
     auto fill = [&](auto& samples) {
         using T = typename std::remove_reference_t<decltype(samples)>::value_type;
-        samples = uninitialised_samples<T>(grid.size());  // every sample is written below, in parallel
-        run_chunked(n[0], progress, [&](std::size_t i0, std::size_t i1) {
-            tbb::parallel_for(tbb::blocked_range2d<std::size_t>(i0, i1, 1, 0, n[1], 16),
+        samples = uninitialised_samples<T>(out_grid.size());  // every sample is written below, in parallel
+        const Dims3& m = sel.count;
+        run_chunked(m[0], progress, [&](std::size_t i0, std::size_t i1) {
+            tbb::parallel_for(tbb::blocked_range2d<std::size_t>(i0, i1, 1, 0, m[1], 16),
                               [&](const tbb::blocked_range2d<std::size_t>& br) {
                                   std::vector<double> buf(n[2]);
-                                  for (std::size_t i = br.rows().begin(); i < br.rows().end(); ++i)
-                                      for (std::size_t j = br.cols().begin(); j < br.cols().end(); ++j) {
-                                          row(i, j, buf.data());
-                                          T* dst = &samples[grid.index(i, j, 0)];
-                                          for (std::size_t k = 0; k < n[2]; ++k) dst[k] = static_cast<T>(buf[k]);
+                                  for (std::size_t a = br.rows().begin(); a < br.rows().end(); ++a)
+                                      for (std::size_t b = br.cols().begin(); b < br.cols().end(); ++b) {
+                                          row(sel.begin[0] + a * sel.stride[0], sel.begin[1] + b * sel.stride[1], buf.data());
+                                          T* dst = &samples[out_grid.index(a, b, 0)];
+                                          for (std::size_t c = 0; c < m[2]; ++c)
+                                              dst[c] = static_cast<T>(buf[sel.begin[2] + c * sel.stride[2]]);
                                       }
                               });
         });
@@ -280,7 +286,7 @@ ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const
         fill(v);
         samples = std::move(v);
     }
-    return ScalarField3D(grid, std::move(samples), "rho", "C/m^3");
+    return ScalarField3D(out_grid, std::move(samples), "rho", "C/m^3");
 }
 
 namespace {

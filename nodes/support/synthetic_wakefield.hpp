@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 
+#include "core/data_request.hpp"
 #include "core/data_types.hpp"
 
 namespace pf::kernels {
@@ -69,8 +70,11 @@ std::optional<WakefieldProblem> check_wakefield(const WakefieldParams& p);
 // Called on the calling thread between chunks of work with the fraction done; may throw to stop.
 using ProgressFn = std::function<void(double)>;
 
-// rho = e (n_ion - n_e) in C/m^3, named "rho".
-ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const ProgressFn& progress = {});
+// rho = e (n_ion - n_e) in C/m^3, named "rho". With a selection, only those samples of the grid
+// (a box and strides: what a request asks, an MPI rank's rows), each the value it has in the whole
+// grid, on selected_grid's lattice.
+ScalarField3D wakefield_rho(const WakefieldParams& p, Precision precision, const ProgressFn& progress = {},
+                            const SampleSelection* selection = nullptr);
 
 // Real electrons in the box of each sampled population (what the particle weights add up to).
 double wakefield_bunch_electrons(const WakefieldParams& p);

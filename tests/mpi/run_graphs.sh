@@ -37,6 +37,43 @@ if [ "$mode" = ranks ]; then
       { echo "-np $n: efield.h5 differs from the serial run's"; exit 1; }
     echo "-np $n: efield.h5 equals $serial_exe's (relative tolerance $tolerance); the report lists $n ranks"
   done
+  # The main job's graph, unchanged but at a coarser grid of the same wake (a preview: seconds).
+  # Distributed: the source (each rank makes its rows), statistics, potential, gradient,
+  # isosurface and the protons' writer; the field lines, volume picture and the other writers
+  # run on rank 0 on gathered inputs.
+  wake=(run "$src/graphs/wakefield.json" --set 'wake.dims=[97,161,161]')
+  "$serial_exe" "${wake[@]}" --out "$dir/wake_serial" > "$dir/wake_serial.log" 2>&1 || { cat "$dir/wake_serial.log"; exit 1; }
+  ply_body() { python3 -c "
+import sys
+b = open(sys.argv[1], 'rb').read()
+head, body = b.split(b'end_header\n', 1)
+sys.stdout.buffer.write(b'\n'.join(l for l in head.split(b'\n') if not l.startswith(b'comment')) + body)" "$1"; }
+  for n in 1 2 3 4; do
+    out="$dir/wake_np$n"
+    timeout 240 "${mpirun[@]}" -np $n "$exe" "${wake[@]}" --out "$out" --report "$out.json" > "$out.log" 2>&1 ||
+      { echo "wakefield, mpirun -np $n failed:"; cat "$out.log"; exit 1; }
+    tolerance=1e-5
+    [ "$n" = 1 ] && tolerance=0
+    # Made on slabs and joined or gathered exactly: the density, its histogram, the particles.
+    "$tests_exe" --compare-h5 "$dir/wake_serial/wakefield.h5" "$out/wakefield.h5" 0 /rho /rho_histogram/counts \
+      /rho_histogram/edges /electrons/x /electrons/y /electrons/z > "$out.compare" &&
+      "$tests_exe" --compare-h5 "$dir/wake_serial/protons.h5" "$out/protons.h5" 0 /protons/x /protons/y /protons/z >> "$out.compare" &&
+      "$tests_exe" --compare-h5 "$dir/wake_serial/wakefield.h5" "$out/wakefield.h5" $tolerance /V >> "$out.compare" ||
+      { echo "wakefield -np $n: the files differ from the serial run's"; cat "$out.compare"; exit 1; }
+    # The field lines follow E = -grad V, whose float rounding differs on several ranks: the same
+    # lines (their count) at -np > 1, the same vertices at -np 1.
+    lines_tolerance=1e300
+    [ "$n" = 1 ] && lines_tolerance=0
+    "$tests_exe" --compare-h5 "$dir/wake_serial/wakefield.h5" "$out/wakefield.h5" $lines_tolerance /field_lines/offsets > "$out.compare" ||
+      { echo "wakefield -np $n: another number of field lines"; cat "$out.compare"; exit 1; }
+    [ "$n" = 1 ] && { "$tests_exe" --compare-h5 "$dir/wake_serial/wakefield.h5" "$out/wakefield.h5" 0 /field_lines/vertices > "$out.compare" ||
+      { echo "wakefield -np 1: the field lines differ"; cat "$out.compare"; exit 1; }; }
+    # The isosurface is extracted on the ranks and joined: the serial mesh byte for byte.
+    cmp -s <(ply_body "$dir/wake_serial/sheath.ply") <(ply_body "$out/sheath.ply") ||
+      { echo "wakefield -np $n: sheath.ply differs from the serial mesh"; exit 1; }
+    [ -s "$out/wakefield.png" ] || { echo "wakefield -np $n: no picture"; exit 1; }
+    echo "-np $n: the wakefield graph's files equal the serial run's (V within $tolerance, the mesh byte for byte)"
+  done
   exit 0
 fi
 

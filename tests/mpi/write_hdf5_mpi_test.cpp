@@ -252,6 +252,24 @@ TEST(WriteHDF5Mpi, WritesTheSerialFile) {
     expect_the_serial_file(dir, fields_graph(dir, false, R"("file": "out.h5")"));
 }
 
+// Particles and a histogram from distributed nodes (the synthetic wakefield makes its rows on each
+// rank and the same particles on all; the statistics give every rank the histogram) go into the
+// file the ranks write their rows of the fields to: rank 0 adds them.
+TEST(WriteHDF5Mpi, ParticlesAndAHistogramFromDistributedNodesGoInTheSameFile) {
+    SharedDir dir;
+    const Graph g = test::graph_from(R"("nodes": [
+        {"id": "wake", "type": "SyntheticWakefield", "params": {"dims": [23, 17, 15], "particles_per_species": 500}},
+        {"id": "stats", "type": "FieldStatistics", "params": {"bins": 31}},
+        {"id": "grad", "type": "Gradient", "params": {}},
+        {"id": "write", "type": "WriteHDF5", "params": {"file": "out.h5", "field_name": "/rho", "particles_name": "/electrons",
+                                                        "histogram_name": "/rho_histogram", "vector_name": "/grad_rho"}}],
+      "links": [{"from": "wake.rho", "to": "write.field"}, {"from": "wake.rho", "to": "stats.field"},
+                {"from": "wake.rho", "to": "grad.field"}, {"from": "grad.gradient", "to": "write.vector"},
+                {"from": "wake.electrons", "to": "write.particles"}, {"from": "stats.histogram", "to": "write.histogram"}])",
+                                     dir.path());
+    expect_the_serial_file(dir, g);
+}
+
 TEST(WriteHDF5Mpi, CompressedWritesTheSerialSamples) {
     SharedDir dir;
     write_inputs(dir);
