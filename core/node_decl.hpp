@@ -60,8 +60,8 @@ struct MemoryNeed {
 // How a node runs when the graph runs on several MPI ranks (core/communicator.hpp, docs/mpi.md).
 enum class Distribution {
     // Its inputs are gathered to rank 0, which runs it alone (what no distributed code exists for:
-    // alpha shapes, field lines, isosurfaces, renderers, the particle readers, the mesh, PNG and
-    // openPMD writers for now). The default.
+    // alpha shapes, field lines, renderers, the particle readers, the mesh, PNG and openPMD
+    // writers for now). The default.
     RankZero,
     // Every rank runs it on its x-slab (core/slabs.hpp) without talking to the others: readers
     // read their rows, stencils get ghost rows through their requests, pointwise nodes are local.
