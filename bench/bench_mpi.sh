@@ -5,7 +5,8 @@
 # time) and the wall time of the whole process; the serial build's run of the same graph as the
 # reference, in the same run. Then the largest cubic grid whose potential the memory plan admits
 # per rank at N = 1 (24 GiB) and N = 4 (6 GiB each on this machine, 24 GiB each on four), from the
-# plan each rank checks (plasmaflow validate).
+# plan each rank checks (plasmaflow validate). Last, the readers' independent reads against MPI-IO
+# collective and independent reads.
 # Usage: bench/bench_mpi.sh [MPI_BUILD_DIR] [SERIAL_BUILD_DIR]   (scripts/build.sh mpi and release)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -73,3 +74,12 @@ for case in "1 24G" "4 6G" "4 24G"; do
   printf "| %d | %s | %d | %.2f |\n" "$1" "$2" "$n" "$(echo "$n^3 / 10^9" | bc -l)"
 done
 echo "(4 ranks at 6G: this 24 GiB machine shared by 4 ranks; at 24G: four 24-GiB machines.)"
+
+# The readers' way of reading a rank's rows against parallel HDF5's MPI-IO reads (collective and
+# independent), 241 x 401 x 401 float32 from the page cache: tests/mpi/read_hdf5_mpi_test.cpp.
+echo
+echo "Reading each rank's rows of a 241 x 401 x 401 float32 field (best and median of 10, two rounds):"
+for n in 2 4; do
+  PLASMAFLOW_TIMING_DIR="$work" "${mpirun[@]}" -np $n "$tests_exe" --gtest_also_run_disabled_tests \
+    --gtest_filter='ReadHDF5Mpi.DISABLED_CollectiveAgainstIndependentReads' | grep "best"
+done
