@@ -10,6 +10,10 @@
 //  - fftw_execute_* on an existing plan is thread-safe in FFTW and needs no lock.
 #include "nodes/support/fft.hpp"
 
+#include <unistd.h>
+
+#include <string>
+
 #include "core/sample_memory.hpp"
 
 #include <fftw3.h>
@@ -165,8 +169,10 @@ void export_wisdom() {
     std::error_code ec;
     std::filesystem::create_directories(path.parent_path(), ec);
     if (ec) return;
+    // One temporary per process: MPI ranks (or two runs) exporting at once each rename a whole
+    // file into place, and the last one wins.
     auto tmp = path;
-    tmp += ".tmp";
+    tmp += ".tmp-" + std::to_string(::getpid());
     if (Api<T>::export_wisdom(tmp.c_str()) == 0) {
         std::filesystem::remove(tmp, ec);
         return;
