@@ -508,6 +508,19 @@ private:
                     flow.input_info[link->to.key] = it->second;
             }
             NodeMemory m{s.record.id, s.record.type, false, 0, 0, {}};
+            // MPI runs: a node on rank 0 gets its distributed inputs gathered there, whole (the
+            // producers' grids before any request), beside the rank's own pieces; the other ranks
+            // do not run it.
+            std::uint64_t gathered = 0;
+            const bool on_rank_zero = comm_.distributed() && !s.flow.distributed;
+            if (on_rank_zero)
+                for (const auto& [link, up] : s.inbound) {
+                    if (!decl.find_input(link->to.key) || !slots_[up].flow.distributed) continue;
+                    auto it = slots_[up].flow.output_info.find(link->from.key);
+                    if (it == slots_[up].flow.output_info.end()) continue;
+                    flow.input_info[link->to.key] = it->second;
+                    if (const auto* f = std::get_if<FieldInfo>(&it->second)) gathered += field_bytes(*f);
+                }
             if (s.flow.distributed && decl.distribution == Distribution::Collective) {
                 // Its hook plans this rank's share of the whole (a slab of the FFT's arrays), so it
                 // sees the whole grids; what it passes on is its piece, as its request shapes it.
@@ -536,6 +549,13 @@ private:
                 }
                 planned[i] = flow.output_info;
                 estimate(s, flow, m);
+            }
+            if (on_rank_zero && comm_.rank() != 0) {
+                m = NodeMemory{s.record.id, s.record.type, true, 0, 0, "runs on rank 0"};
+            } else if (on_rank_zero && gathered > 0) {
+                m.working += gathered;
+                m.what += std::string(m.what.empty() ? "" : "; ") + "its inputs gathered on rank 0 (" +
+                          std::to_string(gathered >> 20) + " MiB)";
             }
             plan.outputs += m.outputs;
             working.push_back(m.working);

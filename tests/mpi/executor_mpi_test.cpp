@@ -200,7 +200,22 @@ TEST(ExecutorMpi, NodesWithoutDistributedCodeRunOnRankZeroOnTheGatheredField) {
     ASSERT_TRUE(r.ok()) << r.find("coarse")->error;
     EXPECT_EQ(r.find("read")->distributed, world().size() > 1);
     EXPECT_FALSE(r.find("coarse")->distributed);
+    // The memory plan: rank 0 holds the gathered density (the whole field, float64 here) besides
+    // its own rows; the other ranks do not run the node.
+    const auto planned = [&](const std::string& id) {
+        for (const NodeMemory& m : r.memory_plan.nodes)
+            if (m.id == id) return m;
+        ADD_FAILURE() << id << " is not in the plan";
+        return NodeMemory{};
+    };
+    const NodeMemory coarse = planned("coarse");
+    EXPECT_TRUE(coarse.known);
+    if (world().size() > 1 && world().rank() == 0) {
+        EXPECT_GE(coarse.working, density()->size() * sizeof(double)) << coarse.what;
+        EXPECT_NE(coarse.what.find("gathered on rank 0"), std::string::npos) << coarse.what;
+    }
     if (world().rank() != 0) {
+        EXPECT_EQ(coarse.outputs + coarse.working, 0u) << coarse.what;
         EXPECT_TRUE(r.find("coarse")->on_rank_zero);
         EXPECT_TRUE(r.find("coarse")->outputs.empty());
         return;
