@@ -21,14 +21,27 @@
 // the sampling step is diagonal / slices), compositing (pre-integrated slabs, point or jittered
 // samples: render/scene.hpp), precision (u8/f16/f32 texture), colour parameters
 // shared with Slice, background, overlays (box, axes with SI ticks, colour bar).
+// MPI runs (Distribution::Collective, nodes/support/volume_ranks.hpp): sort-last. Every rank ray
+// casts its own x-rows (with the ghost rows its samples read, complete_rows) on the sampling of
+// the whole field, rank 0 composites the partial images in visibility order and adds background
+// and overlays: the serial image within RMS 0.05 (8-bit levels), from the serial transfer
+// function and camera (the data summary, visible region and NaN check reduced over the ranks'
+// own rows). Meshes or lines, or method slicing: the field is gathered to rank 0 and rendered
+// there as in a serial run (opaque surfaces would need depth compositing).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "core/node_type.hpp"
+#include "core/slabs.hpp"
 #include "nodes/support/volume_defaults.hpp"
+#include "nodes/support/volume_ranks.hpp"
 #include "render/overlay.hpp"
 #ifdef PLASMAFLOW_HAVE_GL_RENDERER
 #include "render/gl/gl_renderer.hpp"
@@ -75,6 +88,10 @@ constexpr const char* kDetail = "detail";
 void request_inputs(ComputeContext& ctx);
 
 // The normalised texture (and the GL driver's copy of it when slicing), a float frame, the image.
+// MPI runs: each rank classifies its share of the rows (and its ghost rows: up to two blocks of 8
+// and the reach of a pre-integrated slab, counted as 24 rows) into a float partial image, rank 0
+// also the composite and the image; slicing gathers the field to rank 0 and plans it there. With
+// meshes or lines (known only when it runs) rank 0 also gathers the field: the plan errs low there.
 MemoryNeed memory_need(ComputeContext& ctx) {
     const FieldInfo* in = ctx.input_info(kField);
     if (!in) throw std::runtime_error("the field's grid is unknown");
@@ -87,6 +104,22 @@ MemoryNeed memory_need(ComputeContext& ctx) {
     need.working = 2 * in->grid.size() * texel + pixels * 16;
     need.what = "the " + p + " texture of " + std::to_string(n[0]) + " x " + std::to_string(n[1]) + " x " +
                 std::to_string(n[2]) + " samples and the GL driver's copy";
+    if (const Communicator& comm = ctx.communicator(); comm.distributed()) {
+        const bool root = comm.rank() == 0;
+        if (ctx.string(kMethod) == kSlicing) {
+            need.outputs = root ? pixels * 4 : 0;
+            need.working = root ? in->grid.size() * (texel * 2 + 4) + pixels * 16 : 0;
+            need.what += ", on rank 0 (the field gathered there: slicing)";
+            return need;
+        }
+        const auto ranks = static_cast<std::uint64_t>(comm.size());
+        const std::uint64_t plane = static_cast<std::uint64_t>(n[1]) * n[2];
+        const std::uint64_t rows = std::min<std::uint64_t>(n[0], (n[0] + ranks - 1) / ranks + 24);
+        need.outputs = root ? pixels * 4 : 0;
+        need.working = rows * plane * texel + pixels * 16 + (root ? 2 * pixels * 16 : 0);
+        need.what = "the " + p + " texture of this rank's " + std::to_string(rows) + " of " + std::to_string(n[0]) +
+                    " rows and its partial image (sort-last on " + std::to_string(ranks) + " ranks)";
+    }
     return need;
 }
 
@@ -158,6 +191,8 @@ NodeDecl declare() {
     for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
     d.request_inputs = request_inputs;
     d.memory = memory_need;
+    // MPI runs: sort-last (each rank casts its rows, rank 0 composites; volume_ranks.hpp).
+    d.distribution = Distribution::Collective;
     return d;
 }
 
@@ -183,11 +218,11 @@ render::OrbitView orbit_view_of(const ComputeContext& ctx);
 // The part of the box in view at about `detail` pixels per sample (core/data_request.hpp). The
 // camera is the one compute builds when fit = box; with fit = visible it depends on the data (the
 // region the transfer function shows), which is not known yet: the whole box is asked, and the
-// spacing is taken with the box fitted in view.
-void request_inputs(ComputeContext& ctx) {
+// spacing is taken with the box fitted in view. nullopt: the whole field.
+std::optional<FieldRequest> field_request(const ComputeContext& ctx) {
     const double px = detail_pixels(ctx);
     const FieldInfo* in = ctx.input_info(kField);
-    if (!in || px == 0.0 || in->grid.size() == 0) return;
+    if (!in || px == 0.0 || in->grid.size() == 0) return std::nullopt;
     Vec3 lo, hi;
     render::field_box(in->grid, lo, hi);
     const double w = static_cast<double>(ctx.integer(kWidth)), h = static_cast<double>(ctx.integer(kHeight));
@@ -208,7 +243,11 @@ void request_inputs(ComputeContext& ctx) {
     const double depth = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     const double pixel = 2.0 * depth * std::tan(0.5 * cam.fov_y_deg * 3.14159265358979323846 / 180.0) / h;
     r.max_spacing = {px * pixel, px * pixel, px * pixel};
-    ctx.request_input(kField, r);
+    return r;
+}
+
+void request_inputs(ComputeContext& ctx) {
+    if (const auto r = field_request(ctx)) ctx.request_input(kField, *r);
 }
 
 // A colour table for a vertex scalar of lines or a mesh: the sequential (viridis-like) map over the p1..p99 range of
@@ -303,40 +342,10 @@ render::OrbitView orbit_view_of(const ComputeContext& ctx) {
     return {ctx.number(kAzimuth), ctx.number(kElevation), ctx.number(kDistance), up_axis_of(ctx.string(kUpAxis))};
 }
 
-void compute(ComputeContext& ctx) {
-    auto field = ctx.input<ScalarField3D>(kField);
-    const Grid3& g = field->grid();
-    for (std::size_t a = 0; a < 3; ++a)
-        if (!(g.spacing[a] > 0.0) || !std::isfinite(g.spacing[a]))
-            throw ctx.error(ErrorCode::BadInput, kField, "the field's spacing must be positive and finite");
-    if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2)
-        ctx.warn("the field is less than 2 samples thick on some axis: its box has no volume and nothing is drawn");
-
-    detail_pixels(ctx);  // checks the parameter
-    render::TransferSpec spec = kernels::colour_spec(ctx, *field);
-    // The box of the whole field (its information): what arrived may be only the part in view,
-    // or coarser samples that end short of the last one (the request pass); the camera, the
-    // opacity length and the box overlay stay those of the whole field.
-    Vec3 lo, hi;
-    const FieldInfo* whole = ctx.input_info(kField);
-    render::field_box(whole && whole->grid.size() ? whole->grid : g, lo, hi);
-    const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                                      (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    spec.opacity_scale = ctx.number(kOpacityScale);
-    spec.opacity_exponent = ctx.number(kOpacityExponent);
-    spec.opacity_reference_length_m =
-        ctx.number(kOpacityLength) > 0.0 ? ctx.number(kOpacityLength) : (diagonal > 0.0 ? diagonal / 30.0 : 1.0);
-
-    render::VolumeScene scene;
-    scene.field = field;
-    scene.transfer = render::build_transfer_function(spec);
+// The scene's parameters that do not depend on the data.
+void scene_parameters(const ComputeContext& ctx, render::VolumeScene& scene) {
     scene.width = static_cast<std::size_t>(ctx.integer(kWidth));
     scene.height = static_cast<std::size_t>(ctx.integer(kHeight));
-    const render::OrbitView view = orbit_view_of(ctx);
-    Vec3 fit_lo = lo, fit_hi = hi;
-    const bool fit_visible = ctx.string(kFit) == "visible" &&
-                             kernels::visible_region(*field, scene.transfer, 0.02, fit_lo, fit_hi);
-    scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
     scene.slices = static_cast<int>(ctx.integer(kSlices));
     scene.precision = precision_of(ctx.string(kPrecision));
     scene.shading = ctx.string(kShading) == "on";
@@ -346,6 +355,73 @@ void compute(ComputeContext& ctx) {
                                                          : render::Compositing::Jittered;
     const Vec3 bg = ctx.vec3(kBackground);
     scene.background = {static_cast<float>(bg[0]), static_cast<float>(bg[1]), static_cast<float>(bg[2]), 1.0f};
+}
+
+// The whole field's box (its information): what arrived may be only the part in view, or coarser
+// samples that end short of the last one (the request pass); the camera, the opacity length and
+// the box overlay stay those of the whole field.
+void whole_box(const ComputeContext& ctx, const Grid3& arrived, Vec3& lo, Vec3& hi) {
+    const FieldInfo* whole = ctx.input_info(kField);
+    render::field_box(whole && whole->grid.size() ? whole->grid : arrived, lo, hi);
+}
+
+void opacity(const ComputeContext& ctx, render::TransferSpec& spec, const Vec3& lo, const Vec3& hi) {
+    const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                      (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    spec.opacity_scale = ctx.number(kOpacityScale);
+    spec.opacity_exponent = ctx.number(kOpacityExponent);
+    spec.opacity_reference_length_m =
+        ctx.number(kOpacityLength) > 0.0 ? ctx.number(kOpacityLength) : (diagonal > 0.0 ? diagonal / 30.0 : 1.0);
+}
+
+void check_spacing(const ComputeContext& ctx, const Grid3& g) {
+    for (std::size_t a = 0; a < 3; ++a)
+        if (!(g.spacing[a] > 0.0) || !std::isfinite(g.spacing[a]))
+            throw ctx.error(ErrorCode::BadInput, kField, "the field's spacing must be positive and finite");
+}
+
+constexpr const char* kFlat = "the field is less than 2 samples thick on some axis: its box has no volume and nothing is drawn";
+
+// What the node outputs.
+struct Rendered {
+    std::shared_ptr<Image> image;
+    double lo = 0.0, hi = 0.0;
+    std::string choices;
+};
+
+void set_outputs(ComputeContext& ctx, Rendered r) {
+    ctx.set_output(kRangeLoOut, r.lo);
+    ctx.set_output(kRangeHiOut, r.hi);
+    ctx.set_output(kChoice, std::move(r.choices));
+    ctx.set_output(kImage, std::shared_ptr<const Image>(std::move(r.image)));
+}
+
+std::string choices_of(const std::string& method, const render::TransferSpec& spec) {
+    return "method " + method + ", colormap " + std::string(render::colormap_name(spec.colormap)) + "; " + spec.reason;
+}
+
+// The serial render of the whole field (every run of one rank; rank 0 of an MPI run on gathered
+// inputs).
+Rendered render_whole(ComputeContext& ctx, const std::shared_ptr<const ScalarField3D>& field) {
+    const Grid3& g = field->grid();
+    check_spacing(ctx, g);
+    if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2) ctx.warn(kFlat);
+
+    detail_pixels(ctx);  // checks the parameter
+    render::TransferSpec spec = kernels::colour_spec(ctx, *field);
+    Vec3 lo, hi;
+    whole_box(ctx, g, lo, hi);
+    opacity(ctx, spec, lo, hi);
+
+    render::VolumeScene scene;
+    scene.field = field;
+    scene.transfer = render::build_transfer_function(spec);
+    scene_parameters(ctx, scene);
+    const render::OrbitView view = orbit_view_of(ctx);
+    Vec3 fit_lo = lo, fit_hi = hi;
+    const bool fit_visible = ctx.string(kFit) == "visible" &&
+                             kernels::visible_region(*field, scene.transfer, 0.02, fit_lo, fit_hi);
+    scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
     if (auto m = ctx.optional_input<TriangleMesh>(kMeshes)) {
         render::MeshLayer layer;
         layer.mesh = m;
@@ -380,11 +456,164 @@ void compute(ComputeContext& ctx) {
         }
     }());
     render::draw_overlays(*image, scene);
-    ctx.set_output(kRangeLoOut, spec.lo);
-    ctx.set_output(kRangeHiOut, spec.hi);
-    ctx.set_output(kChoice, "method " + used + ", colormap " + std::string(render::colormap_name(spec.colormap)) + "; " +
-                                spec.reason);
-    ctx.set_output(kImage, std::shared_ptr<const Image>(std::move(image)));
+    return {std::move(image), spec.lo, spec.hi, choices_of(used, spec)};
+}
+
+void compute_on_ranks(ComputeContext& ctx);
+
+void compute(ComputeContext& ctx) {
+    if (ctx.communicator().distributed()) return compute_on_ranks(ctx);
+    set_outputs(ctx, render_whole(ctx, ctx.input<ScalarField3D>(kField)));
+}
+
+// MPI runs with meshes or lines, or by slicing: the field gathered to rank 0 and rendered there
+// as in a serial run. Rank 0's outcome (the range, the choices, or its UserError) goes to every
+// rank, so that all raise the same error; the other ranks output an empty image.
+void render_gathered(ComputeContext& ctx, const std::shared_ptr<const ScalarField3D>& field,
+                     const kernels::RenderedRows& rows, const std::string& why) {
+    const Communicator& comm = ctx.communicator();
+    // Every rank sends its rows, rank 0 joins them (no rank can fail half-way: rows.error was
+    // decided on every rank alike before).
+    const std::shared_ptr<const ScalarField3D> all = kernels::gather_rendered(*field, rows, comm);
+    std::string error;  // rank 0's: code, key, message, file, hint, separated by '\0'
+    Rendered r;
+    if (comm.rank() == 0) {
+        try {
+            r = render_whole(ctx, all);
+            r.choices += " (" + why + ")";
+        } catch (const UserError& e) {
+            const ErrorContext& w = e.where();
+            error = std::to_string(static_cast<int>(e.code())) + '\0' + w.key + '\0' + e.message() + '\0' + w.file + '\0' +
+                    w.hint;
+        }
+    }
+    const auto exact = [](double v) {
+        char buf[40];
+        std::snprintf(buf, sizeof buf, "%.17g", v);
+        return std::string(buf);
+    };
+    std::string outcome;
+    if (comm.rank() == 0)
+        outcome = error.empty() ? "ok" + std::string(1, '\0') + exact(r.lo) + '\0' + exact(r.hi) + '\0' + r.choices
+                                : "error" + std::string(1, '\0') + error;
+    outcome = comm.broadcast(outcome, 0);
+    std::vector<std::string> parts;
+    for (std::size_t at = 0;;) {
+        const std::size_t end = outcome.find('\0', at);
+        parts.push_back(outcome.substr(at, end == std::string::npos ? std::string::npos : end - at));
+        if (end == std::string::npos) break;
+        at = end + 1;
+    }
+    if (parts[0] == "error" && parts.size() == 6) {
+        ErrorContext where;
+        where.node_id = ctx.node_id();
+        where.node_type = "VolumeRender";
+        where.key = parts[2];
+        where.file = parts[4];
+        where.hint = parts[5];
+        throw UserError(static_cast<ErrorCode>(std::stoi(parts[1])), parts[3], where);
+    }
+    if (parts.size() != 4) throw std::runtime_error("rank 0 sent a malformed outcome");
+    if (comm.rank() != 0) {
+        r.image = std::make_shared<Image>();
+        r.lo = std::stod(parts[1]);
+        r.hi = std::stod(parts[2]);
+        r.choices = parts[3];
+    }
+    set_outputs(ctx, std::move(r));
+}
+
+// MPI runs (Distribution::Collective): sort-last over the ranks' x-rows (volume_ranks.hpp). The
+// piece is this rank's own rows (the request pass gives a collective node those); what its
+// samples read beyond them comes from the neighbours (complete_rows). Everything a UserError is
+// decided from is the same on every rank (parameters, the whole field's information, reduced
+// numbers); rank 0 alone warns. No cancel half-way: the executor cancels MPI runs between nodes.
+void compute_on_ranks(ComputeContext& ctx) {
+    const Communicator& comm = ctx.communicator();
+    const bool speaks = comm.rank() == 0;
+    auto field = ctx.input<ScalarField3D>(kField);
+    const FieldInfo* whole_info = ctx.input_info(kField);
+    if (!whole_info) throw std::logic_error("a distributed VolumeRender without the field's grid");
+    const Grid3 whole = whole_info->grid;
+    check_spacing(ctx, whole);
+    detail_pixels(ctx);  // checks the parameter
+    // The rows this node's request selects: where a crop of x leaves some ranks outside it, their
+    // rows lie beyond the crop and are cut away (rendered_rows).
+    std::optional<RowRange> crop;
+    if (const auto r = field_request(ctx)) {
+        const SampleSelection sel = select_samples(whole, *r);
+        if (sel.count[0]) crop = RowRange{sel.begin[0], (sel.count[0] - 1) * sel.stride[0] + 1};
+    }
+    const kernels::RenderedRows rows = kernels::rendered_rows(*field, whole, comm, crop ? &*crop : nullptr);
+    if (!rows.error.empty()) throw ctx.error(ErrorCode::BadInput, kField, rows.error);
+    const bool surfaces = comm.allreduce(std::int64_t(ctx.optional_input<TriangleMesh>(kMeshes) ||
+                                                      ctx.optional_input<Polylines>(kLines)),
+                                         ReduceOp::Max) != 0;
+    if (surfaces || ctx.string(kMethod) == kSlicing)
+        return render_gathered(ctx, field, rows,
+                               surfaces ? "the field gathered to rank 0: meshes and lines need depth compositing"
+                                        : "the field gathered to rank 0: slicing");
+    const Grid3& g = rows.grid;  // what the serial run renders
+    if ((g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2) && speaks) ctx.warn(kFlat);
+
+    const render::DataSummary summary = kernels::summarize_on_ranks(*field, rows.own, comm);
+    render::TransferSpec spec = kernels::colour_spec(
+        ctx, summary, g.size(), [&] { return kernels::positive_percentiles_on_ranks(*field, rows.own, comm); }, speaks);
+    Vec3 lo, hi;
+    whole_box(ctx, g, lo, hi);
+    opacity(ctx, spec, lo, hi);
+
+    render::VolumeScene scene;
+    scene.field = field;
+    scene.transfer = render::build_transfer_function(spec);
+    scene_parameters(ctx, scene);
+    const render::OrbitView view = orbit_view_of(ctx);
+    Vec3 fit_lo = lo, fit_hi = hi;
+    const bool fit_visible = ctx.string(kFit) == "visible" &&
+                             kernels::visible_region_on_ranks(*field, rows, scene.transfer, 0.02, comm, fit_lo, fit_hi);
+    scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
+    // The box overlay outlines the serial field's box (or the visible region): given explicitly,
+    // since the scene's field here is this rank's piece.
+    Vec3 box_lo = fit_lo, box_hi = fit_hi;
+    if (!fit_visible) render::field_box(g, box_lo, box_hi);
+    const bool overlays = ctx.boolean(kOverlays);
+    scene.overlays = {overlays, overlays, overlays, kernels::value_label(*field), true, box_lo, box_hi};
+    if (overlays) render::fit_camera_to_overlays(scene, !(view.distance_m > 0.0));
+    // render_raycast draws NaN voxels with F16 rather than U8: decided over every rank's rows.
+    if (scene.precision == render::TexturePrecision::U8 && kernels::any_nan_on_ranks(*field, rows.own, comm))
+        scene.precision = render::TexturePrecision::F16;
+    ctx.progress(0.3);
+
+    // This rank's samples, and the rows they read (rounded to whole blocks), from the neighbours.
+    const render::RaycastPart part = kernels::rank_part(rows, comm.rank());
+    const render::RowSpan need = render::raycast_part_rows(scene, part);
+    Box3 wanted = slab_box(whole, comm.rank(), comm.size());
+    if (need.end > need.begin) {
+        wanted.lo[0] = g.origin[0] + static_cast<double>(need.begin) * g.spacing[0];
+        wanted.hi[0] = g.origin[0] + static_cast<double>(need.end - 1) * g.spacing[0];
+    }
+    const Value full = complete_rows(Value{field}, wanted, whole, comm);
+    render::PartialImage mine;
+    if (need.end > need.begin) {
+        scene.field = value_as<ScalarField3D>(full);
+        mine = render::render_raycast_part(scene, part);
+    } else {
+        mine.width = scene.width, mine.height = scene.height;
+        mine.rgba.assign(scene.width * scene.height * 4, 0.0f);
+    }
+    ctx.progress(0.8);
+    const render::PartialImage all = kernels::composite_on_root(mine, scene.camera, comm);
+    scene.field = field;
+    auto image = std::make_shared<Image>();
+    if (speaks) {
+        *image = render::finish_partial(all, scene.background);
+        render::draw_overlays(*image, scene);
+    }
+    ctx.progress(1.0);
+    set_outputs(ctx, {std::move(image), spec.lo, spec.hi,
+                      choices_of("raycast (sort-last on " + std::to_string(comm.size()) +
+                                     " ranks: each casts its x-rows, rank 0 composites)",
+                                 spec)});
 }
 
 }  // namespace

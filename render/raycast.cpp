@@ -9,6 +9,10 @@
 // empty-space skipping with a min/max grid of 8^3-cell blocks: a block whose range of t maps only
 // to zero alpha in the table is jumped over in one step (the ray moves to its first plane past the
 // block's exit), which is exact because trilinear values inside a block lie within its voxels' range.
+// Sort-last parts (render_raycast_part, scene.hpp): the same caster on some rows of the whole
+// field. Sample positions stay in the whole field's voxel coordinates (the same floats as
+// render_raycast computes), the volume holds a window of its rows and the block grid the whole
+// field's blocks over that window, and a ray composites only its samples whose x lies in the part.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -33,18 +37,25 @@ constexpr std::size_t kBlock = 8;  // cells per block edge
 constexpr std::size_t kTile = 16;  // pixels per tile edge
 constexpr float kOpaque = 1.0f - 1.0f / 512.0f;
 
-// The classified volume: t per voxel (NaN = transparent for float storage).
+// The classified volume: t per voxel (NaN = transparent for float storage). It holds rows
+// [x0, x0 + nx) of a field of nx_all rows (all of them, x0 = 0, but for a sort-last part).
 template <class T>
 struct Volume {
     std::unique_ptr<T[]> t;  // uninitialised on allocation: every voxel is written once
     std::size_t nx = 0, ny = 0, nz = 0;
+    std::size_t x0 = 0, nx_all = 0;
     float scale = 1.0f;  // stored value * scale = t
 };
 
+// Blocks [bx0, bx0 + bx) along x of the whole field's bx_all (a part holds those over its rows).
 struct Blocks {
     std::size_t bx = 0, by = 0, bz = 0;
+    std::size_t bx0 = 0, bx_all = 0;
     std::vector<std::uint8_t> visible;  // 1: some t in the block has alpha > 0
-    bool at(std::size_t i, std::size_t j, std::size_t k) const { return visible[(i * by + j) * bz + k] != 0; }
+    // A block the volume does not hold counts as visible (never skipped).
+    bool at(std::size_t i, std::size_t j, std::size_t k) const {
+        return i < bx0 || i - bx0 >= bx || visible[((i - bx0) * by + j) * bz + k] != 0;
+    }
 };
 
 // Largest table alpha over normalised values [t0, t1] (the table is piecewise linear between entries).
@@ -59,17 +70,21 @@ bool any_alpha(const TransferFunction& tf, float t0, float t1) {
     return false;
 }
 
+// Rows [first, first + rows) of the field, which are rows [x0, x0 + rows) of a field of nx_all.
 template <class T>
-Volume<T> classify(const ScalarField3D& field, const TransferFunction& tf, TexturePrecision precision) {
+Volume<T> classify(const ScalarField3D& field, const TransferFunction& tf, TexturePrecision precision,
+                   std::size_t first, std::size_t rows, std::size_t x0, std::size_t nx_all) {
     Volume<T> vol;
     const Grid3& g = field.grid();
-    vol.nx = g.dims[0], vol.ny = g.dims[1], vol.nz = g.dims[2];
-    vol.t.reset(new T[g.size()]);
+    vol.nx = rows, vol.ny = g.dims[1], vol.nz = g.dims[2];
+    vol.x0 = x0, vol.nx_all = nx_all;
+    const std::size_t plane = vol.ny * vol.nz, begin = first * plane;
+    vol.t.reset(new T[rows * plane]);
     if constexpr (std::is_same_v<T, std::uint8_t>) vol.scale = 1.0f / 255.0f;
     field.visit([&](const auto& v) {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, v.size(), std::size_t{1} << 16), [&](const auto& r) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows * plane, std::size_t{1} << 16), [&](const auto& r) {
             for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                const float t = tf.normalized(static_cast<double>(v[i]));
+                const float t = tf.normalized(static_cast<double>(v[begin + i]));
                 if constexpr (std::is_same_v<T, std::uint8_t>)
                     vol.t[i] = static_cast<std::uint8_t>(std::nearbyint(std::clamp(std::isnan(t) ? 0.0f : t, 0.0f, 1.0f) * 255.0f));
                 else
@@ -81,19 +96,31 @@ Volume<T> classify(const ScalarField3D& field, const TransferFunction& tf, Textu
 }
 
 template <class T>
+Volume<T> classify(const ScalarField3D& field, const TransferFunction& tf, TexturePrecision precision) {
+    const std::size_t n = field.grid().dims[0];
+    return classify<T>(field, tf, precision, 0, n, 0, n);
+}
+
+// The whole field's blocks over the rows the volume holds (block bi: rows bi kBlock to
+// (bi + 1) kBlock, both included); a block the volume holds only some rows of gets their range.
+template <class T>
 Blocks block_grid(const Volume<T>& vol, const TransferFunction& tf) {
     Blocks b;
-    const std::size_t cx = std::max<std::size_t>(vol.nx, 2) - 1, cy = std::max<std::size_t>(vol.ny, 2) - 1,
+    const std::size_t cx = std::max<std::size_t>(vol.nx_all, 2) - 1, cy = std::max<std::size_t>(vol.ny, 2) - 1,
                       cz = std::max<std::size_t>(vol.nz, 2) - 1;
-    b.bx = (cx + kBlock - 1) / kBlock, b.by = (cy + kBlock - 1) / kBlock, b.bz = (cz + kBlock - 1) / kBlock;
+    b.bx_all = (cx + kBlock - 1) / kBlock, b.by = (cy + kBlock - 1) / kBlock, b.bz = (cz + kBlock - 1) / kBlock;
+    const std::size_t last_row = vol.x0 + vol.nx - 1;  // of the whole field
+    b.bx0 = vol.x0 / kBlock;
+    b.bx = std::min(b.bx_all, (std::max(last_row, vol.x0 + 1) - 1) / kBlock + 1) - b.bx0;
     b.visible.assign(b.bx * b.by * b.bz, 0);
-    tbb::parallel_for(std::size_t{0}, b.bx, [&](std::size_t bi) {
+    tbb::parallel_for(std::size_t{0}, b.bx, [&](std::size_t bl) {
+        const std::size_t bi = b.bx0 + bl;
         for (std::size_t bj = 0; bj < b.by; ++bj)
             for (std::size_t bk = 0; bk < b.bz; ++bk) {
                 float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-                for (std::size_t i = bi * kBlock; i <= std::min((bi + 1) * kBlock, vol.nx - 1); ++i)
+                for (std::size_t i = std::max(bi * kBlock, vol.x0); i <= std::min((bi + 1) * kBlock, last_row); ++i)
                     for (std::size_t j = bj * kBlock; j <= std::min((bj + 1) * kBlock, vol.ny - 1); ++j) {
-                        const T* row = &vol.t[(i * vol.ny + j) * vol.nz];
+                        const T* row = &vol.t[((i - vol.x0) * vol.ny + j) * vol.nz];
                         for (std::size_t k = bk * kBlock; k <= std::min((bk + 1) * kBlock, vol.nz - 1); ++k) {
                             const float t = static_cast<float>(row[k]) * vol.scale;
                             if (std::isnan(t)) continue;
@@ -101,7 +128,7 @@ Blocks block_grid(const Volume<T>& vol, const TransferFunction& tf) {
                             hi = std::max(hi, t);
                         }
                     }
-                b.visible[(bi * b.by + bj) * b.bz + bk] = lo <= hi && any_alpha(tf, lo, hi);
+                b.visible[(bl * b.by + bj) * b.bz + bk] = lo <= hi && any_alpha(tf, lo, hi);
             }
     });
     return b;
@@ -134,17 +161,20 @@ struct Table {
     }
 };
 
+// x, y, z: voxel coordinates of the whole field (clamped to its box, as render_raycast does); a
+// part's volume holds the rows they read (raycast_part_rows), and stays inside its rows otherwise.
 template <class T>
 float trilinear(const Volume<T>& v, float x, float y, float z) {
-    x = std::clamp(x, 0.0f, static_cast<float>(v.nx - 1));
+    x = std::clamp(x, 0.0f, static_cast<float>(v.nx_all - 1));
     y = std::clamp(y, 0.0f, static_cast<float>(v.ny - 1));
     z = std::clamp(z, 0.0f, static_cast<float>(v.nz - 1));
-    const std::size_t i = std::min(static_cast<std::size_t>(x), v.nx - 2);
+    const std::size_t i = std::min(static_cast<std::size_t>(x), v.nx_all - 2);
     const std::size_t j = std::min(static_cast<std::size_t>(y), v.ny - 2);
     const std::size_t k = std::min(static_cast<std::size_t>(z), v.nz - 2);
     const float fx = x - static_cast<float>(i), fy = y - static_cast<float>(j), fz = z - static_cast<float>(k);
     const std::size_t sy = v.nz, sx = v.ny * v.nz;
-    const T* p = &v.t[i * sx + j * sy + k];
+    const std::size_t il = i >= v.x0 ? std::min(i - v.x0, v.nx - 2) : 0;  // the row held
+    const T* p = &v.t[il * sx + j * sy + k];
     auto f = [](T s) { return static_cast<float>(s); };
     const float c00 = f(p[0]) + fz * (f(p[1]) - f(p[0]));
     const float c01 = f(p[sy]) + fz * (f(p[sy + 1]) - f(p[sy]));
@@ -159,7 +189,18 @@ struct Frame {
     Vec3 box_min{}, box_max{};
     Vec3 spacing{};
     SliceStack stack;
+    // The samples a ray composites: x (voxel coordinate of the whole field) in [x_lo, x_hi).
+    float x_lo = -std::numeric_limits<float>::infinity(), x_hi = std::numeric_limits<float>::infinity();
+    bool part() const { return x_lo > -std::numeric_limits<float>::infinity() || x_hi < std::numeric_limits<float>::infinity(); }
 };
+
+Frame frame_of(const VolumeScene& scene, const Grid3& whole) {
+    Frame fr;
+    field_box(whole, fr.box_min, fr.box_max);
+    fr.spacing = whole.spacing;
+    fr.stack = slice_stack(scene.camera, fr.box_min, fr.box_max, scene.slices);
+    return fr;
+}
 
 // How the samples along a ray are classified (render/scene.hpp, "Slab classification").
 struct Sampling {
@@ -212,18 +253,44 @@ Rgba cast(const Volume<T>& vol, const Blocks& blocks, const Table& table, const 
     const float block = static_cast<float>(kBlock);
     float r = 0.0f, g = 0.0f, b = 0.0f, acc = 0.0f;
     const bool slabs = sampling.mode == Compositing::Preintegrated;
+    // A part: the samples whose x lies in [x_lo, x_hi), consecutive along the ray (x of sample s is
+    // monotonic in s). where(): -1 before them along the ray, 0 among them, 1 past them.
+    const bool part = fr.part();
+    auto sample_x = [&](long s) { return u[0] + static_cast<float>(s) * du[0]; };
+    auto where = [&](float x) {
+        if (du[0] >= 0.0f) return x < fr.x_lo ? -1 : x >= fr.x_hi ? 1 : 0;
+        return x >= fr.x_hi ? -1 : x < fr.x_lo ? 1 : 0;
+    };
+    long s_first = 0;
+    if (part) {
+        long lo = 0, hi = count;  // the first sample not before the part, by bisection
+        while (lo < hi) {
+            const long mid = lo + (hi - lo) / 2;
+            if (where(sample_x(mid)) < 0) lo = mid + 1;
+            else hi = mid;
+        }
+        s_first = lo;
+    }
     auto block_index = [&](float x, float y, float z) -> std::array<std::size_t, 3> {
-        return {std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx - 1),
+        return {std::min(static_cast<std::size_t>(std::max(x, 0.0f) / block), blocks.bx_all - 1),
                 std::min(static_cast<std::size_t>(std::max(y, 0.0f) / block), blocks.by - 1),
                 std::min(static_cast<std::size_t>(std::max(z, 0.0f) / block), blocks.bz - 1)};
     };
     auto visible = [&](const std::array<std::size_t, 3>& i) { return blocks.at(i[0], i[1], i[2]); };
     long back_index = -1;  // preintegrated: the plane whose value `back` holds (the next slab's front)
     float back = 0.0f;
-    for (long s = 0; s < count;) {
-        const float x = u[0] + static_cast<float>(s) * du[0];
+    for (long s = s_first; s < count;) {
+        const float x = sample_x(s);
         const float y = u[1] + static_cast<float>(s) * du[1];
         const float z = u[2] + static_cast<float>(s) * du[2];
+        if (part) {
+            const int at = where(x);
+            if (at > 0) break;
+            if (at < 0) {
+                ++s;
+                continue;
+            }
+        }
         const auto idx = block_index(x, y, z);
         // A slab is empty when both its ends lie in empty blocks; a point when its block is empty.
         const bool empty = !visible(idx) && (!slabs || !visible(block_index(x + du[0], y + du[1], z + du[2])));
@@ -290,14 +357,11 @@ float surface_depth(const SurfaceBuffer& surf, std::size_t i) {
     return surf.empty ? std::numeric_limits<float>::infinity() : surf.depth[i];
 }
 
-template <class T>
-void render_volume(const VolumeScene& scene, const Volume<T>& vol, const SurfaceBuffer& surf, Image& img) {
+// Casts every pixel's ray through `vol` in the frame `fr` and hands put(i, c) the composited
+// premultiplied colour of pixel i = py * width + px. `surf`: the surfaces rays stop at (or none).
+template <class T, class Put>
+void cast_pixels(const VolumeScene& scene, const Volume<T>& vol, const Frame& fr, const SurfaceBuffer* surf, Put&& put) {
     const Blocks blocks = block_grid(vol, scene.transfer);
-
-    Frame fr;
-    field_box(scene.field->grid(), fr.box_min, fr.box_max);
-    fr.spacing = scene.field->grid().spacing;
-    fr.stack = slice_stack(scene.camera, fr.box_min, fr.box_max, scene.slices);
     const std::size_t w = scene.width, h = scene.height;
     const double reference_m = scene.transfer.opacity_reference_length_m;
     const PreintegratedTable slabs =
@@ -320,13 +384,21 @@ void render_volume(const VolumeScene& scene, const Volume<T>& vol, const Surface
                                                      static_cast<double>(py) + 0.5);
                 const std::size_t i = py * w + px;
                 if (sampling.mode == Compositing::Jittered) sampling.jitter = pixel_jitter(px, py);
-                const Rgba c = cast(vol, blocks, table, fr, scene.camera, dir, surface_depth(surf, i), sampling);
-                const Rgba bg = behind(surf, i, scene.background);
-                std::uint8_t* out = &img.rgba[i * 4];
-                for (std::size_t ch = 0; ch < 3; ++ch) out[ch] = to_byte(c[ch] + (1.0f - c[3]) * bg[ch]);
-                out[3] = to_byte(c[3] + (1.0f - c[3]) * bg[3]);
+                const float depth = surf ? surface_depth(*surf, i) : std::numeric_limits<float>::infinity();
+                put(i, cast(vol, blocks, table, fr, scene.camera, dir, depth, sampling));
             }
     }, tbb::simple_partitioner());
+}
+
+template <class T>
+void render_volume(const VolumeScene& scene, const Volume<T>& vol, const SurfaceBuffer& surf, Image& img) {
+    const Frame fr = frame_of(scene, scene.field->grid());
+    cast_pixels(scene, vol, fr, &surf, [&](std::size_t i, const Rgba& c) {
+        const Rgba bg = behind(surf, i, scene.background);
+        std::uint8_t* out = &img.rgba[i * 4];
+        for (std::size_t ch = 0; ch < 3; ++ch) out[ch] = to_byte(c[ch] + (1.0f - c[3]) * bg[ch]);
+        out[3] = to_byte(c[3] + (1.0f - c[3]) * bg[3]);
+    });
 }
 
 bool has_nan(const ScalarField3D& field) {
@@ -359,6 +431,146 @@ Image render_raycast(const VolumeScene& scene) {
     if (precision == TexturePrecision::U8 && has_nan(*scene.field)) precision = TexturePrecision::F16;
     if (precision == TexturePrecision::U8) render_volume(scene, classify<std::uint8_t>(*scene.field, tf, precision), surf, img);
     else render_volume(scene, classify<float>(*scene.field, tf, precision), surf, img);
+    return img;
+}
+
+namespace {
+
+void check_scene(const VolumeScene& scene) {
+    if (scene.width == 0 || scene.height == 0) throw std::invalid_argument("image width and height must be > 0");
+    if (scene.slices < 1) throw std::invalid_argument("slices must be >= 1");
+    if (!scene.field) throw std::invalid_argument("a part of a ray cast needs the field's piece");
+    if (scene.transfer.lut.empty()) throw std::invalid_argument("the transfer function has no table");
+    if (!(scene.transfer.opacity_reference_length_m > 0.0))
+        throw std::invalid_argument("the opacity reference length must be > 0");
+    if (!scene.meshes.empty() || !scene.lines.empty())
+        throw std::invalid_argument("a part of a ray cast draws no meshes or lines (their depth is not composited)");
+}
+
+// The part's x range in voxel coordinates of the whole field, as cast() compares sample x with it:
+// the same floats for two parts that share a boundary.
+float voxel_x(double world_x, const Grid3& whole) {
+    return static_cast<float>((world_x - whole.origin[0]) / whole.spacing[0]);
+}
+
+}  // namespace
+
+RowSpan raycast_part_rows(const VolumeScene& scene, const RaycastPart& part) {
+    const Grid3& g = part.whole;
+    const std::size_t n = g.dims[0];
+    if (n < 2 || !(part.x_lo < part.x_hi) || !(g.spacing[0] > 0.0)) return {};
+    const double last = static_cast<double>(n - 1);
+    const double a = std::clamp(static_cast<double>(voxel_x(part.x_lo, g)), 0.0, last);
+    const double b = std::clamp(static_cast<double>(voxel_x(part.x_hi, g)), 0.0, last);
+    // Preintegrated: each slab's back end, one step along the ray. The step's x extent per ray,
+    // step |d_x| / (d . forward), is largest at a corner of the image (d_x / (d . forward) is affine
+    // on the image plane).
+    double reach = 0.0;
+    if (scene.compositing == Compositing::Preintegrated) {
+        Vec3 lo, hi;
+        field_box(g, lo, hi);
+        const SliceStack st = slice_stack(scene.camera, lo, hi, scene.slices);
+        for (double y : {0.0, static_cast<double>(scene.height)})
+            for (double x : {0.0, static_cast<double>(scene.width)}) {
+                const Vec3 d = pixel_ray_direction(scene.camera, scene.width, scene.height, x, y);
+                const double c = d[0] * st.forward[0] + d[1] * st.forward[1] + d[2] * st.forward[2];
+                if (c > 1e-6) reach = std::max(reach, st.step * std::abs(d[0]) / c / g.spacing[0]);
+            }
+    }
+    // Trilinear samples read rows floor(x) and floor(x) + 1, shading one more either side; one row
+    // of margin for rounding.
+    const double side = scene.shading ? 1.0 : 0.0;
+    const double first = std::max(0.0, std::floor(a - reach) - side - 1.0);
+    const double end = std::min(last, std::floor(b + reach) + 2.0 + side) + 1.0;
+    // Whole blocks of empty-space skipping, so that the part's blocks are render_raycast's.
+    auto lo_row = static_cast<std::size_t>(first), hi_row = static_cast<std::size_t>(end) - 1;  // inclusive
+    lo_row -= lo_row % kBlock;
+    hi_row = std::min(n - 1, (hi_row + kBlock - 1) / kBlock * kBlock);
+    return {lo_row, hi_row + 1};
+}
+
+PartialImage render_raycast_part(const VolumeScene& scene, const RaycastPart& part) {
+    check_scene(scene);
+    PartialImage out;
+    out.width = scene.width;
+    out.height = scene.height;
+    out.rgba.assign(scene.width * scene.height * 4, 0.0f);
+    const Grid3& whole = part.whole;
+    if (whole.dims[0] < 2 || whole.dims[1] < 2 || whole.dims[2] < 2) return out;  // nothing to cross
+    const Grid3& pg = scene.field->grid();
+    for (std::size_t a = 0; a < 3; ++a) {
+        if (!(whole.spacing[a] > 0.0)) throw std::invalid_argument("the field's spacing must be positive");
+        const double tol = 1e-6 * whole.spacing[a];
+        if (std::abs(pg.spacing[a] - whole.spacing[a]) > tol || (a > 0 && (pg.dims[a] != whole.dims[a] ||
+                                                                           std::abs(pg.origin[a] - whole.origin[a]) > tol)))
+            throw std::invalid_argument("the piece does not lie on the whole field's lattice");
+    }
+    const RowSpan need = raycast_part_rows(scene, part);
+    if (need.end <= need.begin) return out;
+    const double offset = (pg.origin[0] - whole.origin[0]) / whole.spacing[0];
+    const auto first = static_cast<long long>(std::llround(offset));
+    if (std::abs(offset - static_cast<double>(first)) > 1e-6)
+        throw std::invalid_argument("the piece does not lie on the whole field's lattice");
+    if (first > static_cast<long long>(need.begin) ||
+        first + static_cast<long long>(pg.dims[0]) < static_cast<long long>(need.end))
+        throw std::invalid_argument("the piece lacks rows the part reads (raycast_part_rows)");
+    Frame fr = frame_of(scene, whole);
+    fr.x_lo = voxel_x(part.x_lo, whole);
+    fr.x_hi = voxel_x(part.x_hi, whole);
+    const auto local = static_cast<std::size_t>(static_cast<long long>(need.begin) - first);
+    const std::size_t rows = need.end - need.begin;
+    auto put = [&](std::size_t i, const Rgba& c) { std::copy(c.begin(), c.end(), &out.rgba[i * 4]); };
+    const TransferFunction& tf = scene.transfer;
+    if (scene.precision == TexturePrecision::U8)
+        cast_pixels(scene, classify<std::uint8_t>(*scene.field, tf, scene.precision, local, rows, need.begin, whole.dims[0]),
+                    fr, nullptr, put);
+    else
+        cast_pixels(scene, classify<float>(*scene.field, tf, scene.precision, local, rows, need.begin, whole.dims[0]), fr,
+                    nullptr, put);
+    return out;
+}
+
+int ray_x_sign(const Camera& cam, std::size_t width, std::size_t height, std::size_t px, std::size_t py) {
+    const Vec3 d = pixel_ray_direction(cam, width, height, static_cast<double>(px) + 0.5, static_cast<double>(py) + 0.5);
+    return d[0] > 0.0 ? 1 : d[0] < 0.0 ? -1 : 0;
+}
+
+void composite_beyond(PartialImage& acc, const PartialImage& beyond, const Camera& cam) {
+    if (acc.width != beyond.width || acc.height != beyond.height || acc.rgba.size() != beyond.rgba.size())
+        throw std::invalid_argument("the partial images differ in size");
+    const std::size_t w = acc.width, h = acc.height;
+    tbb::parallel_for(std::size_t{0}, h, [&](std::size_t py) {
+        for (std::size_t px = 0; px < w; ++px) {
+            float* a = &acc.rgba[(py * w + px) * 4];
+            const float* b = &beyond.rgba[(py * w + px) * 4];
+            if (b[3] == 0.0f && b[0] == 0.0f && b[1] == 0.0f && b[2] == 0.0f) continue;
+            // Front over back: C = C_front + (1 - A_front) C_back, the same for alpha. A front that
+            // is opaque (its ray terminated) hides the back, as the whole ray stops there.
+            if (ray_x_sign(cam, w, h, px, py) >= 0) {
+                if (a[3] >= kOpaque) continue;
+                const float t = 1.0f - a[3];
+                for (int c = 0; c < 4; ++c) a[c] += t * b[c];
+            } else if (b[3] >= kOpaque) {
+                std::copy(b, b + 4, a);
+            } else {
+                const float t = 1.0f - b[3];
+                for (int c = 0; c < 4; ++c) a[c] = b[c] + t * a[c];
+            }
+        }
+    });
+}
+
+Image finish_partial(const PartialImage& partial, const Rgba& background) {
+    Image img;
+    img.width = partial.width;
+    img.height = partial.height;
+    img.rgba.resize(partial.width * partial.height * 4);
+    for (std::size_t i = 0; i < partial.width * partial.height; ++i) {
+        const float* c = &partial.rgba[i * 4];
+        std::uint8_t* out = &img.rgba[i * 4];
+        for (std::size_t ch = 0; ch < 3; ++ch) out[ch] = to_byte(c[ch] + (1.0f - c[3]) * background[ch]);
+        out[3] = to_byte(c[3] + (1.0f - c[3]) * background[3]);
+    }
     return img;
 }
 

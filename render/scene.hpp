@@ -259,4 +259,63 @@ struct VolumeScene {
 // Throws std::invalid_argument for an invalid scene.
 Image render_raycast(const VolumeScene& scene);
 
+// ---- Sort-last ray casting: the field in parts along x (the x-slabs of an MPI run), each part
+// cast alone into a partial image, the partial images composited in visibility order.
+//
+// A part composites, of every ray, the samples whose position x lies in [x_lo, x_hi) (world x,
+// half-open: parts that tile the x axis give every sample to exactly one of them), at the
+// positions render_raycast samples the whole field `whole` at: the slice planes, the jitter, the
+// opacity correction, the empty-space blocks and the transfer function are those of the whole
+// field's box, and trilinear interpolation and shading read the same voxels. Early ray
+// termination stops a ray within its part only. Composited front to back per pixel
+// (composite_beyond: the parts' order along a ray is that of x where the ray goes towards +x, the
+// reverse where it goes towards -x), then over the background (finish_partial), the parts give
+// render_raycast(the scene on `whole`)'s image up to float rounding and early ray termination
+// (the accumulated opacity beyond 1 - 1/512 that the whole ray would have stopped at): a level
+// at most, on few pixels. Parts draw no meshes or lines: opaque surfaces would need depth
+// compositing.
+struct RaycastPart {
+    Grid3 whole;  // the field render_raycast would draw; the scene's field holds some of its rows
+    double x_lo = -std::numeric_limits<double>::infinity();  // m, world x; the part's samples: [x_lo, x_hi)
+    double x_hi = std::numeric_limits<double>::infinity();
+};
+
+// Premultiplied RGBA per pixel, top row first: the compositing rule's (C_acc, A_acc) of the
+// part's samples, no background.
+struct PartialImage {
+    std::size_t width = 0, height = 0;
+    std::vector<float> rgba;
+};
+
+// Rows [begin, end) of the whole field.
+struct RowSpan {
+    std::size_t begin = 0, end = 0;
+};
+// The rows of part.whole a part reads with this scene (camera, slices, compositing, shading,
+// image size): its samples' rows, the ones trilinear interpolation and shading read next to them
+// (and the back ends of pre-integrated slabs), rounded out to whole empty-space blocks (8 rows).
+// Empty when the part holds no sample.
+RowSpan raycast_part_rows(const VolumeScene& scene, const RaycastPart& part);
+
+// One part: scene.field is a piece of part.whole on its lattice (the same y and z samples, the
+// same spacing, consecutive rows of it, located by its origin) holding raycast_part_rows(); only
+// those rows are classified. scene.precision is used as given: render_raycast uses F16 instead
+// of U8 when the field has NaN, which a part cannot see from its rows, so the caller decides.
+// Throws std::invalid_argument for an invalid scene, meshes or lines, or a piece off the lattice
+// or short of rows.
+PartialImage render_raycast_part(const VolumeScene& scene, const RaycastPart& part);
+
+// +1 where the ray of pixel (px, py) goes towards +x, -1 towards -x, 0 along neither (its
+// samples then all have one x and lie in one part).
+int ray_x_sign(const Camera& cam, std::size_t width, std::size_t height, std::size_t px, std::size_t py);
+// Adds `beyond`, a part at larger x than every part composited into `acc` (of the same camera),
+// to acc: behind acc where a pixel's ray goes towards +x (or along neither), in front of it where
+// it goes towards -x. Starting from the part of smallest x and adding the others in x order gives
+// the front-to-back composite of them all. A front whose alpha reached early ray termination's
+// 1 - 1/512 hides what lies behind it (the whole ray stops there too).
+void composite_beyond(PartialImage& acc, const PartialImage& beyond, const Camera& cam);
+// The 8-bit image: the composited partial image over the background, as render_raycast finishes
+// a pixel without surfaces.
+Image finish_partial(const PartialImage& partial, const Rgba& background);
+
 }  // namespace pf::render

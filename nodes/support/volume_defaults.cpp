@@ -94,8 +94,17 @@ std::vector<ParamDecl> colour_params() {
 render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field) {
     const render::DataSummary s = summarize_for_rendering(field, [&] { return ctx.cancelled(); });
     ctx.check_cancelled();
-    if (s.finite == 0)
-        ctx.warn(field.size() == 0 ? "the field has no samples" : "the field has no finite sample: nothing to draw");
+    const auto positive = [&] {
+        const Phases ph{[](double) {}, [&] { return ctx.cancelled(); }};
+        return field_percentiles(field, PercentileOf::Positive, {render::kLowPercentile, render::kHighPercentile}, ph);
+    };
+    return colour_spec(ctx, s, field.size(), positive, true);
+}
+
+render::TransferSpec colour_spec(ComputeContext& ctx, const render::DataSummary& s, std::uint64_t samples,
+                                 const std::function<std::vector<double>()>& positive, bool warns) {
+    if (s.finite == 0 && warns)
+        ctx.warn(samples == 0 ? "the field has no samples" : "the field has no finite sample: nothing to draw");
     render::TransferSpec spec = render::choose_transfer(s);
     if (ctx.string(kRange) != kAuto) {
         spec.lo = ctx.number(kRangeLo);
@@ -116,14 +125,13 @@ render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field
     }
     if (scale == "log" && ctx.string(kRange) == kAuto && !(s.positive_high > 0.0) && s.max > 0.0) {
         // The summary skipped the positive percentiles (no sign of many decades): compute them now.
-        const Phases ph{[](double) {}, [&] { return ctx.cancelled(); }};
-        const auto p = field_percentiles(field, PercentileOf::Positive, {render::kLowPercentile, render::kHighPercentile}, ph);
+        const auto p = positive();
         if (p.size() == 2 && p[1] > p[0]) spec.lo = p[0], spec.hi = p[1];
     }
     if (ctx.number(kSymlogThreshold) > 0.0) spec.linear_threshold = ctx.number(kSymlogThreshold);
     if (map != kAuto || ctx.string(kRange) != kAuto) spec.ramp = render::default_ramp(spec.colormap, spec.lo, spec.hi);
     spec.reverse_colormap = spec.ramp == render::AlphaRamp::Falling;
-    if (auto msg = render::make_valid(spec, s)) ctx.warn(*msg);
+    if (auto msg = render::make_valid(spec, s); msg && warns) ctx.warn(*msg);
     return spec;
 }
 
@@ -153,19 +161,32 @@ std::string visible_key(const render::TransferFunction& tf, double fraction) {
 }
 
 bool compute_visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi) {
+    const VisibleSamples v = visible_samples(field, tf, fraction, 0, field.grid().dims[0]);
+    if (!v.any) return false;
+    visible_box(v, field.grid(), lo, hi);
+    return true;
+}
+
+}  // namespace
+
+VisibleSamples visible_samples(const ScalarField3D& field, const render::TransferFunction& tf, double fraction,
+                               std::size_t row_begin, std::size_t row_end) {
+    VisibleSamples all;
     float peak = 0.0f;
     for (const auto& c : tf.lut) peak = std::max(peak, c[3]);
-    if (!(peak > 0.0f)) return false;
+    if (!(peak > 0.0f)) return all;
     const auto threshold = static_cast<float>(fraction) * peak;
     const Grid3& g = field.grid();
+    row_end = std::min(row_end, g.dims[0]);
+    if (row_begin >= row_end) return all;
     struct Box {
         std::size_t lo[3] = {SIZE_MAX, SIZE_MAX, SIZE_MAX}, hi[3] = {0, 0, 0};
         bool any = false;
     };
     // Per x-plane boxes, merged: parallel and deterministic.
-    std::vector<Box> planes(g.dims[0]);
+    std::vector<Box> planes(row_end - row_begin);
     field.visit([&](const auto& v) {
-        tbb::parallel_for(std::size_t{0}, g.dims[0], [&](std::size_t i) {
+        tbb::parallel_for(row_begin, row_end, [&](std::size_t i) {
             Box b;
             for (std::size_t j = 0; j < g.dims[1]; ++j) {
                 const auto* row = &v[g.index(i, j, 0)];
@@ -181,25 +202,27 @@ bool compute_visible_region(const ScalarField3D& field, const render::TransferFu
                 b.lo[2] = std::min(b.lo[2], first), b.hi[2] = std::max(b.hi[2], last);
                 b.any = true;
             }
-            planes[i] = b;
+            planes[i - row_begin] = b;
         });
     });
-    Box all;
     for (const Box& b : planes) {
         if (!b.any) continue;
-        for (std::size_t a = 0; a < 3; ++a) all.lo[a] = std::min(all.lo[a], b.lo[a]), all.hi[a] = std::max(all.hi[a], b.hi[a]);
+        for (std::size_t a = 0; a < 3; ++a) {
+            all.lo[a] = all.any ? std::min(all.lo[a], b.lo[a]) : b.lo[a];
+            all.hi[a] = all.any ? std::max(all.hi[a], b.hi[a]) : b.hi[a];
+        }
         all.any = true;
     }
-    if (!all.any) return false;
+    return all;
+}
+
+void visible_box(const VisibleSamples& v, const Grid3& g, Vec3& lo, Vec3& hi) {
     for (std::size_t a = 0; a < 3; ++a) {
-        const std::size_t l = all.lo[a] > 0 ? all.lo[a] - 1 : 0, h = std::min(all.hi[a] + 1, g.dims[a] - 1);
+        const std::size_t l = v.lo[a] > 0 ? v.lo[a] - 1 : 0, h = std::min(v.hi[a] + 1, g.dims[a] - 1);
         lo[a] = g.origin[a] + static_cast<double>(l) * g.spacing[a];
         hi[a] = g.origin[a] + static_cast<double>(h) * g.spacing[a];
     }
-    return true;
 }
-
-}  // namespace
 
 bool visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi) {
     const auto box = field.derived().get_or_compute<VisibleBox>(visible_key(tf, fraction), [&] {
