@@ -20,7 +20,6 @@
 
 #include "core/executor.hpp"
 #include "core/slabs.hpp"
-#include "nodes/register_all_nodes.hpp"
 #include "nodes/support/field_statistics.hpp"
 #include "nodes/support/field_statistics_ranks.hpp"
 #include "tests/mpi/mpi_test_support.hpp"
@@ -331,18 +330,7 @@ TEST(FieldStatisticsMpi, LargeFieldsAndThePassesTheyTake) {
 // ---- The node through the executor ---------------------------------------------------------
 
 
-RunResult run_graph(const Graph& g, const fs::path& out, bool distributed) {
-    static const NodeRegistry reg = [] {
-        NodeRegistry r;
-        register_all_nodes(r);
-        return r;
-    }();
-    RunOptions o;
-    o.output_dir = out;
-    o.threads = 1;
-    if (distributed) o.communicator = &world();
-    return Executor(reg).run(g, o);
-}
+using test::run_graph;
 
 TEST(FieldStatisticsMpi, TheNodeOnRanksGivesTheSerialOutputsOnEveryRank) {
     SharedDir dir;

@@ -164,13 +164,7 @@ TEST(IsosurfaceMpi, NaNCellsOnOneRankAndAnEmptySurface) {
     EXPECT_TRUE(bytes_of(empty) == bytes_of(serial_empty));
 }
 
-RunResult run_graph(const Graph& g, const fs::path& out, bool distributed) {
-    RunOptions o;
-    o.output_dir = out;
-    o.threads = 1;
-    if (distributed) o.communicator = &world();
-    return Executor(test::registry()).run(g, o);
-}
+using test::run_graph;
 
 TEST(IsosurfaceMpi, TheNodeOnRanksGivesTheSerialSurfaceOnRankZero) {
     SharedDir dir;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/communicator.hpp"
+#include "core/executor.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
@@ -35,5 +36,15 @@ private:
     std::unique_ptr<TempDir> own_;
     std::filesystem::path path_;
 };
+
+// Runs a graph of the built-in nodes with one thread per rank: on every rank together
+// (distributed), or on the calling rank alone (the serial reference).
+inline RunResult run_graph(const Graph& g, const std::filesystem::path& out, bool distributed) {
+    RunOptions o;
+    o.output_dir = out;
+    o.threads = 1;
+    if (distributed) o.communicator = &world();
+    return Executor(registry()).run(g, o);
+}
 
 }  // namespace pf::test

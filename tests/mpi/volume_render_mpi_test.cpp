@@ -127,13 +127,7 @@ TEST(VolumeRenderMpi, TheRanksPartsCompositedOnRankZeroAreTheSerialImage) {
         std::printf("[%d ranks] composited parts vs render_raycast: worst RMS %.4f\n", world().size(), worst);
 }
 
-RunResult run_graph(const Graph& g, const fs::path& out, bool distributed) {
-    RunOptions o;
-    o.output_dir = out;
-    o.threads = 1;
-    if (distributed) o.communicator = &world();
-    return Executor(test::registry()).run(g, o);
-}
+using test::run_graph;
 
 // Writes the test fields once (rank 0), for every test of this file.
 void write_fields(const SharedDir& dir) {
