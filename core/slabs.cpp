@@ -182,19 +182,13 @@ Value gather_rows(const Value& piece, const Grid3& whole, const Communicator& co
     const std::size_t plane = p.grid.dims[1] * p.grid.dims[2], w = sample_bytes(p.precision);
     const int me = comm.rank();
     constexpr int kTag = 7101;
-    if (me != root) {
-        const PieceHeader& h = all[me];
-        for (const SampleBuffer* b : p.buffers)
-            if (h.own_count)
-                comm.send(root, bytes_of(*b) + static_cast<std::size_t>(h.own_begin) * plane * w,
-                          static_cast<std::size_t>(h.own_count) * plane * w, kTag);
-        return {};
-    }
-    // Root: the owned rows of all ranks, in x order, must be one run of the lattice.
+    // The owned rows of all ranks, in x order, must be one run of the lattice. Every rank has
+    // every header, so all decide this alike, before anything is sent (a rank sending to a root
+    // that gave up would wait forever).
     std::vector<int> ranks;
     for (int r = 0; r < comm.size(); ++r)
         if (all[r].own_count) ranks.push_back(r);
-    if (ranks.empty()) return piece;
+    if (ranks.empty()) return me == root ? piece : Value{};
     const auto first_row = [&](int r) { return all[r].first + all[r].own_begin * all[r].stride; };
     std::sort(ranks.begin(), ranks.end(), [&](int a, int b) { return first_row(a) < first_row(b); });
     const std::int64_t stride = all[ranks[0]].stride;
@@ -205,6 +199,14 @@ Value gather_rows(const Value& piece, const Grid3& whole, const Communicator& co
                                      ": it cannot be assembled");
         expect += all[r].own_count * stride;
         total += all[r].own_count;
+    }
+    if (me != root) {
+        const PieceHeader& h = all[me];
+        for (const SampleBuffer* b : p.buffers)
+            if (h.own_count)
+                comm.send(root, bytes_of(*b) + static_cast<std::size_t>(h.own_begin) * plane * w,
+                          static_cast<std::size_t>(h.own_count) * plane * w, kTag);
+        return {};
     }
     Grid3 g = p.grid;
     g.dims[0] = static_cast<std::size_t>(total);

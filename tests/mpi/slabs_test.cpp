@@ -117,5 +117,17 @@ TEST(Slabs, PiecesOnDifferentLatticesAreRefusedOnEveryRank) {
     EXPECT_THROW(gather_rows(piece, whole, world()), std::runtime_error);
 }
 
+// A rank whose piece lacks its own rows (here the middle one's is empty) leaves a gap: every
+// rank refuses, none waits for the others (the test's timeout would catch a hang).
+TEST(Slabs, PiecesThatLeaveAGapAreRefusedOnEveryRank) {
+    const int me = world().rank(), P = world().size();
+    if (P < 3) GTEST_SKIP() << "needs three ranks";
+    const Grid3 whole{{9, 3, 3}, {1, 1, 1}, {0, 0, 0}};
+    const RowRange mine = slab_rows(9, me, P);
+    const Value piece = rows_field(whole, mine.begin, me == 1 ? mine.begin : mine.end(), false);
+    EXPECT_THROW(gather_rows(piece, whole, world()), std::runtime_error);
+    world().barrier();  // every rank got here
+}
+
 }  // namespace
 }  // namespace pf
