@@ -5,6 +5,24 @@ include(GoogleTest)
 # thread cut off by the main thread's exit).
 set(sanitizer_report "ERROR: AddressSanitizer;ERROR: LeakSanitizer;WARNING: ThreadSanitizer;SUMMARY: UndefinedBehaviorSanitizer")
 
+# The test binaries build as unity builds: CMake concatenates their files in batches, so gtest's
+# and the engine's headers are parsed once per batch instead of once per file (CI builds the tests
+# twice, Release and Debug+ASan, on two cores). Every test file keeps its file-local helpers in a
+# namespace of its own (namespace { namespace <file>_test {) and #undefs its macros at the end, so
+# files concatenate in any order; helpers that several files share live in tests/support/.
+# OFF builds one translation unit per file (to find a file that no longer compiles on its own).
+# Measured (CPU seconds to compile the 65 files of plasmaflow_tests, Release / Debug+ASan, 2 cores):
+# one translation unit per file 555 / 597 against 247 / 232 in batches of 8 (interleaved runs);
+# batches of 8, 12 and 16 in one run 265 / 238, 230 / 211 and 222 / 190. 12 keeps most of the gain
+# while an edited test file recompiles at most 11 others (the largest batch: about 50 s, 1.3 GB).
+option(PLASMAFLOW_UNITY_TESTS "Build the test binaries as unity builds (batches of test files)" ON)
+set(PLASMAFLOW_UNITY_TESTS_BATCH_SIZE 12 CACHE STRING "Test files per unity translation unit")
+function(plasmaflow_unity_tests target)
+  if(PLASMAFLOW_UNITY_TESTS)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${PLASMAFLOW_UNITY_TESTS_BATCH_SIZE})
+  endif()
+endfunction()
+
 if(PLASMAFLOW_MPI)
   # The MPI flavour runs the MPI tests only (the serial suite runs in the other flavours).
   add_subdirectory(mpi)
@@ -25,6 +43,7 @@ if(PLASMAFLOW_TSAN)
     ${CMAKE_CURRENT_SOURCE_DIR}/viewer/evaluator_test.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
   add_executable(plasmaflow_tsan_tests ${tsan_sources})
+  plasmaflow_unity_tests(plasmaflow_tsan_tests)
   target_link_libraries(plasmaflow_tsan_tests PRIVATE plasmaflow_editor_model plasmaflow_nodes plasmaflow_core plasmaflow_sanitizer_options
     nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main plasmaflow_warnings)
   target_compile_definitions(plasmaflow_tsan_tests PRIVATE
@@ -44,6 +63,7 @@ file(GLOB test_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_executable(plasmaflow_tests ${test_sources})
+plasmaflow_unity_tests(plasmaflow_tests)
 target_link_libraries(plasmaflow_tests PRIVATE plasmaflow_cli plasmaflow_editor_model plasmaflow_nodes plasmaflow_core
   HDF5::HDF5 plasmaflow_fftw nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main plasmaflow_warnings)
 target_compile_definitions(plasmaflow_tests PRIVATE

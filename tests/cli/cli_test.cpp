@@ -13,12 +13,12 @@
 #include <sstream>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
-
-void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+namespace cli_test {
 
 // A small version of the main job: wakefield -> statistics, wakefield -> writer.
 const char* kSmallGraph = R"({
@@ -48,7 +48,7 @@ TEST(Cli, NodesListsEveryDeclaration) {
 
 TEST(Cli, RunWritesOutputsReportAndSummary) {
     TempDir dir;
-    write(dir / "g.json", kSmallGraph);
+    write_text(dir / "g.json", kSmallGraph);
     CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string(), "--report",
                        (dir / "report.json").string(), "--threads", "2"});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -63,7 +63,7 @@ TEST(Cli, RunWritesOutputsReportAndSummary) {
 
 TEST(Cli, SetOverridesParametersAndPathsAreRelativeToTheCurrentFolder) {
     TempDir dir;
-    write(dir / "g.json", kSmallGraph);
+    write_text(dir / "g.json", kSmallGraph);
     CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "o").string(), "--set",
                        "stats.high_percentile=90", "--set", "write.file=other.h5", "--output", "write"});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -73,7 +73,7 @@ TEST(Cli, SetOverridesParametersAndPathsAreRelativeToTheCurrentFolder) {
 
 TEST(Cli, BadCommandLinesExitWithTwo) {
     TempDir dir;
-    write(dir / "g.json", kSmallGraph);
+    write_text(dir / "g.json", kSmallGraph);
     const std::string g = (dir / "g.json").string();
     EXPECT_EQ(cli({}).code, 2);
     EXPECT_EQ(cli({"frobnicate"}).code, 2);
@@ -93,7 +93,7 @@ TEST(Cli, BadCommandLinesExitWithTwo) {
     CliResult huge = cli({"run", g, "--set", "stats.high_percentile=1e999"});
     EXPECT_EQ(huge.code, 2);
     EXPECT_NE(huge.err.find("1e999 is out of the range of a double"), std::string::npos) << huge.err;
-    write(dir / "huge.json", R"({"format": "plasmaflow-graph", "version": 1,
+    write_text(dir / "huge.json", R"({"format": "plasmaflow-graph", "version": 1,
         "nodes": [{"id": "w", "type": "SyntheticWakefield", "params": {"density": -1e999}}], "links": []})");
     CliResult in_file = cli({"validate", (dir / "huge.json").string()});
     EXPECT_EQ(in_file.code, 2);
@@ -102,11 +102,11 @@ TEST(Cli, BadCommandLinesExitWithTwo) {
 
 TEST(Cli, ValidateListsEveryProblemOneLineEach) {
     TempDir dir;
-    write(dir / "ok.json", kSmallGraph);
+    write_text(dir / "ok.json", kSmallGraph);
     CliResult ok = cli({"validate", (dir / "ok.json").string()});
     EXPECT_EQ(ok.code, 0) << ok.err;
     EXPECT_NE(ok.out.find("ok:"), std::string::npos);
-    write(dir / "bad.json", R"({"format": "plasmaflow-graph", "version": 1,
+    write_text(dir / "bad.json", R"({"format": "plasmaflow-graph", "version": 1,
       "nodes": [{"id": "a", "type": "Nope"}, {"id": "s", "type": "FieldStatistics", "params": {"bins": -1}}],
       "links": []})");
     CliResult bad = cli({"validate", (dir / "bad.json").string()});
@@ -117,13 +117,13 @@ TEST(Cli, ValidateListsEveryProblemOneLineEach) {
     int lines = 0;
     for (char c : bad.err) lines += c == '\n';
     EXPECT_EQ(lines, 3) << bad.err;
-    write(dir / "broken.json", "{ nope");
+    write_text(dir / "broken.json", "{ nope");
     EXPECT_EQ(cli({"validate", (dir / "broken.json").string()}).code, 2);
 }
 
 TEST(Cli, AFailingNodeExitsWithOneAndNamesIt) {
     TempDir dir;
-    write(dir / "g.json", R"({"format": "plasmaflow-graph", "version": 1,
+    write_text(dir / "g.json", R"({"format": "plasmaflow-graph", "version": 1,
       "nodes": [{"id": "read", "type": "ReadHDF5", "params": {"file": "missing.h5", "dataset": "/rho"}},
                 {"id": "stats", "type": "FieldStatistics"}],
       "links": [{"from": "read.field", "to": "stats.field"}]})");
@@ -235,17 +235,19 @@ TEST(Cli, ShippedGraphsValidate) {
     }
 }
 
+}  // namespace cli_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace cli_test {
 
 namespace fs = std::filesystem;
 
 TEST(Cli, ACancelledRunExits130AndSaysSo) {
     TempDir dir;
-    write(dir / "g.json", kSmallGraph);
+    write_text(dir / "g.json", kSmallGraph);
     std::atomic<bool> cancel{true};  // as if Ctrl-C came before the first node
     std::ostringstream out, err;
     const int code = run_cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string()}, out, err, &cancel);
@@ -256,7 +258,7 @@ TEST(Cli, ACancelledRunExits130AndSaysSo) {
 
 TEST(Cli, AReportPathThatIsAFolderIsRefusedBeforeTheRun) {
     TempDir dir;
-    write(dir / "g.json", kSmallGraph);
+    write_text(dir / "g.json", kSmallGraph);
     std::filesystem::create_directories(dir / "rep");
     const CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string(), "--report",
                              (dir / "rep").string()});
@@ -283,7 +285,7 @@ TEST(Cli, VolumeErrorsAreOneLineEach) {
         cli_stderr("volume '" + file.string() + "' --dataset /nope -o '" + (dir / "x.png").string() + "'", dir / "a.log");
     EXPECT_EQ(missing.find("HDF5-DIAG"), std::string::npos) << missing;
     EXPECT_NE(missing.find("/nope"), std::string::npos) << missing;
-    write(dir / "afile", "x");
+    write_text(dir / "afile", "x");
     const std::string twice = cli_stderr(
         "volume '" + file.string() + "' --size 16x16 --slices 8 -o '" + (dir / "afile" / "i.png").string() + "'",
         dir / "b.log");
@@ -292,18 +294,20 @@ TEST(Cli, VolumeErrorsAreOneLineEach) {
     EXPECT_EQ(twice.find("error: node 'write'", first + 1), std::string::npos) << "printed twice:\n" << twice;
 }
 
+}  // namespace cli_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace cli_test {
 
 TEST(Cli, WritersWriteOnlyInsideTheOutputFolder) {
     TempDir dir;
-    write(dir / "g.json", kSmallGraph);
+    write_text(dir / "g.json", kSmallGraph);
     const std::string g = (dir / "g.json").string(), out = (dir / "out").string();
     fs::create_directories(dir / "elsewhere");
-    write(dir / "elsewhere" / "victim.txt", "keep me");
+    write_text(dir / "elsewhere" / "victim.txt", "keep me");
     const auto refused = [&](const std::string& file) {
         SCOPED_TRACE(file);
         const CliResult r = cli({"run", g, "--out", out, "--set", "write.file=" + file});
@@ -336,15 +340,17 @@ TEST(Cli, WritersWriteOnlyInsideTheOutputFolder) {
     EXPECT_EQ(other.code, 0) << other.err;
 }
 
+}  // namespace cli_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace cli_test {
 
 TEST(Cli, StaleTemporariesOfDeadProcessesAreRemovedAtStart) {
     TempDir dir;
-    write(dir / "g.json", kSmallGraph);
+    write_text(dir / "g.json", kSmallGraph);
     // A pid that surely no longer runs: a child that has exited and been reaped.
     const pid_t child = ::fork();
     if (child == 0) ::_exit(0);
@@ -354,7 +360,7 @@ TEST(Cli, StaleTemporariesOfDeadProcessesAreRemovedAtStart) {
     const fs::path dead = dir / "out" / "sub" / ("big.h5.tmp-" + std::to_string(child) + "-3");
     const fs::path alive = dir / "out" / ("mine.h5.tmp-" + std::to_string(::getppid()) + "-0");
     const fs::path other = dir / "out" / "notes.tmp-draft";
-    for (const auto& p : {dead, alive, other}) write(p, "x");
+    for (const auto& p : {dead, alive, other}) write_text(p, "x");
     const CliResult r = cli({"run", (dir / "g.json").string(), "--out", (dir / "out").string()});
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_FALSE(fs::exists(dead));
@@ -363,11 +369,13 @@ TEST(Cli, StaleTemporariesOfDeadProcessesAreRemovedAtStart) {
     EXPECT_TRUE(fs::exists(other)) << "not one of ours";
 }
 
+}  // namespace cli_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace cli_test {
 
 // wake -> [g: grad -> mag] -> stats and -> write: a graph file with a group, as the editor saves it.
 const char* kGroupedGraph = R"({
@@ -389,7 +397,7 @@ const char* kGroupedGraph = R"({
 
 TEST(Cli, RunsAGraphWithASubgraphAndRecordsItFlattened) {
     TempDir dir;
-    write(dir / "g.json", kGroupedGraph);
+    write_text(dir / "g.json", kGroupedGraph);
     const CliResult v = cli({"validate", (dir / "g.json").string()});
     EXPECT_EQ(v.code, 0) << v.err;
     EXPECT_NE(v.out.find("5 nodes, 4 links"), std::string::npos) << "counts of the flattened graph: " << v.out;
@@ -428,13 +436,13 @@ TEST(Cli, ValidateNamesTheGroupOfABadExposedPort) {
     const auto replaced = [](std::string text, const std::string& from, const std::string& to) {
         return text.replace(text.find(from), from.size(), to);
     };
-    write(dir / "bad.json", replaced(kGroupedGraph, R"("magnitude": "mag.magnitude")", R"("magnitude": "ghost.magnitude")"));
+    write_text(dir / "bad.json", replaced(kGroupedGraph, R"("magnitude": "mag.magnitude")", R"("magnitude": "ghost.magnitude")"));
     const CliResult r = cli({"validate", (dir / "bad.json").string()});
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("node 'g', 'magnitude' (/nodes/1/subgraph/outputs/magnitude)"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("group 'g' has no node 'ghost'"), std::string::npos) << r.err;
     // A validation problem inside the group names the flattened id and points into the file.
-    write(dir / "bad2.json",
+    write_text(dir / "bad2.json",
           replaced(kGroupedGraph, R"("type": "Gradient")", R"("type": "Gradient", "params": {"order": "3"})"));
     const CliResult inner = cli({"run", (dir / "bad2.json").string(), "--out", (dir / "out").string()});
     EXPECT_EQ(inner.code, 2);
@@ -442,5 +450,6 @@ TEST(Cli, ValidateNamesTheGroupOfABadExposedPort) {
         << inner.err;
 }
 
+}  // namespace cli_test
 }  // namespace
 }  // namespace pf::test

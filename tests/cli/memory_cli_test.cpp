@@ -19,6 +19,7 @@ extern char** environ;
 
 namespace pf::test {
 namespace {
+namespace memory_cli_test {
 
 namespace fs = std::filesystem;
 
@@ -121,5 +122,6 @@ TEST(MemoryCli, ThePlanIsNotBelowWhatARunReaches) {
     EXPECT_TRUE(potential);
 }
 
+}  // namespace memory_cli_test
 }  // namespace
 }  // namespace pf::test

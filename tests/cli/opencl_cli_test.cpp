@@ -11,29 +11,24 @@
 #include <nlohmann/json.hpp>
 
 #include "nodes/support/opencl/cl_runtime.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace opencl_cli_test {
 
 struct Proc {
     int code;
     std::string out, err;
 };
 
-std::string slurp(const std::filesystem::path& p) {
-    std::ifstream f(p);
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
-}
-
 // Runs the CLI with `env` prefixed (VAR=value ...), output to files in dir.
 Proc run(const TempDir& dir, const std::string& env, const std::string& args) {
     const std::string cmd = env + " " + PLASMAFLOW_CLI_EXE + " " + args + " > " + (dir / "out.txt").string() + " 2> " +
                             (dir / "err.txt").string();
     const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, file_text(dir / "out.txt"), file_text(dir / "err.txt")};
 }
 
 void write_graph(const std::filesystem::path& file, const std::string& backend) {
@@ -94,7 +89,7 @@ TEST(OpenCLCli, TheReportListsEachNodesCopies) {
     Proc p = run(dir, "", "run " + (dir / "g.json").string() + " --out " + dir.path().string() + " --report " +
                               (dir / "r.json").string());
     ASSERT_EQ(p.code, 0) << p.err;
-    const auto r = nlohmann::json::parse(slurp(dir / "r.json"));
+    const auto r = nlohmann::json::parse(file_text(dir / "r.json"));
     std::map<std::string, nlohmann::json> by_id;
     for (const auto& n : r["nodes"]) by_id[n["id"].get<std::string>()] = n;
     const std::uint64_t bytes = 16 * 12 * 12 * sizeof(float);
@@ -106,5 +101,6 @@ TEST(OpenCLCli, TheReportListsEachNodesCopies) {
     EXPECT_FALSE(by_id["rho"].contains("transfers"));
 }
 
+}  // namespace opencl_cli_test
 }  // namespace
 }  // namespace pf::test

@@ -10,6 +10,7 @@
 
 namespace pf::test {
 namespace {
+namespace openpmd_cli_test {
 
 namespace fs = std::filesystem;
 
@@ -95,5 +96,6 @@ TEST(OpenPMDCli, EfieldGraphOnTheSmileiSeries) {
         << refused.err;
 }
 
+}  // namespace openpmd_cli_test
 }  // namespace
 }  // namespace pf::test

@@ -14,6 +14,7 @@
 
 namespace pf::test {
 namespace {
+namespace provenance_cli_test {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -250,11 +251,13 @@ TEST(ProvenancePng, TextChunksRoundTripAndLongRecordsFit) {
     EXPECT_THROW(render::write_png(dir / "u.png", img, {{"", "x"}}), std::runtime_error);
 }
 
+}  // namespace provenance_cli_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace provenance_cli_test {
 
 TEST(ProvenanceHdf5, ARecordLargerThanTheCompactAttributeLimitFits) {
     TempDir dir;
@@ -269,5 +272,6 @@ TEST(ProvenanceHdf5, ARecordLargerThanTheCompactAttributeLimitFits) {
     EXPECT_EQ(kernels::read_provenance(file), big);
 }
 
+}  // namespace provenance_cli_test
 }  // namespace
 }  // namespace pf::test

@@ -18,10 +18,12 @@
 #include <tuple>
 
 #include "render/gl/gl_renderer.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace render_stress_test {
 
 int stress_runs() {
     if (const char* env = std::getenv("PLASMAFLOW_STRESS_RUNS")) return std::max(1, std::atoi(env));
@@ -31,13 +33,6 @@ int stress_runs() {
 std::string cli_executable() {
     if (const char* env = std::getenv("PLASMAFLOW_STRESS_CLI")) return env;
     return PLASMAFLOW_CLI_EXE;
-}
-
-std::string read_file(const std::filesystem::path& p) {
-    std::ifstream f(p);
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
 }
 
 // A sanitizer's report, even one cut short by the process exiting.
@@ -68,7 +63,7 @@ TEST_P(MainGraphStress, EveryRunExitsCleanly) {
                                 std::to_string(threads) + " --out '" + out.string() + "' > '" + log.string() + "' 2>&1";
         const int status = std::system(cmd.c_str());
         const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        const std::string text = read_file(log);
+        const std::string text = file_text(log);
         const bool png = std::filesystem::exists(out / "wakefield.png");
         if (code != 0 || has_sanitizer_report(text) || !png) {
             if (failures++ == 0) {
@@ -91,5 +86,6 @@ INSTANTIATE_TEST_SUITE_P(Backends, MainGraphStress,
                                     std::to_string(std::get<1>(case_info.param)) + "_threads";
                          });
 
+}  // namespace render_stress_test
 }  // namespace
 }  // namespace pf::test

@@ -10,6 +10,7 @@
 
 namespace pf::test {
 namespace {
+namespace requests_cli_test {
 
 namespace fs = std::filesystem;
 
@@ -76,5 +77,6 @@ TEST(RequestsCli, ValidateRefusesADimensionKnownOnlyFromTheInformationPass) {
     EXPECT_NE(r.err.find("node 'again'"), std::string::npos) << r.err;
 }
 
+}  // namespace requests_cli_test
 }  // namespace
 }  // namespace pf::test

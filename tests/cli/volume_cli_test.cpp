@@ -11,6 +11,7 @@
 
 namespace pf::test {
 namespace {
+namespace volume_cli_test {
 
 namespace fs = std::filesystem;
 
@@ -83,5 +84,6 @@ TEST(VolumeCli, SavedGraphDoesTheSameWithSet) {
     EXPECT_NE(r.out.find("render.value_hi"), std::string::npos) << r.out;
 }
 
+}  // namespace volume_cli_test
 }  // namespace
 }  // namespace pf::test

@@ -15,6 +15,7 @@
 
 namespace pf::test {
 namespace {
+namespace volume_openpmd_cli_test {
 
 namespace fs = std::filesystem;
 
@@ -189,5 +190,6 @@ TEST(VolumeOpenPMD, SmileiChargeDensityMatchesTheCommittedImage) {
     EXPECT_FALSE(within_golden_tolerance(turned)) << turned.rms;
 }
 
+}  // namespace volume_openpmd_cli_test
 }  // namespace
 }  // namespace pf::test

@@ -8,14 +8,14 @@
 #include <sstream>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace wisdom_cli_test {
 
 namespace fs = std::filesystem;
-
-void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 // Points the wisdom files at `dir` for the test's lifetime.
 struct WisdomDir {
@@ -26,7 +26,7 @@ struct WisdomDir {
 TEST(WisdomCli, MeasuresTheFftNodesPlansAndKeepsThemAsWisdom) {
     TempDir dir;
     WisdomDir env(dir.path());
-    write(dir / "g.json", R"({"format": "plasmaflow-graph", "version": 1,
+    write_text(dir / "g.json", R"({"format": "plasmaflow-graph", "version": 1,
       "nodes": [{"id": "wake", "type": "SyntheticWakefield", "params": {"dims": [12, 10, 14], "particles_per_species": 0}},
                 {"id": "phi", "type": "PotentialFromDensity"},
                 {"id": "stats", "type": "FieldStatistics"}],
@@ -49,7 +49,7 @@ TEST(WisdomCli, MeasuresTheFftNodesPlansAndKeepsThemAsWisdom) {
 TEST(WisdomCli, AGraphWithoutAnFftNodeAndABadGraphAreRefused) {
     TempDir dir;
     WisdomDir env(dir.path());
-    write(dir / "nofft.json", R"({"format": "plasmaflow-graph", "version": 1,
+    write_text(dir / "nofft.json", R"({"format": "plasmaflow-graph", "version": 1,
       "nodes": [{"id": "wake", "type": "SyntheticWakefield", "params": {"dims": [8, 8, 8]}},
                 {"id": "stats", "type": "FieldStatistics"}],
       "links": [{"from": "wake.rho", "to": "stats.field"}]})");
@@ -63,5 +63,6 @@ TEST(WisdomCli, AGraphWithoutAnFftNodeAndABadGraphAreRefused) {
     EXPECT_FALSE(fs::exists(dir / "fftw-wisdom-f"));
 }
 
+}  // namespace wisdom_cli_test
 }  // namespace
 }  // namespace pf::test

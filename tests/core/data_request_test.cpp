@@ -13,6 +13,7 @@
 
 namespace pf::test {
 namespace {
+namespace data_request_test {
 
 namespace fs = std::filesystem;
 
@@ -325,5 +326,6 @@ TEST(DataRequest, OutputRequestsAskATargetForACoarserPreview) {
     EXPECT_EQ(output<ScalarField3D>(res, "read", "field")->grid().dims, (Dims3{10, 12, 14}));
 }
 
+}  // namespace data_request_test
 }  // namespace
 }  // namespace pf::test

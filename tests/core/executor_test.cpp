@@ -12,6 +12,7 @@
 
 namespace pf::test {
 namespace {
+namespace executor_test {
 
 class ExecutorTest : public ::testing::Test {
 protected:
@@ -286,5 +287,6 @@ TEST_F(ExecutorTest, ReportGivesStatusTimeCacheAndSizes) {
     EXPECT_TRUE(report["nodes"][1]["wall_seconds"].is_number());
 }
 
+}  // namespace executor_test
 }  // namespace
 }  // namespace pf::test

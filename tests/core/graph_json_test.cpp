@@ -9,6 +9,7 @@
 
 namespace pf::test {
 namespace {
+namespace graph_json_test {
 
 const char* kGraph = R"({
   "format": "plasmaflow-graph",
@@ -129,11 +130,13 @@ TEST(GraphJson, CommandLineLiterals) {
     EXPECT_EQ(std::get<std::string>(parse_param_literal("/rho")), "/rho");
 }
 
+}  // namespace graph_json_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf {
 namespace {
+namespace graph_json_test {
 
 TEST(GraphJson, ANumberTooLargeForADoubleIsAProblemNotACrash) {
     const LoadResult r = graph_from_json_text(
@@ -165,5 +168,6 @@ TEST(GraphJson, NestingDeeperThanTheLimitIsRefusedWhileParsing) {
     EXPECT_TRUE(std::holds_alternative<std::string>(parse_param_literal(deep)));
 }
 
+}  // namespace graph_json_test
 }  // namespace
 }  // namespace pf

@@ -11,6 +11,7 @@
 
 namespace pf::test {
 namespace {
+namespace memory_plan_test {
 
 constexpr std::uint64_t MiB = std::uint64_t{1} << 20;
 
@@ -218,5 +219,6 @@ TEST(MemoryLimit, BytesAreWrittenForPeople) {
     EXPECT_EQ(bytes_text(std::uint64_t{3} << 29), "1.50 GiB");
 }
 
+}  // namespace memory_plan_test
 }  // namespace
 }  // namespace pf::test

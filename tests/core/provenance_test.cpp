@@ -15,6 +15,7 @@
 
 namespace pf::test {
 namespace {
+namespace provenance_test {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -188,5 +189,6 @@ TEST(ProvenanceRecord, IsOneLineOfAscii) {
               "/elsewhere/a.png");
 }
 
+}  // namespace provenance_test
 }  // namespace
 }  // namespace pf::test

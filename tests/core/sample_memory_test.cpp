@@ -14,6 +14,7 @@
 
 namespace pf {
 namespace {
+namespace sample_memory_test {
 
 #define SKIP_WITHOUT_POOL()                                                                            \
     if (large_pool_capacity() < 8 * kLargeBytes)                                                       \
@@ -143,5 +144,8 @@ TEST(LargeBufferPool, NodesGiveTheSameResultsInReusedStaleMemory) {
     large_pool_release_all();
 }
 
+}  // namespace sample_memory_test
 }  // namespace
 }  // namespace pf
+
+#undef SKIP_WITHOUT_POOL  // file-local (the tests build as unity batches)

@@ -18,6 +18,7 @@
 
 namespace pf {
 namespace {
+namespace soak_test {
 
 std::size_t resident_bytes() {
     std::ifstream statm("/proc/self/statm");
@@ -70,5 +71,6 @@ TEST(Soak, AThousandRunsWithCacheChurnKeepResidentMemoryBounded) {
     EXPECT_GT(cache.evictions(), 100u);  // the churn really happened
 }
 
+}  // namespace soak_test
 }  // namespace
 }  // namespace pf

@@ -15,6 +15,7 @@
 
 namespace pf::test {
 namespace {
+namespace subgraph_test {
 
 // wake -> [g: grad -> mag] -> stats, and the group's output feeds a second outside node too.
 // g nests a group `inner` (norm -> abs) to check "a__b__c" naming and rerouting through levels.
@@ -417,5 +418,6 @@ TEST(Subgraph, ExposedNamesAreValidKeysEvenForIdsWithDashes) {
     EXPECT_EQ(canonical(ungroup_node(grouped, "grp")), canonical(g));
 }
 
+}  // namespace subgraph_test
 }  // namespace
 }  // namespace pf::test

@@ -7,6 +7,7 @@
 
 namespace pf::test {
 namespace {
+namespace validate_test {
 
 class ValidateTest : public ::testing::Test {
 protected:
@@ -136,11 +137,13 @@ TEST(DeclarationCheck, CatchesInconsistentDeclarations) {
     EXPECT_THROW(r.add({d, [](ComputeContext&) {}}), std::logic_error);
 }
 
+}  // namespace validate_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace validate_test {
 
 // A chain src -> n1 -> n2 -> ... of Add nodes, built in memory (a file of this size takes long to
 // write and parse; the JSON loader has its own tests).
@@ -171,5 +174,6 @@ TEST_F(ValidateTest, AChainOfHundredsOfThousandsOfNodesValidatesWithoutRecursion
     EXPECT_TRUE(has(cyc, "n1", "cycle: n1 -> n2 -> n3")) << cyc[0].message.substr(0, 200);
 }
 
+}  // namespace validate_test
 }  // namespace
 }  // namespace pf::test

@@ -11,10 +11,12 @@
 
 #include "nodes/support/alpha_shape.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace alpha_shape_test {
 
 using P = std::array<double, 3>;
 using Cloud = std::vector<P>;
@@ -100,11 +102,6 @@ Topology topology(const TriangleMesh& m) {
     }
     return t;
 }
-
-P vtx(const TriangleMesh& m, std::uint32_t i) { return {m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]}; }
-P sub(P a, P b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-P cross(P a, P b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
-double dot(P a, P b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // Signed enclosed volume (divergence theorem), about centre c: > 0 when the winding is outward.
 double volume(const TriangleMesh& m, P c = {0, 0, 0}) {
@@ -413,5 +410,6 @@ TEST(AlphaShape, StopsWhenCancelled) {
     EXPECT_TRUE(stops_when_cancelled("AlphaShape", {{"points", particles(ball(3000, 500, 1.0))}}, {}, 0.3));
 }
 
+}  // namespace alpha_shape_test
 }  // namespace
 }  // namespace pf::test

@@ -4,6 +4,7 @@
 
 namespace pf::test {
 namespace {
+namespace crop_test {
 
 auto ramp() {
     return make_field({4, 5, 6}, [](auto i, auto j, auto k) { return 100.0 * i + 10.0 * j + k; }, {0.5, 1, 2}, {1, 2, 3});
@@ -41,5 +42,6 @@ TEST(Crop, EmptyOrOutOfBoundsBoxIsAnErrorNamingTheParameter) {
     EXPECT_THROW(run_node("Crop", {{"field", ramp()}}, {{"begin", Int3{-1, 0, 0}}}), UserError);  // below declared min
 }
 
+}  // namespace crop_test
 }  // namespace
 }  // namespace pf::test

@@ -1,23 +1,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <limits>
 
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
+namespace downsample_test {
 
 double ramp(std::size_t i, std::size_t j, std::size_t k) { return 100.0 * i + 10.0 * j + k; }
-
-std::shared_ptr<const ScalarField3D> to_float32(const ScalarField3D& f) {
-    std::vector<float> v(f.size());
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<float>(f.value(i));
-    return std::make_shared<const ScalarField3D>(f.grid(), std::move(v), f.name(), f.unit());
-}
 
 std::shared_ptr<const ScalarField3D> down(std::shared_ptr<const ScalarField3D> f, std::map<std::string, Value> params) {
     auto out = run_node("Downsample", {{"field", std::move(f)}}, std::move(params)).get<ScalarField3D>("field");
@@ -189,5 +181,6 @@ TEST(Downsample, LargerFieldMatchesAScalarReference) {
             }
 }
 
+}  // namespace downsample_test
 }  // namespace
 }  // namespace pf::test

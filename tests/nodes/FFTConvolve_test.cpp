@@ -9,6 +9,7 @@
 
 namespace pf::test {
 namespace {
+namespace fft_convolve_test {
 
 std::shared_ptr<const ScalarField3D> random_field(Dims3 n, unsigned seed) {
     std::mt19937 gen(seed);
@@ -91,5 +92,6 @@ TEST(FFTConvolve, NonFiniteIsAnErrorNamingTheInputAndVoxel) {
     EXPECT_NE(text.find("(2, 0, 1)"), std::string::npos) << text;
 }
 
+}  // namespace fft_convolve_test
 }  // namespace
 }  // namespace pf::test

@@ -20,14 +20,16 @@
 #include "nodes/support/field_lines.hpp"
 #include "nodes/support/opencl/cl_runtime.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/field_math.hpp"
 #include "tests/support/graph_text.hpp"
 #include "tests/support/node_harness.hpp"
+#include "tests/support/scoped_env.hpp"
 
 namespace pf::test {
 namespace {
+namespace field_lines_opencl_test {
 
 namespace fs = std::filesystem;
-using VecFn = std::function<Vec3(const Vec3&)>;
 
 // Vertices of the two backends agree to this, in units of the box diagonal. Measured on PoCL 3.1
 // (pthread, x86-64, double inside the kernel): 0, the lines are bit for bit the CPU's (363,124
@@ -47,36 +49,6 @@ constexpr double kVertexTolerance = 1e-5;
 const kernels::FieldLinePhases kPhases{nullptr, [] { return false; }};
 
 std::shared_ptr<opencl::Device> device() { return opencl::Device::open(*opencl::find_device("", false)); }
-
-// Sets an environment variable for the scope.
-class ScopedEnv {
-public:
-    ScopedEnv(const char* name, const std::string& value) : name_(name) {
-        if (const char* old = std::getenv(name)) old_ = old;
-        setenv(name, value.c_str(), 1);
-    }
-    ~ScopedEnv() {
-        if (old_)
-            setenv(name_, old_->c_str(), 1);
-        else
-            unsetenv(name_);
-    }
-    ScopedEnv(const ScopedEnv&) = delete;
-    ScopedEnv& operator=(const ScopedEnv&) = delete;
-
-private:
-    const char* name_;
-    std::optional<std::string> old_;
-};
-
-// F(position) sampled on the grid, float64 or float32.
-std::shared_ptr<const VectorField3D> vfield(Dims3 dims, Vec3 spacing, Vec3 origin, const VecFn& f,
-                                            bool f32 = false) {
-    return make_vector_field(dims, spacing, origin, f, f32);
-}
-
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 Vec3 point_charges(const Vec3& p, const std::vector<std::pair<Vec3, double>>& charges) {
     Vec3 e{0, 0, 0};
@@ -517,5 +489,8 @@ TEST(FieldLinesOpenCL, DISABLED_Timing64Cubed) {
     }
 }
 
+}  // namespace field_lines_opencl_test
 }  // namespace
 }  // namespace pf::test
+
+#undef SKIP_WITHOUT_OPENCL  // file-local (the tests build as unity batches)

@@ -12,17 +12,12 @@
 
 #include "nodes/support/field_lines.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
-
-using VecFn = std::function<Vec3(const Vec3&)>;
-
-// A float64 vector field F(position) sampled on the grid.
-std::shared_ptr<const VectorField3D> vfield(Dims3 dims, Vec3 spacing, Vec3 origin, const VecFn& f) {
-    return make_vector_field(dims, spacing, origin, f);
-}
+namespace field_lines_test {
 
 std::shared_ptr<const Particles> points(const std::vector<Vec3>& ps) {
     auto p = std::make_shared<Particles>();
@@ -61,8 +56,6 @@ Result trace(std::shared_ptr<const VectorField3D> f, std::map<std::string, Value
     return r;
 }
 
-double norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 double length(const std::vector<Vec3>& v) {
     double s = 0;
     for (std::size_t i = 1; i < v.size(); ++i) s += norm(sub(v[i], v[i - 1]));
@@ -431,5 +424,6 @@ TEST(FieldLines, BadStepBoundsAreAnError) {
     EXPECT_NE(text.find("min_step"), std::string::npos);
 }
 
+}  // namespace field_lines_test
 }  // namespace
 }  // namespace pf::test

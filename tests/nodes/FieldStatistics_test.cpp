@@ -2,27 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numeric>
 
 #include "nodes/support/field_statistics.hpp"
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
+namespace field_statistics_test {
 
 // The integers -15..8 in a shuffled order on a 2x3x4 grid (v = (5 * idx) % 24 - 15).
 double shuffled(std::size_t i, std::size_t j, std::size_t k) {
     return static_cast<double>((5 * (12 * i + 4 * j + k)) % 24) - 15.0;
-}
-
-std::shared_ptr<const ScalarField3D> to_float32(const ScalarField3D& f) {
-    std::vector<float> v(f.size());
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<float>(f.value(i));
-    return std::make_shared<const ScalarField3D>(f.grid(), std::move(v), f.name(), f.unit());
 }
 
 NodeRun stats(std::shared_ptr<const ScalarField3D> f, std::map<std::string, Value> params = {}) {
@@ -368,5 +360,6 @@ TEST(FieldStatistics, BadParametersAreErrors) {
     EXPECT_NO_THROW(stats(f, {{"low_percentile", 50.0}, {"high_percentile", 50.0}}));
 }
 
+}  // namespace field_statistics_test
 }  // namespace
 }  // namespace pf::test

@@ -3,17 +3,17 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <limits>
 #include <sstream>
 
 #include "core/validate.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace gradient_test {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const Value kOrder4 = std::string("4");
 
 // A float64 field with value f(x, y, z) at the physical sample positions.
@@ -29,12 +29,6 @@ std::shared_ptr<const ScalarField3D> sampled(Dims3 dims, Vec3 spacing, F f, std:
                                         origin[1] + spacing[1] * static_cast<double>(j),
                                         origin[2] + spacing[2] * static_cast<double>(k));
     return std::make_shared<const ScalarField3D>(g, std::move(v), std::move(name), std::move(unit));
-}
-
-std::shared_ptr<const ScalarField3D> to_float32(const ScalarField3D& f) {
-    std::vector<float> v(f.size());
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<float>(f.value(i));
-    return std::make_shared<const ScalarField3D>(f.grid(), std::move(v), f.name(), f.unit());
 }
 
 std::shared_ptr<const VectorField3D> grad(std::shared_ptr<const ScalarField3D> f, std::map<std::string, Value> params = {}) {
@@ -270,5 +264,6 @@ TEST(Gradient, ReportsProgressAndStopsWhenCancelled) {
     EXPECT_TRUE(outputs2.empty());
 }
 
+}  // namespace gradient_test
 }  // namespace
 }  // namespace pf::test

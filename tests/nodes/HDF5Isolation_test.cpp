@@ -21,35 +21,13 @@
 #include "nodes/support/hdf5_isolated.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
+#include "tests/support/scoped_env.hpp"
 
 namespace pf::test {
 namespace {
+namespace hdf5_isolation_test {
 
 namespace fs = std::filesystem;
-
-// Sets an environment variable for one scope, restoring what was there.
-class ScopedEnv {
-public:
-    ScopedEnv(const char* name, const std::optional<std::string>& value) : name_(name) {
-        if (const char* old = std::getenv(name)) old_ = old;
-        if (value)
-            ::setenv(name, value->c_str(), 1);
-        else
-            ::unsetenv(name);
-    }
-    ~ScopedEnv() {
-        if (old_)
-            ::setenv(name_, old_->c_str(), 1);
-        else
-            ::unsetenv(name_);
-    }
-    ScopedEnv(const ScopedEnv&) = delete;
-    ScopedEnv& operator=(const ScopedEnv&) = delete;
-
-private:
-    const char* name_;
-    std::optional<std::string> old_;
-};
 
 // A shell script standing in for the helper.
 fs::path fake_helper(const TempDir& dir, const std::string& body) {
@@ -472,5 +450,6 @@ TEST(HDF5Isolation, OffReadsInProcessWithoutTheHelper) {
     EXPECT_EQ(f->value(7, 7, 7), sample(511));
 }
 
+}  // namespace hdf5_isolation_test
 }  // namespace
 }  // namespace pf::test

@@ -18,14 +18,15 @@
 #include "nodes/support/marching_cubes_table.hpp"
 #include "nodes/support/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace isosurface_test {
 
 namespace mc = kernels::mc;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const Value kValueMode = std::string("value");
 
 NodeRun iso(std::shared_ptr<const ScalarField3D> f, std::map<std::string, Value> params = {}, ValueMap extra = {}) {
@@ -93,10 +94,6 @@ Topology topology(const TriangleMesh& m) {
 }
 
 using P = std::array<double, 3>;
-P vtx(const TriangleMesh& m, std::uint32_t i) { return {m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]}; }
-P sub(P a, P b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-P cross(P a, P b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
-double dot(P a, P b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 double area(const TriangleMesh& m) {
     double s = 0;
@@ -389,12 +386,6 @@ TEST_P(IsosurfaceMethod, AnisotropicSpacingAndOriginGiveMetres) {
     EXPECT_NEAR(volume(*me) / (4.0 / 3 * std::numbers::pi * 0.8 * 1.2 * 1.6), 1.0, 0.02);
 }
 
-std::shared_ptr<const ScalarField3D> to_float32(const ScalarField3D& f) {
-    std::vector<float> v(f.size());
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<float>(f.value(i));
-    return std::make_shared<const ScalarField3D>(f.grid(), std::move(v), f.name(), f.unit());
-}
-
 TEST_P(IsosurfaceMethod, Float32AndFloat64Agree) {
     const double h = 2.0 / 31;
     auto f64 = sampled({32, 32, 32}, {h, h, h}, {-1, -1, -1}, ball(0.55, {0.01, 0.02, 0.03}));
@@ -615,5 +606,6 @@ TEST(Isosurface, StopsWhenCancelled) {
     EXPECT_TRUE(stops_when_cancelled("Isosurface", {{"field", f}}, {}, 0.3));
 }
 
+}  // namespace isosurface_test
 }  // namespace
 }  // namespace pf::test

@@ -1,15 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <limits>
 
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
+namespace magnitude_test {
 
 // A 1 x 1 x n vector field holding the given vectors, in T.
 template <class T>
@@ -86,5 +84,6 @@ TEST(Magnitude, LargerFieldsMatchAPlainLoop) {
         EXPECT_DOUBLE_EQ(m->value(i), std::sqrt(c[0][i] * c[0][i] + c[1][i] * c[1][i] + c[2][i] * c[2][i])) << i;
 }
 
+}  // namespace magnitude_test
 }  // namespace
 }  // namespace pf::test

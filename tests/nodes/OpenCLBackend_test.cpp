@@ -17,6 +17,7 @@
 
 namespace pf::test {
 namespace {
+namespace opencl_backend_test {
 
 using Params = std::map<std::string, Value>;
 
@@ -318,5 +319,8 @@ TEST(OpenCLBackend, AChainThatStaysOnTheDeviceCopiesOnlyAtItsEnds) {
     EXPECT_EQ(t("stats").to_device, 0u);
 }
 
+}  // namespace opencl_backend_test
 }  // namespace
 }  // namespace pf::test
+
+#undef REQUIRE_OPENCL  // file-local (the tests build as unity batches)

@@ -8,6 +8,7 @@
 
 namespace pf::opmd {
 namespace {
+namespace openpmd_picture_test {
 
 MeshInfo record(const std::string& name, std::optional<UnitDimension> dim, bool scalar = true, bool constant = false) {
     MeshInfo m;
@@ -78,5 +79,6 @@ TEST(OpenPMDPicture, RequestsAreCheckedAndEverythingConstantIsAnError) {
     EXPECT_NE(message({}, "").find("no mesh records"), std::string::npos);
 }
 
+}  // namespace openpmd_picture_test
 }  // namespace
 }  // namespace pf::opmd

@@ -12,6 +12,7 @@
 
 namespace pf::test {
 namespace {
+namespace openpmd_real_test {
 
 namespace fs = std::filesystem;
 
@@ -158,5 +159,6 @@ TEST(OpenPMDReal, SmileiDensityToPotentialToFieldMatchesSmileiEx) {
     EXPECT_GT(ahead.rms_ratio, 10.0);
 }
 
+}  // namespace openpmd_real_test
 }  // namespace
 }  // namespace pf::test

@@ -7,6 +7,7 @@
 
 namespace pf::test {
 namespace {
+namespace particle_select_test {
 
 constexpr double kMe = 9.1093837015e-31;  // kg
 constexpr double kC = 299792458.0;        // m/s
@@ -149,5 +150,6 @@ TEST(ParticleSelect, EmptyAndInconsistentInputs) {
     EXPECT_NE(text.find("'weight' has 9 values for 10 particles"), std::string::npos) << text;
 }
 
+}  // namespace particle_select_test
 }  // namespace
 }  // namespace pf::test

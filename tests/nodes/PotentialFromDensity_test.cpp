@@ -11,6 +11,7 @@
 
 namespace pf::test {
 namespace {
+namespace potential_from_density_test {
 
 constexpr double kK = 8.9875517873681764e9;
 constexpr double kPi = 3.14159265358979323846;
@@ -309,5 +310,6 @@ TEST(PotentialFromDensity, GoodSizesAndPadding) {
     EXPECT_EQ(poisson::free_padded_dims({1, 2, 3}), (Dims3{1, 4, 6}));
 }
 
+}  // namespace potential_from_density_test
 }  // namespace
 }  // namespace pf::test

@@ -10,6 +10,7 @@
 
 namespace pf::test {
 namespace {
+namespace read_hdf5_particles_test {
 
 namespace fs = std::filesystem;
 
@@ -197,5 +198,6 @@ TEST(ReadHDF5Particles, NoFileReadsTheBuiltInWakefieldParticles) {
     error_of([] { run_node("ReadHDF5Particles", {}, {{"max_memory_mb", 1.0}}); }, ErrorCode::TooLarge);
 }
 
+}  // namespace read_hdf5_particles_test
 }  // namespace
 }  // namespace pf::test

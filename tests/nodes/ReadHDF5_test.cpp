@@ -7,21 +7,17 @@
 #include "nodes/support/hdf5_file.hpp"
 #include "nodes/support/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace read_hdf5_test {
 
 namespace fs = std::filesystem;
 
 auto ramp(Vec3 spacing = {0.5, 1, 2}, Vec3 origin = {1, 2, 3}) {
     return make_field({4, 5, 6}, [](auto i, auto j, auto k) { return 100.0 * i + 10.0 * j + k + 0.25; }, spacing, origin);
-}
-
-std::shared_ptr<const ScalarField3D> as_float32(const ScalarField3D& f) {
-    const auto& d = std::get<SampleArray<double>>(f.samples());
-    std::vector<float> v(d.begin(), d.end());
-    return std::make_shared<const ScalarField3D>(f.grid(), std::move(v), f.name(), f.unit());
 }
 
 void write_fields(const fs::path& file, ValueMap inputs, std::map<std::string, Value> params = {}) {
@@ -61,7 +57,7 @@ TEST(ReadHDF5, RoundTripFloat64IsExact) {
 
 TEST(ReadHDF5, RoundTripFloat32IsExact) {
     TempDir dir;
-    auto in = as_float32(*ramp({1e-6, 2e-6, 3e-6}, {-1e-3, 0, 5e-4}));
+    auto in = to_float32(*ramp({1e-6, 2e-6, 3e-6}, {-1e-3, 0, 5e-4}));
     write_fields(dir / "f.h5", {{"field", in}}, {{"compression", std::int64_t{3}}});
     auto f = read(dir / "f.h5", {{"dataset", std::string("/test")}}).get<ScalarField3D>("field");
     ASSERT_TRUE(f);
@@ -259,11 +255,13 @@ TEST(ReadHDF5, AbsurdDeclaredSizeIsRefusedBeforeReading) {
     EXPECT_EQ(f->value(1, 1, 1), 0.0);
 }
 
+}  // namespace read_hdf5_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace read_hdf5_test {
 
 // No file: the built-in wakefield, so saved graphs run with nothing to download; the hyperslab
 // still applies, picking the same samples a file read would.
@@ -284,11 +282,13 @@ TEST(ReadHDF5, WithoutAFileReadsTheBuiltInWakefield) {
     EXPECT_THROW(run_node("ReadHDF5", {}, {{"offset", Int3{241, 0, 0}}}), UserError);
 }
 
+}  // namespace read_hdf5_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace read_hdf5_test {
 
 TEST(ReadHDF5, AnEmptyDatasetIsBlamedOnTheDatasetNotTheOffset) {
     TempDir dir;
@@ -306,5 +306,6 @@ TEST(ReadHDF5, AnEmptyDatasetIsBlamedOnTheDatasetNotTheOffset) {
     EXPECT_EQ(text.find("offset"), std::string::npos) << text;
 }
 
+}  // namespace read_hdf5_test
 }  // namespace
 }  // namespace pf::test

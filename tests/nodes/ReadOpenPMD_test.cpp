@@ -14,6 +14,7 @@
 
 namespace pf::test {
 namespace {
+namespace read_openpmd_test {
 
 namespace fs = std::filesystem;
 
@@ -686,5 +687,6 @@ TEST(OpenPMDDimensions, Text) {
     EXPECT_FALSE(dimension_from_unit(""));
 }
 
+}  // namespace read_openpmd_test
 }  // namespace
 }  // namespace pf::test

@@ -7,6 +7,7 @@
 
 namespace pf::test {
 namespace {
+namespace slice_test {
 
 // f = x index along axis 0 (both signs: -4..4), spacing 1 um.
 std::shared_ptr<const ScalarField3D> ramp() {
@@ -80,5 +81,6 @@ TEST(Slice, ConstantNaNAndTinyFieldsStillGiveAnImage) {
     EXPECT_FALSE(w.warnings.empty());
 }
 
+}  // namespace slice_test
 }  // namespace
 }  // namespace pf::test

@@ -15,6 +15,7 @@
 
 namespace pf::test {
 namespace {
+namespace synthetic_wakefield_test {
 
 constexpr double kE = 1.602176634e-19;
 constexpr double kC = 299792458.0;
@@ -389,11 +390,13 @@ TEST(SyntheticWakefield, ReportsProgressFromTheCallingThreadAndHonoursCancel) {
     }
 }
 
+}  // namespace synthetic_wakefield_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace synthetic_wakefield_test {
 
 // A real wake is neutral: the sheath holds the electrons the bubble lost, so the net charge is
 // the injected bunch's; without neutral_sheath it is whatever sheath_density_factor makes it.
@@ -414,5 +417,6 @@ TEST(SyntheticWakefield, NeutralSheathLeavesOnlyTheBunchAsNetCharge) {
     EXPECT_LT(net_charge({{"neutral_sheath", false}, {"sheath_density_factor", 8.0}}), -5 * bunch);
 }
 
+}  // namespace synthetic_wakefield_test
 }  // namespace
 }  // namespace pf::test

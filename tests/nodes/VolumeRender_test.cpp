@@ -8,6 +8,7 @@
 
 namespace pf::test {
 namespace {
+namespace volume_render_test {
 
 std::shared_ptr<const ScalarField3D> blob() {
     return make_field({16, 16, 16}, [](auto i, auto j, auto k) {
@@ -156,5 +157,6 @@ TEST(VolumeRender, DegenerateFieldsRenderWithoutNaNOrCrash) {
     EXPECT_TRUE(run_node("VolumeRender", {{"field", huge}}, small()).get<Image>("image"));
 }
 
+}  // namespace volume_render_test
 }  // namespace
 }  // namespace pf::test

@@ -7,10 +7,12 @@
 
 #include "nodes/support/hdf5_file.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace write_hdf5_test {
 
 namespace fs = std::filesystem;
 
@@ -56,20 +58,6 @@ auto histogram() {
     h->below = 1;
     h->above = 2;
     return h;
-}
-
-std::string file_text(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-std::vector<std::string> folder(const fs::path& dir) {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
 }
 
 bool type_is(hid_t ds, hid_t type) {
@@ -223,11 +211,13 @@ TEST(WriteHDF5, EmptyParticlesRoundTrip) {
     EXPECT_EQ(back->attributes.at("weight").values.size(), 0u);
 }
 
+}  // namespace write_hdf5_test
 }  // namespace
 }  // namespace pf::test
 
 namespace pf::test {
 namespace {
+namespace write_hdf5_test {
 
 TEST(WriteHDF5, WritesPolylinesAsVerticesOffsetsAndScalars) {
     TempDir dir;
@@ -261,5 +251,6 @@ TEST(WriteHDF5, WritesPolylinesAsVerticesOffsetsAndScalars) {
     EXPECT_TRUE(fs::exists(file));
 }
 
+}  // namespace write_hdf5_test
 }  // namespace
 }  // namespace pf::test

@@ -13,10 +13,12 @@
 #include "nodes/support/hdf5_file.hpp"
 #include "nodes/support/xdmf.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace write_hdf5_xdmf_test {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -79,13 +81,6 @@ ValueMap inputs() {
 
 std::map<std::string, Value> params_for(const fs::path& file) {
     return {{"file", file.string()}, {"lines_name", std::string("/field_lines")}};
-}
-
-std::string file_text(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
 }
 
 std::size_t count_of(const std::string& text, const std::string& what) {
@@ -312,5 +307,6 @@ TEST(WriteHDF5Xdmf, ParaViewShowsTrueCoordinatesWithAxesRelabelledZYX) {
     }
 }
 
+}  // namespace write_hdf5_xdmf_test
 }  // namespace
 }  // namespace pf::test

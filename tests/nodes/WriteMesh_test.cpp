@@ -8,10 +8,12 @@
 
 #include "nodes/support/mesh_io.hpp"
 #include "tests/support/error_checks.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {
 namespace {
+namespace write_mesh_test {
 
 namespace fs = std::filesystem;
 
@@ -30,22 +32,6 @@ Value value(std::shared_ptr<TriangleMesh> m) { return std::shared_ptr<const Tria
 template <class T>
 bool bit_equal(const std::vector<T>& a, const std::vector<T>& b) {
     return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
-
-std::string file_text(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
-
-std::vector<std::string> folder(const fs::path& dir) {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
 }
 
 TEST(WriteMesh, RoundTripsExactlyInEveryFormat) {
@@ -365,5 +351,6 @@ TEST(ReadMesh, CorruptedFilesAreUserErrorsNeverCrashes) {
     }
 }
 
+}  // namespace write_mesh_test
 }  // namespace
 }  // namespace pf::test

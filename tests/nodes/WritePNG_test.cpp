@@ -8,6 +8,7 @@
 
 namespace pf::test {
 namespace {
+namespace write_png_test {
 
 namespace fs = std::filesystem;
 
@@ -58,5 +59,6 @@ TEST(WritePNG, FailureKeepsTheOldFileAndNamesTheParameter) {
     EXPECT_NE(nested.find("parameter 'file'"), std::string::npos) << nested;
 }
 
+}  // namespace write_png_test
 }  // namespace
 }  // namespace pf::test

@@ -11,6 +11,7 @@
 
 namespace pf::test {
 namespace {
+namespace all_nodes_test {
 
 // Sources default to the paper's full resolution; shrink them so the generic run stays fast.
 const std::map<std::string, std::map<std::string, Value>> kTinyParams{
@@ -146,5 +147,6 @@ std::string type_name(const ::testing::TestParamInfo<std::string>& p) { return p
 INSTANTIATE_TEST_SUITE_P(Registry, EveryNode, ::testing::ValuesIn(all_types(true)), type_name);
 INSTANTIATE_TEST_SUITE_P(Registry, EveryNonReaderNode, ::testing::ValuesIn(all_types(false)), type_name);
 
+}  // namespace all_nodes_test
 }  // namespace
 }  // namespace pf::test

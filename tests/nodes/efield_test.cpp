@@ -14,6 +14,7 @@
 
 namespace pf::test {
 namespace {
+namespace efield_test {
 
 constexpr double kCoulomb = 8.9875517873681764e9;
 constexpr double kPi = 3.14159265358979323846;
@@ -152,5 +153,6 @@ TEST(ElectricField, EfieldGraphComputesPotentialAndFieldOfAnyDensityFile) {
     EXPECT_EQ(h5::shape_of(e), (std::vector<hsize_t>{3, n, n, n}));
 }
 
+}  // namespace efield_test
 }  // namespace
 }  // namespace pf::test

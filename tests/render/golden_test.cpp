@@ -18,6 +18,7 @@
 
 namespace pf::test {
 namespace {
+namespace golden_test {
 
 namespace fs = std::filesystem;
 
@@ -49,5 +50,6 @@ TEST(RenderGolden, SmallWakefieldMatchesTheCommittedImage) {
     EXPECT_FALSE(within_golden_tolerance(fainter)) << fainter.rms;
 }
 
+}  // namespace golden_test
 }  // namespace
 }  // namespace pf::test

@@ -12,6 +12,7 @@
 
 namespace pf::render {
 namespace {
+namespace overlay_fit_test {
 
 bool inside(const PixelRect& r, const PixelRect& area) {
     return r.x0 >= area.x0 && r.y0 >= area.y0 && r.x1 <= area.x1 && r.y1 <= area.y1;
@@ -96,5 +97,6 @@ TEST(OverlayFit, AFixedDistanceOnlyPansAndLabelsStayInsideTheImage) {
         for (std::size_t y : {std::size_t{0}, img.height - 1}) EXPECT_EQ(img.rgba[(y * img.width + x) * 4 + 3], 0) << x << "," << y;
 }
 
+}  // namespace overlay_fit_test
 }  // namespace
 }  // namespace pf::render

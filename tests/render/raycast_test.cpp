@@ -9,6 +9,7 @@
 
 namespace pf::render {
 namespace {
+namespace raycast_test {
 
 // A table of one colour and one alpha at every value.
 TransferFunction flat_tf(Rgba c, double reference_m) {
@@ -268,5 +269,6 @@ TEST(RenderCamera, ProjectionRaysAndMatricesAgree) {
     EXPECT_NEAR(fr.right[0] * fr.right[0] + fr.right[1] * fr.right[1] + fr.right[2] * fr.right[2], 1.0, 1e-9);
 }
 
+}  // namespace raycast_test
 }  // namespace
 }  // namespace pf::render

@@ -13,6 +13,7 @@
 
 namespace pf::test {
 namespace {
+namespace rings_test {
 
 std::shared_ptr<const ScalarField3D> thin_shell() {
     // 160^3 cells of 0.1 um, a shell of radius 6 um and Gaussian thickness sigma = 0.06 um: the
@@ -64,5 +65,6 @@ TEST(RenderRings, TheWakefieldSheathRingsAtPointSamplingAndNotJittered) {
     EXPECT_GT(point, 2.0 * jittered);
 }
 
+}  // namespace rings_test
 }  // namespace
 }  // namespace pf::test

@@ -14,6 +14,7 @@
 
 namespace pf::render {
 namespace {
+namespace transfer_function_test {
 
 TransferFunction ramp_tf(double lo, double hi, Scale scale) {
     TransferSpec s;
@@ -213,11 +214,13 @@ TEST(RenderDefaults, MakeValidRepairsALogScaleOfNonPositiveRange) {
     EXPECT_FALSE(make_valid(ok, s));
 }
 
+}  // namespace transfer_function_test
 }  // namespace
 }  // namespace pf::render
 
 namespace pf::render {
 namespace {
+namespace transfer_function_test {
 
 // A table of 256 entries: colour red ramping 0..1 with t, alpha from `alpha(t)`.
 template <class F>
@@ -263,5 +266,6 @@ TEST(RenderPreintegration, ASlabAveragesExtinctionAndWeighsColourByIt) {
     EXPECT_EQ(band.slab(0.7f, 0.7f)[3], 0.0f);
 }
 
+}  // namespace transfer_function_test
 }  // namespace
 }  // namespace pf::render

@@ -10,6 +10,7 @@
 
 namespace pf::test {
 namespace {
+namespace classify_test {
 
 using render::Scale;
 using render::TexturePrecision;
@@ -70,5 +71,6 @@ TEST(GlClassify, EqualsQuantizedNormalized) {
     }
 }
 
+}  // namespace classify_test
 }  // namespace
 }  // namespace pf::test

@@ -11,6 +11,7 @@
 
 namespace pf::test {
 namespace {
+namespace gl_context_test {
 
 using render::gl::RenderThread;
 
@@ -70,5 +71,6 @@ TEST(GlContext, AutoPrefersAHardwareDeviceElseOSMesa) {
     }
 }
 
+}  // namespace gl_context_test
 }  // namespace
 }  // namespace pf::test

@@ -20,6 +20,7 @@
 
 namespace pf::test {
 namespace {
+namespace render_thread_test {
 
 using render::gl::RenderThread;
 
@@ -199,5 +200,6 @@ TEST(RenderThread, KeptTexturesFollowTheFieldsAndTheBudget) {
     EXPECT_EQ(render::kept_textures().count, 1u);
 }
 
+}  // namespace render_thread_test
 }  // namespace
 }  // namespace pf::test

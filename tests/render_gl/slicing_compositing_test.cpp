@@ -9,6 +9,7 @@
 
 namespace pf::test {
 namespace {
+namespace slicing_compositing_test {
 
 using render::Rgba;
 
@@ -184,5 +185,6 @@ TEST(GlSlicing, RejectsInvalidScenes) {
     EXPECT_THROW(render::render_slicing(s), std::invalid_argument);  // reference length 0
 }
 
+}  // namespace slicing_compositing_test
 }  // namespace
 }  // namespace pf::test

@@ -12,6 +12,7 @@
 
 namespace pf::test {
 namespace {
+namespace slicing_renderer_test {
 
 // A smooth blob with both signs, like a small charge density.
 std::shared_ptr<const ScalarField3D> blob_field(Dims3 dims) {
@@ -146,5 +147,6 @@ TEST(GlRenderer, AgreesWithTheRayCaster) {
         }
 }
 
+}  // namespace slicing_renderer_test
 }  // namespace
 }  // namespace pf::test

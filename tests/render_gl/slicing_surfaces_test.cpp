@@ -9,6 +9,7 @@
 
 namespace pf::test {
 namespace {
+namespace slicing_surfaces_test {
 
 using render::Rgba;
 
@@ -168,5 +169,6 @@ TEST(GlSurfaces, VolumeCompositesOverOpaqueMesh) {
     EXPECT_GT(s[0], c[0] + 20);
 }
 
+}  // namespace slicing_surfaces_test
 }  // namespace
 }  // namespace pf::test

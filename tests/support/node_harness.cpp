@@ -20,6 +20,7 @@ double NodeRun::number(const std::string& port) const {
 }
 
 namespace {
+namespace node_harness_impl {
 class CollectWarnings : public NodeObserver {
 public:
     void progress(double) override {}
@@ -30,9 +31,11 @@ public:
     std::mutex mutex;
     std::vector<std::string> warnings;
 };
+}  // namespace node_harness_impl
 }  // namespace
 
 namespace {
+namespace node_harness_impl {
 class CancelAt : public NodeObserver {
 public:
     CancelAt(std::atomic<bool>& flag, double at) : flag_(flag), at_(at) {}
@@ -47,15 +50,16 @@ private:
 };
 
 ValueMap resolve_params(const NodeType& t, std::map<std::string, Value> params);
+}  // namespace node_harness_impl
 }  // namespace
 
 bool stops_when_cancelled(const std::string& type, ValueMap inputs, std::map<std::string, Value> params,
                           double fraction) {
     const NodeType* t = registry().find(type);
     if (!t) throw std::runtime_error("no node type " + type);
-    ValueMap resolved = resolve_params(*t, std::move(params));
+    ValueMap resolved = node_harness_impl::resolve_params(*t, std::move(params));
     std::atomic<bool> cancel{false};
-    CancelAt observer(cancel, fraction);
+    node_harness_impl::CancelAt observer(cancel, fraction);
     ValueMap outputs;
     ComputeContext ctx(t->decl, "test", inputs, resolved, outputs, &cancel, &observer, {}, {});
     try {
@@ -67,6 +71,7 @@ bool stops_when_cancelled(const std::string& type, ValueMap inputs, std::map<std
 }
 
 namespace {
+namespace node_harness_impl {
 ValueMap resolve_params(const NodeType& t, std::map<std::string, Value> params) {
     NodeInstance inst{"test", t.decl.type, std::move(params)};
     ValueMap resolved;
@@ -84,14 +89,15 @@ ValueMap resolve_params(const NodeType& t, std::map<std::string, Value> params) 
     }
     return resolved;
 }
+}  // namespace node_harness_impl
 }  // namespace
 
 NodeRun run_node(const std::string& type, ValueMap inputs, std::map<std::string, Value> params,
                  const std::filesystem::path& graph_dir, const std::filesystem::path& output_dir) {
     const NodeType* t = registry().find(type);
     if (!t) throw std::runtime_error("no node type " + type);
-    ValueMap resolved = resolve_params(*t, std::move(params));
-    CollectWarnings observer;
+    ValueMap resolved = node_harness_impl::resolve_params(*t, std::move(params));
+    node_harness_impl::CollectWarnings observer;
     std::atomic<bool> cancel{false};
     NodeRun run;
     ComputeContext ctx(t->decl, "test", inputs, resolved, run.outputs, &cancel, &observer, graph_dir, output_dir);

@@ -6,6 +6,7 @@
 namespace pf::test {
 
 namespace {
+namespace test_nodes_impl {
 
 NodeDecl decl(std::string type, std::vector<PortDecl> in, std::vector<PortDecl> out, std::vector<ParamDecl> params) {
     NodeDecl d;
@@ -30,9 +31,11 @@ double in_or_zero(const ComputeContext& ctx, const char* key) {
     return 0.0;
 }
 
+}  // namespace test_nodes_impl
 }  // namespace
 
 void register_test_nodes(NodeRegistry& r, Probe& probe, std::atomic<bool>* cancel_flag) {
+    using namespace test_nodes_impl;
     Probe* p = &probe;
     r.add({decl("Number", {}, {port("out", ValueType::Number, "the value")},
                 {number_param("value", 1.0, -1e9, 1e9, "", "value")}),

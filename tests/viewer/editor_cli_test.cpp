@@ -10,6 +10,7 @@
 
 namespace pf {
 namespace {
+namespace editor_cli_test {
 
 struct Outcome {
     int code;
@@ -63,5 +64,6 @@ TEST(EditorCli, AMissingOrCorruptFileIsNamedBeforeAnyWindow) {
     EXPECT_NE(corrupt.err.find("/nodes/0"), std::string::npos) << corrupt.err;
 }
 
+}  // namespace editor_cli_test
 }  // namespace
 }  // namespace pf

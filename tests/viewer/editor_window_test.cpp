@@ -17,18 +17,14 @@
 
 #include "core/graph_json.hpp"
 #include "render/png_io.hpp"
+#include "tests/support/files.hpp"
 
 namespace pf {
 namespace {
+namespace editor_window_test {
 
 namespace fs = std::filesystem;
-
-std::string read_text(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using test::file_text;
 
 // In the sanitizer build the editor runs with leak detection off, and only there: Mesa's GLX
 // driver (llvmpipe, swrast_dri) leaves 2 x 56 bytes at exit whose allocation stacks end in
@@ -139,7 +135,7 @@ protected:
         const std::string cmd = "cd " + dir.string() + " && " + kGuiEnv + "DISPLAY=" + x->display() + " timeout -k 5 240 " +
                                 PLASMAFLOW_CLI_EXE + " edit " + args + " > " + out.string() + " 2>&1";
         const int status = std::system(cmd.c_str());
-        log = read_text(out);
+        log = file_text(out);
         return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     }
 };
@@ -258,7 +254,7 @@ TEST_F(EditorWindowTest, ABadScriptCheckFailsWithTheLineAndNoWindowIsAClearError
                             g.string() + " > nodisplay.log 2>&1";
     const int status = std::system(cmd.c_str());
     EXPECT_EQ(WEXITSTATUS(status), 2);
-    EXPECT_NE(read_text(dir / "nodisplay.log").find("no display"), std::string::npos) << read_text(dir / "nodisplay.log");
+    EXPECT_NE(file_text(dir / "nodisplay.log").find("no display"), std::string::npos) << file_text(dir / "nodisplay.log");
 }
 
 TEST_F(EditorWindowTest, RealXEventsFromXdotoolAddANodeSaveAndQuit) {
@@ -275,14 +271,15 @@ TEST_F(EditorWindowTest, RealXEventsFromXdotoolAddANodeSaveAndQuit) {
                                "xdotool key ctrl+s && sleep 0.5 && xdotool key ctrl+q\nwait";
     std::ofstream(dir / "drive.sh") << script << "\n";
     ASSERT_EQ(std::system(("bash " + (dir / "drive.sh").string() + " > " + (dir / "xdotool.log").string() + " 2>&1").c_str()), 0)
-        << read_text(dir / "xdotool.log");
-    EXPECT_EQ(read_text(dir / "editor.rc"), "0\n") << read_text(dir / "editor.log");
+        << file_text(dir / "xdotool.log");
+    EXPECT_EQ(file_text(dir / "editor.rc"), "0\n") << file_text(dir / "editor.log");
     LoadResult saved = load_graph_file(g);
-    ASSERT_TRUE(saved.ok()) << read_text(dir / "editor.log");
-    ASSERT_TRUE(saved.graph.find("magnitude")) << "the node added through real key events was saved\n" << read_text(g);
+    ASSERT_TRUE(saved.ok()) << file_text(dir / "editor.log");
+    ASSERT_TRUE(saved.graph.find("magnitude")) << "the node added through real key events was saved\n" << file_text(g);
     EXPECT_EQ(saved.graph.find("magnitude")->type, "Magnitude");
     EXPECT_FALSE(fs::exists(dir / "g.json.autosave")) << "saved, then quit: no stale autosave";
 }
 
+}  // namespace editor_window_test
 }  // namespace
 }  // namespace pf

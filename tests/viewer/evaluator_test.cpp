@@ -15,6 +15,7 @@
 
 namespace pf::viewer {
 namespace {
+namespace evaluator_test {
 
 namespace fs = std::filesystem;
 using Kind = NodeRunState::Kind;
@@ -148,5 +149,6 @@ TEST_F(EvaluatorTest, ANewerRequestCancelsTheRunInFlight) {
     (void)t0;
 }
 
+}  // namespace evaluator_test
 }  // namespace
 }  // namespace pf::viewer

@@ -14,6 +14,7 @@
 
 namespace pf::editor {
 namespace {
+namespace graph_document_test {
 
 namespace fs = std::filesystem;
 
@@ -354,5 +355,6 @@ TEST_F(AutosaveTest, AGraphNeverSavedIsRestoredAndACorruptAutosaveIsNotOffered) 
     EXPECT_TRUE(fs::exists(saver.path())) << "left for the user to look at";
 }
 
+}  // namespace graph_document_test
 }  // namespace
 }  // namespace pf::editor
