@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <thread>
@@ -71,6 +72,34 @@ TEST_F(EvaluatorTest, RunsWhatTheTargetsNeedThenOnlyWhatAChangeTouches) {
     EXPECT_EQ(state(e, "wake"), Kind::Cached) << "upstream of the change: from the cache";
     EXPECT_EQ(state(e, "stats"), Kind::Computed);
     EXPECT_EQ(std::get<double>(e.outputs("stats").at("max")), max_before);
+}
+
+// The window is woken by this callback to draw a finished picture at once: it must come after
+// the run's outputs are published (a frame woken by it finds them), once per run.
+TEST_F(EvaluatorTest, TheFinishedCallbackComesAfterTheOutputsArePublishedOncePerRun) {
+    std::atomic<int> calls{0};
+    std::atomic<bool> had_outputs{true};
+    Evaluator* self = nullptr;
+    std::atomic<bool> ready{false};
+    Evaluator e(built_in_registry(), dir, 64u << 20, [&] {
+        while (!ready) std::this_thread::yield();
+        had_outputs = had_outputs && !self->outputs("stats").empty() && !self->busy();
+        ++calls;
+    });
+    self = &e;
+    ready = true;
+    Graph g = graph(kChain);
+    e.request({g, {"stats"}, 1});
+    ASSERT_TRUE(settle(e, 1));
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (calls < 1 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    EXPECT_EQ(calls, 1);
+    g.find("stats")->params["high_percentile"] = 90.0;
+    e.request({g, {"stats"}, 2});
+    ASSERT_TRUE(settle(e, 2));
+    while (calls < 2 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    EXPECT_EQ(calls, 2);
+    EXPECT_TRUE(had_outputs) << "the callback ran before the run's outputs were there";
 }
 
 TEST_F(EvaluatorTest, AnInvalidTargetIsMarkedWithTheProblemAndNotRun) {

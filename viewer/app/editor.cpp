@@ -172,7 +172,7 @@ public:
     EditorApp(const NodeRegistry& registry, const EditorOptions& opt, Graph graph, std::ostream& out, std::ostream& err)
         : opt_(opt), out_(out), err_(err), doc_(registry, std::move(graph)),
           window_(opt.width, opt.height, "plasmaflow"),
-          evaluator_(registry, fs::absolute(opt.output_dir), opt.cache_mb << 20),
+          evaluator_(registry, fs::absolute(opt.output_dir), opt.cache_mb << 20, [] { Window::wake(); }),
           state_{doc_, window_, evaluator_}, autosave_(opt.graph_file) {
         apply_view_state(state_, doc_.graph().view_state_json);
         if (!opt.startup_notice.empty()) state_.say(opt.startup_notice);
@@ -200,9 +200,16 @@ public:
             // focus take a frame or two each, and keys typed meanwhile must find them ready.
             const bool animate = evaluator_.busy() || !script_.empty() || !opt_.screenshot.empty() ||
                                  state_.camera_moving || quiet_frames_ < 8;
-            // While a run draws (an orbit's pictures, a refinement), the window itself draws at most
-            // 30 times a second: on a software rasteriser every window frame takes CPU from the picture.
-            window_.begin_frame(!animate ? 0.25 : evaluator_.busy() ? 1.0 / 30.0 : 1.0 / 60.0);
+            // While a run draws, the window itself draws at most 30 times a second during an orbit
+            // (its pictures) and 10 times otherwise (a refinement, a long run: only progress bars
+            // move): on a software rasteriser every window frame takes CPU from the picture. A run
+            // that finishes wakes the window (Window::wake), so its picture is not held back by the pace.
+            const double period_s = !animate                  ? 0.25
+                                    : !evaluator_.busy()      ? 1.0 / 60.0
+                                    : state_.camera_moving    ? 1.0 / 30.0
+                                    : had_input_recently()    ? 1.0 / 30.0
+                                                              : 1.0 / 10.0;
+            window_.begin_frame(period_s);
             const auto t0 = Clock::now();  // the frame's own cost, without the wait
             draw();
             Image capture;
@@ -243,6 +250,9 @@ public:
     }
 
 private:
+    // Input in the last few frames: the user is doing something and wants to see it.
+    bool had_input_recently() const { return quiet_frames_ < 8; }
+
     // Did this frame see input, or leave something open that wants the next frames soon?
     static bool had_input() {
         const ImGuiIO& io = ImGui::GetIO();

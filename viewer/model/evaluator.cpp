@@ -38,8 +38,10 @@ const char* run_state_name(NodeRunState::Kind k) {
     return "?";
 }
 
-Evaluator::Evaluator(const NodeRegistry& registry, std::filesystem::path output_dir, std::size_t cache_bytes)
-    : registry_(registry), output_dir_(std::move(output_dir)), cache_(cache_bytes), thread_([this] { loop(); }) {}
+Evaluator::Evaluator(const NodeRegistry& registry, std::filesystem::path output_dir, std::size_t cache_bytes,
+                     std::function<void()> on_run_finished)
+    : registry_(registry), output_dir_(std::move(output_dir)), on_run_finished_(std::move(on_run_finished)),
+      cache_(cache_bytes), thread_([this] { loop(); }) {}
 
 Evaluator::~Evaluator() {
     {
@@ -105,8 +107,11 @@ void Evaluator::loop() {
             cancel_ = false;
         }
         run_one(std::move(r));
-        std::lock_guard lock(mutex_);
-        running_ = false;
+        {
+            std::lock_guard lock(mutex_);
+            running_ = false;
+        }
+        if (on_run_finished_) on_run_finished_();
     }
 }
 

@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -39,7 +40,10 @@ struct EvaluationRequest {
 
 class Evaluator : private RunObserver {
 public:
-    Evaluator(const NodeRegistry& registry, std::filesystem::path output_dir, std::size_t cache_bytes);
+    // `on_run_finished` (optional) is called on the evaluation thread after each run has published
+    // its results, without any lock held: the window uses it to draw a new picture at once.
+    Evaluator(const NodeRegistry& registry, std::filesystem::path output_dir, std::size_t cache_bytes,
+              std::function<void()> on_run_finished = {});
     ~Evaluator() override;
 
     // Replaces any pending request and (when `cancel_in_flight`) cancels the run in flight. Targets
@@ -67,6 +71,7 @@ private:
 
     const NodeRegistry& registry_;
     std::filesystem::path output_dir_;
+    std::function<void()> on_run_finished_;
     OutputCache cache_;
     mutable std::mutex mutex_;
     std::condition_variable wake_;

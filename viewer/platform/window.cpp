@@ -49,6 +49,7 @@ struct Window::Impl {
     // wait for the next one.
     std::vector<int> pressed_since_frame;
     std::vector<std::pair<int, int>> deferred_releases;  // key, mods
+    double frame_began_s = -1.0;  // glfwGetTime() when the previous frame began
     static void on_key(GLFWwindow* w, int key, int scancode, int action, int mods);
 };
 
@@ -113,19 +114,22 @@ Window::~Window() {
 }
 
 bool Window::should_close() const { return glfwWindowShouldClose(impl_->window); }
+void Window::wake() { glfwPostEmptyEvent(); }
 void Window::request_close() { glfwSetWindowShouldClose(impl_->window, GLFW_TRUE); }
 void Window::set_title(const std::string& title) { glfwSetWindowTitle(impl_->window, title.c_str()); }
 
-void Window::begin_frame(double wait_s) {
+void Window::begin_frame(double period_s) {
     // Releases held back from the last frame land now, before this frame's events.
     impl_->pressed_since_frame.clear();
     const bool released = !impl_->deferred_releases.empty();
     for (auto [key, mods] : std::exchange(impl_->deferred_releases, {}))
         ImGui_ImplGlfw_KeyCallback(impl_->window, key, glfwGetKeyScancode(key), GLFW_RELEASE, mods);
-    if (wait_s > 0.0 && !released)  // a held-back release is drawn at once, without waiting
-        glfwWaitEventsTimeout(wait_s);
+    const double left_s = impl_->frame_began_s < 0.0 ? 0.0 : impl_->frame_began_s + period_s - glfwGetTime();
+    if (period_s > 0.0 && left_s > 0.0 && !released)  // a held-back release is drawn at once, without waiting
+        glfwWaitEventsTimeout(left_s);
     else
         glfwPollEvents();
+    impl_->frame_began_s = glfwGetTime();
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     impl_->apply_scripted_input();

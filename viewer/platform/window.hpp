@@ -37,8 +37,10 @@ public:
     bool should_close() const;
     void request_close();
     void set_title(const std::string& title);
-    // Polls (or, when `wait_s` > 0, waits up to that long for) events, then starts an ImGui frame.
-    void begin_frame(double wait_s = 0.0);
+    // Polls events (`period_s` <= 0), or waits for one until `period_s` after the previous frame
+    // began (a frame pace, not a pause after each frame: a frame that took 20 ms of a 33 ms period
+    // waits 13 ms), then starts an ImGui frame. wake() ends the wait early.
+    void begin_frame(double period_s = 0.0);
     // Draws the ImGui frame; `capture` (when not null) gets the frame's pixels, top row first;
     // then swaps.
     void end_frame(Image* capture = nullptr);
@@ -54,6 +56,9 @@ public:
     std::string clipboard() const;
     void set_clipboard(const std::string& text);
     static double time_s();
+    // Ends a begin_frame() wait now; callable from any thread (a finished background run, so that
+    // its picture is drawn at once rather than at the next frame of the pace).
+    static void wake();
 
     struct Impl;
 
