@@ -68,6 +68,7 @@ constexpr const char* kUpAxis = "up_axis";
 constexpr const char* kFit = "fit";
 constexpr const char* kSlices = "slices";
 constexpr const char* kPrecision = "precision";
+constexpr const char* kEmptySpace = "empty_space";
 constexpr const char* kCompositing = "compositing";
 constexpr const char* kShading = "shading";
 constexpr const char* kOpacityScale = "opacity_scale";
@@ -165,6 +166,12 @@ NodeDecl declare() {
                    "more samples per sample)"),
         enum_param(kPrecision, "f16", {"u8", "f16", "f32"},
                    "texture precision of the normalised field (u8 is fastest; fields with NaN use at least f16)"),
+        // 2: the built-in wakefield's quiet plasma (its noise reaches alpha 2.3e-4) is left out, a
+        // third of the box drawn at rest (render/gl/empty_space.hpp).
+        number_param(kEmptySpace, 2.0, 0.0, 64.0, "8-bit levels",
+                     "slicing: leave out the parts of the box whose samples can change no pixel by more than this in "
+                     "all (the quiet, noisy plasma around a wake: fewer fragments to draw; the bound holds per channel); "
+                     "0 = draw the whole box"),
         number_param(kOpacityScale, 0.6, 0.0, 1e6, "", "multiplies the table's alpha (clamped to 1)"),
         number_param(kOpacityExponent, 2.0, 0.05, 20.0, "",
                      "opacity curve: alpha = scale * (normalised magnitude)^exponent; 1 = proportional (the paper's); "
@@ -349,6 +356,7 @@ void scene_parameters(const ComputeContext& ctx, render::VolumeScene& scene) {
     scene.slices = static_cast<int>(ctx.integer(kSlices));
     scene.precision = precision_of(ctx.string(kPrecision));
     scene.shading = ctx.string(kShading) == "on";
+    scene.empty_space_levels = ctx.number(kEmptySpace);
     const std::string& compositing = ctx.string(kCompositing);
     scene.compositing = compositing == "point"           ? render::Compositing::Point
                         : compositing == "preintegrated" ? render::Compositing::Preintegrated

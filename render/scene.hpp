@@ -248,6 +248,9 @@ struct VolumeScene {
     TexturePrecision precision = TexturePrecision::F32;
     Compositing compositing = Compositing::Jittered;
     bool shading = false;
+    // Slicing renderer: leave out the bricks of the box whose samples can change no pixel by more
+    // than this many 8-bit levels in all (render/gl/empty_space.hpp); 0 draws the whole box.
+    double empty_space_levels = 0.0;
     Rgba background{0.0f, 0.0f, 0.0f, 1.0f};
     std::vector<MeshLayer> meshes;
     std::vector<LineLayer> lines;

@@ -20,6 +20,7 @@
 #include <variant>
 
 #include "render/gl/classify.hpp"
+#include "render/gl/empty_space.hpp"
 #include "render/gl/gl_context.hpp"
 #include "render/gl/render_thread.hpp"
 #include "render/gl/shaders.hpp"
@@ -151,6 +152,9 @@ struct KeptTexture {
     Dims3 dims{0, 0, 0};
     std::size_t bytes = 0;
     std::vector<std::string> warnings;
+    // The value range of each brick of the field (empty-space skipping); null when the texture is
+    // resampled (its texels then mix samples of neighbouring bricks).
+    std::shared_ptr<const gl::BrickRanges> bricks;
     std::uint64_t last_use = 0;
     int pins = 0;           // renders in flight that use it: never evicted while > 0
     bool complete = false;  // every slab uploaded
@@ -187,7 +191,8 @@ struct SlicingState final : gl::RenderThread::Resources {
     void upload_lut(const TransferFunction& tf);
     void upload_slabs(const PreintegratedTable& table);
     void draw_surfaces(const VolumeScene& scene, const gl::LocalFrame& frame, const Mat4& mvp);
-    void draw_volume(const VolumeScene& scene, const KeptTexture& texture, const gl::LocalFrame& frame, const Mat4& mvp);
+    void draw_volume(const VolumeScene& scene, const KeptTexture& texture, const gl::LocalFrame& frame, const Mat4& mvp,
+                     const SliceStack& stack, const std::vector<std::array<float, 3>>& triangles);
     std::vector<float> read_pixels(std::size_t w, std::size_t h);
 };
 
@@ -415,14 +420,10 @@ void SlicingState::draw_surfaces(const VolumeScene& scene, const gl::LocalFrame&
 }
 
 void SlicingState::draw_volume(const VolumeScene& scene, const KeptTexture& texture, const gl::LocalFrame& frame,
-                               const Mat4& mvp) {
+                               const Mat4& mvp, const SliceStack& stack, const std::vector<std::array<float, 3>>& triangles) {
     const auto& g = gl;
     const Grid3& grid = scene.field->grid();
-    Vec3 box_min{}, box_max{};
-    field_box(grid, box_min, box_max);
-    const SliceStack stack = slice_stack(scene.camera, box_min, box_max, scene.slices);
-    const auto triangles = gl::slice_triangles(scene.camera, box_min, box_max, stack, frame);
-    if (triangles.empty()) return;  // a flat or single-sample field has no volume to draw
+    if (triangles.empty()) return;  // a flat field, or nothing that shows
 
     g.UseProgram(volume_program);
     g.UniformMatrix4fv(g.GetUniformLocation(volume_program, "mvp"), 1, GL_FALSE, mvp.data());
@@ -457,7 +458,7 @@ void SlicingState::draw_volume(const VolumeScene& scene, const KeptTexture& text
     g.ActiveTexture(GL_TEXTURE1);
     upload_lut(scene.transfer);
     if (mode == 0) {
-        const PreintegratedTable table = preintegrate(scene.transfer);
+        const PreintegratedTable table = preintegrate(scene.transfer, gl::kPreintegratedEntries);
         g.Uniform1f(g.GetUniformLocation(volume_program, "slab_entries"), static_cast<float>(table.n));
         g.ActiveTexture(GL_TEXTURE2);
         upload_slabs(table);
@@ -544,14 +545,16 @@ struct PendingUpload {
 struct TextureLimits {
     GLint max_3d_size = 0;
     KeptTexture* found = nullptr;
+    std::shared_ptr<const gl::BrickRanges> bricks;  // the found texture's
 };
 
 // Classifies the field on the calling thread (TBB, in the caller's arena) and uploads it on the
 // render thread, slab by slab: slab k+1 is classified while slab k is copied into the texture,
 // through two small buffers (no field-sized temporary, whose page faults alone would cost as much
-// as the copy). `pin` gets the new texture, complete.
-void classify_and_upload(gl::RenderThread& thread, const VolumeScene& scene, GLint max_3d_size,
-                                 std::optional<PinnedTexture>& pin) {
+// as the copy). `pin` gets the new texture, complete. Returns the bricks' value ranges (null for a
+// resampled texture).
+std::shared_ptr<const gl::BrickRanges> classify_and_upload(gl::RenderThread& thread, const VolumeScene& scene,
+                                                           GLint max_3d_size, std::optional<PinnedTexture>& pin) {
     const ScalarField3D& f = *scene.field;
     const TransferFunction& tf = scene.transfer;
     std::vector<std::string> warnings;
@@ -659,6 +662,8 @@ void classify_and_upload(gl::RenderThread& thread, const VolumeScene& scene, GLi
         });
         upload(texels.data(), 0, td[0]).get();  // texels outlive the job
     }
+    std::shared_ptr<const gl::BrickRanges> bricks;
+    if (td == dims) bricks = std::make_shared<const gl::BrickRanges>(gl::brick_ranges(f, tf, p));
     const std::size_t budget = kept_texture_budget_bytes();
     thread.call([&](gl::Context& c, Slot& slot) {
         SlicingState& state = SlicingState::of(c, slot);
@@ -678,10 +683,12 @@ void classify_and_upload(gl::RenderThread& thread, const VolumeScene& scene, GLi
         texture->requested = scene.precision;
         texture->uploaded = p;
         texture->warnings = warnings;
+        texture->bricks = bricks;
         texture->last_use = ++state.clock;
         texture->complete = true;
         state.evict(budget, texture);
     });
+    return bricks;
 }
 
 }  // namespace
@@ -728,16 +735,46 @@ Image render_slicing(const VolumeScene& scene, SlicingReport* report) {
 
     auto t0 = Clock::now();
     std::optional<PinnedTexture> pin;
+    std::shared_ptr<const gl::BrickRanges> bricks;
     if (scene.field) {
         const TextureLimits limits = thread.call([&](gl::Context& c, Slot& slot) {
             SlicingState& state = SlicingState::of(c, slot);
-            return TextureLimits{state.max_3d_size, state.find(scene)};
+            KeptTexture* found = state.find(scene);
+            return TextureLimits{state.max_3d_size, found, found ? found->bricks : nullptr};
         });
-        if (limits.found) pin.emplace(thread, limits.found);
-        else classify_and_upload(thread, scene, limits.max_3d_size, pin);
+        if (limits.found) {
+            pin.emplace(thread, limits.found);
+            bricks = limits.bricks;
+        } else {
+            bricks = classify_and_upload(thread, scene, limits.max_3d_size, pin);
+        }
         r.uploaded = limits.found == nullptr;
     }
     r.upload_s = r.uploaded ? seconds_since(t0) : 0.0;
+
+    // The slices' polygons, on this thread (TBB): cut to the bricks that show something when that
+    // leaves out enough of the box to pay for the extra polygons.
+    const auto tg = Clock::now();
+    const gl::LocalFrame frame = gl::local_frame(scene.camera);
+    SliceStack stack;
+    std::vector<std::array<float, 3>> slice_tris;
+    if (scene.field) {
+        Vec3 box_min{}, box_max{};
+        field_box(scene.field->grid(), box_min, box_max);
+        stack = slice_stack(scene.camera, box_min, box_max, scene.slices);
+        bool cut = false;
+        if (bricks && scene.empty_space_levels > 0.0) {
+            const gl::DrawnBricks drawn = gl::drawn_bricks(*bricks, scene, stack);
+            r.bricks_total = drawn.drawn.size();
+            r.bricks_drawn = drawn.drawn_count;
+            if (r.bricks_drawn * 10 < r.bricks_total * 9) {
+                slice_tris = gl::brick_slice_triangles(scene.camera, scene.field->grid(), drawn, stack, frame);
+                cut = true;
+            }
+        }
+        if (!cut) slice_tris = gl::slice_triangles(scene.camera, box_min, box_max, stack, frame);
+    }
+    r.geometry_s = seconds_since(tg);
 
     struct Drawn {
         std::vector<float> pixels;
@@ -766,11 +803,10 @@ Image render_slicing(const VolumeScene& scene, SlicingReport* report) {
         // "over" of non-premultiplied colour: C = a c + (1 - a) C_behind, A = a + (1 - a) A_behind.
         g.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
         g.Disable(GL_CULL_FACE);
-        const gl::LocalFrame frame = gl::local_frame(scene.camera);
         const double aspect = static_cast<double>(scene.width) / static_cast<double>(scene.height);
         const Mat4 mvp = gl::local_view_projection(scene.camera, frame, aspect);
         if (!scene.meshes.empty() || !scene.lines.empty()) s.draw_surfaces(scene, frame, mvp);
-        if (texture) s.draw_volume(scene, *texture, frame, mvp);
+        if (texture) s.draw_volume(scene, *texture, frame, mvp, stack, slice_tris);
         g.Finish();
         out.draw_s = seconds_since(t);
         t = Clock::now();

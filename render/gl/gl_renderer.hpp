@@ -38,6 +38,9 @@ struct SlicingReport {
     bool uploaded = false;            // the field was classified and uploaded by this call
     double context_s = 0.0;           // starting the render thread and its context (0 when running)
     double upload_s = 0.0;            // classification + texture upload
+    double geometry_s = 0.0;          // the slices' polygons (cut to the drawn bricks)
+    std::size_t bricks_total = 0;     // empty-space skipping: bricks of the field (0: not used)
+    std::size_t bricks_drawn = 0;     // of which the slices were drawn through (all when not cut)
     double draw_s = 0.0;              // drawing until finished (glFinish)
     double readback_s = 0.0;          // glReadPixels + conversion to 8 bit
     std::vector<std::string> warnings;  // e.g. the field was resampled to fit the texture limits
