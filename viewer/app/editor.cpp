@@ -277,8 +277,11 @@ private:
         const float menu_h = ImGui::GetFrameHeight();
         const float status_h = ImGui::GetFrameHeight() + 6.0f;
         menu_bar();
+        // The panels tile the window, whose clear colour is the window background (Window::end_frame):
+        // on a software rasteriser a background per panel is a textured, blended pass over the
+        // whole screen each frame, for nothing.
         const ImGuiWindowFlags fixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-                                       ImGuiWindowFlags_NoBringToFrontOnFocus;
+                                       ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoBackground;
         const float left = std::floor(w * 0.56f);
         ImGui::SetNextWindowPos(ImVec2(0, menu_h));
         ImGui::SetNextWindowSize(ImVec2(left, h - menu_h - status_h));
@@ -339,7 +342,7 @@ private:
         ImGui::SetNextWindowSize(ImVec2(w, status_h));
         ImGui::Begin("status", nullptr,
                      ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
-                         ImGuiWindowFlags_NoBringToFrontOnFocus);
+                         ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoBackground);
         if (evaluator_.busy()) {
             ImGui::TextColored(ImVec4(0.5f, 0.75f, 1.0f, 1.0f), "running");
             ImGui::SameLine();

@@ -142,7 +142,9 @@ void Window::end_frame(Image* capture) {
     glfwGetFramebufferSize(impl_->window, &w, &h);
     auto& gl = impl_->gl;
     gl.Viewport(0, 0, w, h);
-    gl.ClearColor(0.11f, 0.11f, 0.12f, 1.0f);
+    // The window background's colour, opaque: the editor's panels draw no background of their own.
+    const ImVec4 bg = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];
+    gl.ClearColor(bg.x, bg.y, bg.z, 1.0f);
     gl.Clear(GL_COLOR_BUFFER_BIT);
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     if (capture && w > 0 && h > 0) {
