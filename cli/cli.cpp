@@ -52,7 +52,8 @@ const char* kUsage =
     "  plasmaflow validate GRAPH.json [--set NODE.PARAM=VALUE ...] [--memory-limit SIZE]\n"
     "  plasmaflow nodes [--markdown]\n"
     "  plasmaflow wisdom GRAPH.json [--set NODE.PARAM=VALUE ...]   (measure the FFT plans of GRAPH's grids once,\n"
-    "                 kept in ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM: later runs' transforms are faster)\n"
+    "                 kept in ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM with the free-space potentials'\n"
+    "                 kernel spectra: later runs' transforms are faster and their kernels are read, not computed)\n"
     "  plasmaflow devices [--json]   (the OpenCL devices the backend=opencl/auto nodes can use)\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
     "  plasmaflow provenance FILE [--json] [--graph OUT.json]   (what made an output: graph, inputs, software)\n"
@@ -388,7 +389,9 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
 // fft_effort parameter) and what they need, with fft_effort=measure, so that FFTW measures the
 // plans of their transforms and keeps them as wisdom (fft.hpp: wisdom_path). Later runs of the same
 // grids use that wisdom even with the default fft_effort=estimate (FFTW serves an estimate request
-// from measured wisdom), and planning costs them nothing. Once per machine and grid size.
+// from measured wisdom), and planning costs them nothing. A free-space potential run with measure
+// also keeps its kernel spectrum there (nodes/support/kept_kernel.hpp), which later runs read
+// instead of computing. Once per machine and grid size.
 int cmd_wisdom(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out,
                std::ostream& err, const std::atomic<bool>* cancel) {
     RunArgs r;
@@ -437,6 +440,12 @@ int cmd_wisdom(const std::vector<std::string>& args, const NodeRegistry& registr
         std::error_code ec;
         if (const auto path = fft::wisdom_path(p); !path.empty() && fs::exists(path, ec)) out << "wisdom: " << path.string() << "\n";
     }
+    std::size_t kernels = 0;
+    std::error_code ec;
+    if (const auto path = fft::wisdom_path(Precision::Float32); !path.empty())
+        for (const auto& e : fs::directory_iterator(path.parent_path(), ec))
+            kernels += e.path().filename().string().rfind("kernel-", 0) == 0 && e.path().extension() == ".bin";
+    if (kernels) out << "kernel spectra kept there: " << kernels << " (free-space potentials read them instead of computing them)\n";
     out << "later runs of these grids use it, with fft_effort estimate too\n";
     return kOk;
 }

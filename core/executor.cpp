@@ -189,10 +189,15 @@ public:
         } else arena.execute([&] {
             tbb::flow::graph fg;
             using Node = tbb::flow::continue_node<tbb::flow::continue_msg>;
+            // Of the nodes ready at once, those with the longest chain of nodes after them go first:
+            // the chain is the run's critical path (the main job: the potential before the
+            // statistics, the isosurface and the writers, which can run beside it).
+            const std::vector<std::size_t> chain = chain_lengths(order, edges);
             std::vector<std::unique_ptr<Node>> flow;
             flow.reserve(slots_.size());
             for (std::size_t i = 0; i < slots_.size(); ++i)
-                flow.push_back(std::make_unique<Node>(fg, [this, i](const tbb::flow::continue_msg&) { run_guarded(i); }));
+                flow.push_back(std::make_unique<Node>(fg, [this, i](const tbb::flow::continue_msg&) { run_guarded(i); },
+                                                      static_cast<tbb::flow::node_priority_t>(chain[i])));
             std::vector<bool> has_pred(slots_.size(), false);
             for (auto [from, to] : edges) {
                 tbb::flow::make_edge(*flow[from], *flow[to]);
@@ -210,6 +215,17 @@ public:
     }
 
 private:
+    // Per slot, the number of nodes on the longest path from it to a sink (itself included).
+    std::vector<std::size_t> chain_lengths(const std::vector<std::size_t>& order,
+                                           const std::set<std::pair<std::size_t, std::size_t>>& edges) const {
+        std::vector<std::vector<std::size_t>> out(slots_.size());
+        for (auto [from, to] : edges) out[from].push_back(to);
+        std::vector<std::size_t> chain(slots_.size(), 1);
+        for (auto it = order.rbegin(); it != order.rend(); ++it)
+            for (std::size_t next : out[*it]) chain[*it] = std::max(chain[*it], chain[next] + 1);
+        return chain;
+    }
+
     // Kahn's order of the slots (the graph is acyclic: validated).
     std::vector<std::size_t> topological_order(const std::set<std::pair<std::size_t, std::size_t>>& edges) const {
         std::vector<std::vector<std::size_t>> out(slots_.size());

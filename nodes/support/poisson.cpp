@@ -32,6 +32,7 @@
 
 #include "core/errors.hpp"
 #include "core/sample_memory.hpp"
+#include "nodes/support/kept_kernel.hpp"
 
 namespace pf::poisson {
 
@@ -122,8 +123,10 @@ KernelCache<T>& kernel_cache() {
     return c;
 }
 
+// `keep`: also keep the spectrum on disk (kept_kernel.hpp) when it had to be computed; a kept one
+// is always read instead of computed.
 template <class T>
-std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3& h, Kernel kernel) {
+std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3& h, Kernel kernel, bool keep) {
     auto& cache = kernel_cache<T>();
     const typename KernelCache<T>::Key key{m, h, kernel};
     {
@@ -136,6 +139,14 @@ std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3
     }
     const Dims3 H{m[0] / 2 + 1, m[1] / 2 + 1, m[2] / 2 + 1};
     auto buf = std::make_shared<fft::Buffer<T>>(H[0] * H[1] * H[2]);
+    auto remember = [&](std::shared_ptr<const fft::Buffer<T>> result) {
+        std::lock_guard lock(cache.mutex);
+        cache.entries.emplace_front(key, result);
+        if (cache.entries.size() > KernelCache<T>::kMax) cache.entries.pop_back();
+        return result;
+    };
+    const kept_kernel::Key kept{m, h, static_cast<int>(kernel), sizeof(T)};
+    if (kept_kernel::read(kept, buf->data(), buf->size())) return remember(std::move(buf));
     // Always FFTW_ESTIMATE: measuring this 3D DCT-I took 13 s at 244 x 406 x 406 and its transform
     // was no faster; fft_effort applies to the solver's batched 1D transforms, where measuring pays.
     PlanSpec spec{Kind::Redft00, {}, {}, fft::Effort::Estimate, 0};
@@ -152,11 +163,8 @@ std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3
                 for (size_t c = 0; c < H[2]; ++c) out[(a * H[1] + b) * H[2] + c] = static_cast<T>(g(a, b, c));
     });
     if (!spec.dims.empty()) plan.r2r(out, out);
-    std::shared_ptr<const fft::Buffer<T>> result = std::move(buf);
-    std::lock_guard lock(cache.mutex);
-    cache.entries.emplace_front(key, result);
-    if (cache.entries.size() > KernelCache<T>::kMax) cache.entries.pop_back();
-    return result;
+    if (keep) kept_kernel::write(kept, out, buf->size());
+    return remember(std::move(buf));
 }
 
 // ---- free space by FFT -----------------------------------------------------------------
@@ -172,7 +180,7 @@ SampleArray<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, 
     const size_t ss = (m[1] * h2 + 7) / 8 * 8;  // slab stride, a multiple of 64 bytes: one alignment
     const auto P = [](size_t v) { return static_cast<std::ptrdiff_t>(v); };
 
-    auto K = kernel_spectrum<T>(m, g.spacing, opt.kernel);
+    auto K = kernel_spectrum<T>(m, g.spacing, opt.kernel, opt.effort == fft::Effort::Measure);
     report(hooks, 0.1);
     check_cancel(hooks);
 
