@@ -37,6 +37,14 @@ float max_alpha(const TransferFunction& tf, float t0, float t1) {
     return a;
 }
 
+// The path between two planes over the planes' step, largest along the rays through the image's
+// corners: 1 / cos of their angle to the view direction.
+double corner_path_factor(const VolumeScene& scene) {
+    const double tan_y = std::tan(0.5 * scene.camera.fov_y_deg * std::acos(-1.0) / 180.0);
+    const double aspect = static_cast<double>(scene.width) / static_cast<double>(std::max<std::size_t>(scene.height, 1));
+    return std::sqrt(1.0 + tan_y * tan_y * (1.0 + aspect * aspect));
+}
+
 // Dilates lo (minimum) and hi (maximum) by r bricks along `axis`.
 void dilate(BrickRanges& b, std::size_t axis, std::size_t r) {
     if (r == 0) return;
@@ -115,9 +123,7 @@ BrickRanges brick_ranges(const ScalarField3D& field, const TransferFunction& tf,
 
 Dims3 fragment_reach_cells(const VolumeScene& scene, const SliceStack& stack) {
     const Grid3& grid = scene.field->grid();
-    const double tan_y = std::tan(0.5 * scene.camera.fov_y_deg * std::acos(-1.0) / 180.0);
-    const double aspect = static_cast<double>(scene.width) / static_cast<double>(std::max<std::size_t>(scene.height, 1));
-    const double path = stack.step * std::sqrt(1.0 + tan_y * tan_y * (1.0 + aspect * aspect));  // m, image corner
+    const double path = stack.step * corner_path_factor(scene);  // m
     const double shift = scene.compositing == Compositing::Preintegrated ? path
                          : scene.compositing == Compositing::Jittered    ? 0.5 * path
                                                                           : 0.0;
@@ -142,9 +148,7 @@ DrawnBricks drawn_bricks(const BrickRanges& ranges, const VolumeScene& scene, co
     // The largest opacity per plane a left-out sample may have, as a table opacity (per reference
     // length): 1 - (1 - alpha)^path <= (L / 255) / planes for every path up to the corner's.
     const double planes = std::max(1, stack.count);
-    const double tan_y = std::tan(0.5 * scene.camera.fov_y_deg * std::acos(-1.0) / 180.0);
-    const double aspect = static_cast<double>(scene.width) / static_cast<double>(std::max<std::size_t>(scene.height, 1));
-    const double path = stack.step / tf.opacity_reference_length_m * std::sqrt(1.0 + tan_y * tan_y * (1.0 + aspect * aspect));
+    const double path = stack.step / tf.opacity_reference_length_m * corner_path_factor(scene);
     const double per_plane = std::clamp(scene.empty_space_levels, 0.0, 255.0) / 255.0 / planes;
     const double alpha_limit = per_plane <= 0.0 ? -1.0 : path > 0.0 ? -std::expm1(std::log1p(-std::min(per_plane, 0.5)) / path) : 1.0;
     // Pre-integrated lookups are bilinear in a table of slabs between t = f / (m - 1): they read the
