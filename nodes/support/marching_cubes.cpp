@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -186,12 +187,37 @@ struct RowSpan {
     std::uint32_t lo = 0, hi = 0;
 };
 
+// A thread's per-plane arrays, left uninitialised: every entry a slab reads it wrote first (signs
+// and spans of a whole plane; vertex numbers of the edges that cross, the only ones read). Value-
+// initialised vectors cost a zero fill and its page faults of some MB per thread and call.
+template <class T>
+class PlaneBuffer {
+public:
+    void resize(std::size_t n) {
+        if (n > capacity_) data_ = std::make_unique_for_overwrite<T[]>(n), capacity_ = n;
+        size_ = n;
+    }
+    std::size_t size() const { return size_; }
+    T* data() const { return data_.get(); }
+    T& operator[](std::size_t i) const { return data_[i]; }
+    friend void swap(PlaneBuffer& a, PlaneBuffer& b) noexcept {
+        std::swap(a.data_, b.data_), std::swap(a.size_, b.size_), std::swap(a.capacity_, b.capacity_);
+    }
+
+private:
+    std::unique_ptr<T[]> data_;
+    std::size_t size_ = 0, capacity_ = 0;
+};
+
 struct Scratch {
-    std::vector<std::uint8_t> sign0, sign1;
-    std::vector<std::uint8_t> row0, row1;  // per row: OR of (1 << sign) over its samples
-    std::vector<RowSpan> span0, span1;
-    std::vector<std::uint32_t> idx0, idx1;
+    PlaneBuffer<std::uint8_t> sign0, sign1;
+    PlaneBuffer<std::uint8_t> row0, row1;  // per row: OR of (1 << sign) over its samples
+    PlaneBuffer<RowSpan> span0, span1;
+    PlaneBuffer<std::uint32_t> idx0, idx1;
     std::size_t plane1 = std::numeric_limits<std::size_t>::max();  // the lattice plane sign1 holds
+    // The previous slab's sizes on this thread: the next one's, about (neighbouring slabs cut
+    // the surface alike), reserved up front instead of grown by doubling.
+    std::size_t last_vertices = 0, last_triangles = 0;
 };
 
 template <class T, class C, bool Cubes>
@@ -217,9 +243,9 @@ public:
         const bool cells = i + 1 < n_[0];
         sc.sign0.resize(np), sc.idx0.resize(L::kSlots * np), sc.row0.resize(ny), sc.span0.resize(ny);
         if (sc.plane1 == i && sc.sign1.size() == np) {  // this thread's previous slab was i - 1: reuse its plane i
-            std::swap(sc.sign0, sc.sign1);
-            std::swap(sc.row0, sc.row1);
-            std::swap(sc.span0, sc.span1);
+            swap(sc.sign0, sc.sign1);
+            swap(sc.row0, sc.row1);
+            swap(sc.span0, sc.span1);
         } else {
             signs(i, sc.sign0, sc.row0, sc.span0);
         }
@@ -236,7 +262,7 @@ public:
             std::uint32_t lo = std::uint32_t(nz), hi = 0;
             int left = -1, right = -1;
             bool agree = true, agree_right = true;
-            auto take = [&](const std::vector<std::uint8_t>& sign, const std::vector<RowSpan>& span, std::size_t r) {
+            auto take = [&](const PlaneBuffer<std::uint8_t>& sign, const PlaneBuffer<RowSpan>& span, std::size_t r) {
                 lo = std::min(lo, span[r].lo), hi = std::max(hi, span[r].hi);
                 const int l = sign[r * nz], rt = sign[r * nz + nz - 1];
                 agree = agree && (left < 0 || left == l), agree_right = agree_right && (right < 0 || right == rt);
@@ -250,6 +276,10 @@ public:
             if (!agree_right) hi = std::uint32_t(nz);
             return std::pair<std::size_t, std::size_t>(lo, std::max(lo, hi));
         };
+        const std::size_t reserve_v = sc.last_vertices + sc.last_vertices / 4 + 16;
+        out.pos.reserve(reserve_v), out.scalar.reserve(reserve_v);
+        if (opt_.normals) out.nrm.reserve(reserve_v);
+        out.tris.reserve(sc.last_triangles + sc.last_triangles / 4 + 16);
         // Own vertices: in-plane slots of plane i, then the x slots.
         std::uint32_t count = 0;
         for (int pass = 0; pass < (cells ? 2 : 1); ++pass)
@@ -270,6 +300,7 @@ public:
                 }
             }
         out.own = count;
+        sc.last_vertices = count;
         if (!cells) return;
         // Plane i + 1's in-plane vertices, numbered as slab i + 1 numbers them (after our own).
         std::uint32_t next = count;
@@ -347,6 +378,7 @@ public:
                 }
             }
         }
+        sc.last_triangles = out.tris.size();
     }
 
 private:
@@ -371,8 +403,8 @@ private:
     }
 
     // Signs of lattice plane i; per row the OR of 1 << sign and the span of its changes.
-    void signs(std::size_t i, std::vector<std::uint8_t>& out, std::vector<std::uint8_t>& rows,
-               std::vector<RowSpan>& spans) const {
+    void signs(std::size_t i, PlaneBuffer<std::uint8_t>& out, PlaneBuffer<std::uint8_t>& rows,
+               PlaneBuffer<RowSpan>& spans) const {
         const T thr = threshold_;
         const std::size_t nz = n_[2], s = s_;
         for (std::size_t j = 0; j < n_[1]; ++j) {
