@@ -26,6 +26,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/data_request.hpp"
 #include "core/node_type.hpp"
 #include "core/slabs.hpp"
 #include "nodes/support/isosurface_ranks.hpp"
@@ -142,6 +143,42 @@ std::size_t stride_left(const ComputeContext& ctx, const ScalarField3D& field) {
     return left;
 }
 
+// Every how many samples of its whole grid an input arrived, per axis (1: all of them).
+Dims3 arrival_stride(const FieldInfo* whole, const ScalarField3D& f) {
+    Dims3 s{1, 1, 1};
+    if (!whole) return s;
+    for (std::size_t a = 0; a < 3; ++a)
+        if (f.grid().dims[a] > 1 && whole->grid.spacing[a] != 0.0)
+            s[a] = static_cast<std::size_t>(std::max<long long>(1, std::llround(f.grid().spacing[a] / whole->grid.spacing[a])));
+    return s;
+}
+
+// The field and the colour field on one lattice. Both are asked for every k-th sample, but a
+// reader that another consumer asks for everything delivers everything, so one of them can arrive
+// finer than the other: the finer is cut to the coarser's samples (both start at sample 0).
+// Fields that are not one lattice apart keep the error they always had.
+void on_one_lattice(ComputeContext& ctx, std::shared_ptr<const ScalarField3D>& field,
+                    std::shared_ptr<const ScalarField3D>& color) {
+    if (!color || color->grid().dims == field->grid().dims) return;
+    const Dims3 sf = arrival_stride(ctx.input_info(kField), *field), sc = arrival_stride(ctx.input_info(kColorField), *color);
+    SampleSelection cut_field, cut_color;
+    bool nested = true;
+    for (std::size_t a = 0; a < 3; ++a) {
+        const std::size_t t = std::max(sf[a], sc[a]);
+        nested = nested && t % sf[a] == 0 && t % sc[a] == 0;
+        cut_field.stride[a] = t / sf[a];
+        cut_color.stride[a] = t / sc[a];
+        cut_field.count[a] = field->grid().dims[a] ? (field->grid().dims[a] - 1) / cut_field.stride[a] + 1 : 0;
+        cut_color.count[a] = color->grid().dims[a] ? (color->grid().dims[a] - 1) / cut_color.stride[a] + 1 : 0;
+    }
+    if (nested && cut_field.count == cut_color.count) {
+        field = restrict_field(field, cut_field);
+        color = restrict_field(color, cut_color);
+    }
+    if (color->grid().dims != field->grid().dims)
+        throw ctx.error(ErrorCode::BadInput, kColorField, "the color field's dims differ from the field's");
+}
+
 kernels::IsosurfaceOptions options(const ComputeContext& ctx, double iso, std::size_t stride,
                                    const ScalarField3D* color) {
     kernels::IsosurfaceOptions opt;
@@ -164,8 +201,7 @@ void compute(ComputeContext& ctx) {
     if (ctx.communicator().distributed()) return compute_on_ranks(ctx);
     auto field = ctx.input<ScalarField3D>(kField);
     auto color = ctx.optional_input<ScalarField3D>(kColorField);
-    if (color && color->grid().dims != field->grid().dims)
-        throw ctx.error(ErrorCode::BadInput, kColorField, "the color field's dims differ from the field's");
+    on_one_lattice(ctx, field, color);
     const kernels::FieldRange range = kernels::field_range(*field);
     const double iso = ctx.string(kMode) == kAuto ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
     const kernels::IsosurfaceOptions opt = options(ctx, iso, stride_left(ctx, *field), color.get());

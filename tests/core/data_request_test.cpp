@@ -208,6 +208,37 @@ TEST(DataRequest, CacheServesACoarserRequestFromAFinerResultWithoutRecomputing) 
     EXPECT_EQ(a->vertices, b->vertices);
 }
 
+// A strided Isosurface with a colour field, when another consumer makes one reader read
+// everything: the field arrives whole and the colour strided (or the other way round). Both are
+// brought to the coarser lattice: the surface and its colours are those of the same graph
+// without the other consumer, where both arrive strided.
+TEST(DataRequest, AStridedIsosurfaceGetsItsFieldAndColourOnOneLatticeWhateverElseReadsThem) {
+    TempDir dir;
+    const fs::path file = write_file(dir);
+    const fs::path colour = write_file(dir, {20, 24, 28}, "c.h5");
+    auto graph = [&](const std::string& other) {
+        const std::string stats = other.empty() ? "" : R"(, {"id": "stats", "type": "FieldStatistics"})";
+        const std::string link = other.empty() ? "" : R"(, {"from": ")" + other + R"(.field", "to": "stats.field"})";
+        return graph_from(R"("nodes": [)" + reader(file) + ", " + reader(colour, "readc") + R"(,
+            {"id": "iso", "type": "Isosurface", "params": {"mode": "value", "value": 3.0, "stride": 2}})" + stats + R"(],
+            "links": [{"from": "read.field", "to": "iso.field"}, {"from": "readc.field", "to": "iso.color_field"})" +
+                          link + "]");
+    };
+    const RunResult alone = run(graph(""), true);
+    auto b = output<TriangleMesh>(alone, "iso", "mesh");
+    ASSERT_TRUE(b);
+    ASSERT_GT(b->triangles.size(), 0u);
+    for (const std::string other : {"read", "readc"}) {
+        const RunResult with = run(graph(other), true);
+        EXPECT_EQ(output<ScalarField3D>(with, other, "field")->grid().dims, (Dims3{20, 24, 28})) << other << " read whole";
+        auto a = output<TriangleMesh>(with, "iso", "mesh");
+        ASSERT_TRUE(a);
+        EXPECT_EQ(a->triangles, b->triangles) << other << " read whole";
+        EXPECT_EQ(a->vertices, b->vertices);
+        EXPECT_EQ(a->vertex_scalars, b->vertex_scalars);
+    }
+}
+
 TEST(DataRequest, VolumeRenderPreviewReadsACoarserFieldWithinAStatedError) {
     TempDir dir;
     // A bubble-like shell: something with structure at several scales.
