@@ -58,18 +58,6 @@ struct Blocks {
     }
 };
 
-// Largest table alpha over normalised values [t0, t1] (the table is piecewise linear between entries).
-bool any_alpha(const TransferFunction& tf, float t0, float t1) {
-    const auto n = static_cast<float>(tf.lut.size());
-    const float x0 = std::clamp(t0 * n - 0.5f, 0.0f, n - 1.0f);
-    const float x1 = std::clamp(t1 * n - 0.5f, 0.0f, n - 1.0f);
-    const auto i0 = static_cast<std::size_t>(std::floor(x0));
-    const auto i1 = std::min(static_cast<std::size_t>(std::ceil(x1)), tf.lut.size() - 1);
-    for (std::size_t i = i0; i <= i1; ++i)
-        if (tf.lut[i][3] > 0.0f) return true;
-    return false;
-}
-
 // Rows [first, first + rows) of the field, which are rows [x0, x0 + rows) of a field of nx_all.
 template <class T>
 Volume<T> classify(const ScalarField3D& field, const TransferFunction& tf, TexturePrecision precision,
@@ -128,7 +116,7 @@ Blocks block_grid(const Volume<T>& vol, const TransferFunction& tf) {
                             hi = std::max(hi, t);
                         }
                     }
-                b.visible[(bl * b.by + bj) * b.bz + bk] = lo <= hi && any_alpha(tf, lo, hi);
+                b.visible[(bl * b.by + bj) * b.bz + bk] = lo <= hi && tf.max_alpha(lo, hi) > 0.0f;
             }
     });
     return b;

@@ -178,6 +178,18 @@ struct TransferFunction {
         const LutPosition p = lut_position(t);
         return lut[p.i0][3] + p.w * (lut[p.i1][3] - lut[p.i0][3]);
     }
+    // The largest table alpha over normalised values [t0, t1] (0 for an empty table): the table
+    // is linear between its entries, so it is the largest entry the range touches.
+    float max_alpha(float t0, float t1) const {
+        if (lut.empty()) return 0.0f;
+        const auto n = static_cast<float>(lut.size());
+        const float x0 = std::clamp(std::clamp(t0, 0.0f, 1.0f) * n - 0.5f, 0.0f, n - 1.0f);
+        const float x1 = std::clamp(std::clamp(t1, 0.0f, 1.0f) * n - 0.5f, 0.0f, n - 1.0f);
+        const auto i1 = std::min(static_cast<std::size_t>(std::ceil(x1)), lut.size() - 1);
+        float a = 0.0f;
+        for (auto i = static_cast<std::size_t>(std::floor(x0)); i <= i1; ++i) a = std::max(a, lut[i][3]);
+        return a;
+    }
     // Where t (not NaN; lut not empty) falls in the table: entries i0 and i1, weight w of i1.
     struct LutPosition {
         std::size_t i0, i1;

@@ -23,20 +23,6 @@ std::pair<std::size_t, std::size_t> brick_samples(std::size_t b, std::size_t n, 
     return {b * cells, std::min((b + 1) * cells, n - 1)};
 }
 
-// Largest table opacity over normalised values [t0, t1]: the table is linear between its entries,
-// so the largest entry touched is the maximum.
-float max_alpha(const TransferFunction& tf, float t0, float t1) {
-    if (tf.lut.empty()) return 0.0f;
-    const auto n = static_cast<float>(tf.lut.size());
-    const float x0 = std::clamp(std::clamp(t0, 0.0f, 1.0f) * n - 0.5f, 0.0f, n - 1.0f);
-    const float x1 = std::clamp(std::clamp(t1, 0.0f, 1.0f) * n - 0.5f, 0.0f, n - 1.0f);
-    const auto i0 = static_cast<std::size_t>(std::floor(x0));
-    const auto i1 = std::min(static_cast<std::size_t>(std::ceil(x1)), tf.lut.size() - 1);
-    float a = 0.0f;
-    for (std::size_t i = i0; i <= i1; ++i) a = std::max(a, tf.lut[i][3]);
-    return a;
-}
-
 // The path between two planes over the planes' step, largest along the rays through the image's
 // corners: 1 / cos of their angle to the view direction.
 double corner_path_factor(const VolumeScene& scene) {
@@ -160,7 +146,7 @@ DrawnBricks drawn_bricks(const BrickRanges& ranges, const VolumeScene& scene, co
         if (!(b.lo[i] <= b.hi[i])) return;  // every sample it reads is NaN: transparent
         float lo = b.lo[i], hi = b.hi[i];
         if (slabs) lo = std::floor(lo * steps) / steps, hi = std::ceil(hi * steps) / steps;
-        block_drawn[i] = static_cast<double>(max_alpha(tf, lo, hi)) > alpha_limit;
+        block_drawn[i] = static_cast<double>(tf.max_alpha(lo, hi)) > alpha_limit;
     });
     DrawnBricks d;
     per_brick = std::max<std::size_t>(per_brick, 1);
