@@ -29,8 +29,8 @@
 #include "bench/alpha_reference.hpp"
 #include "bench/bench_process.hpp"
 #include "bench/surface_distance.hpp"
-#include "nodes/support/alpha_shape.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "kernels/alpha_shape/alpha_shape.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 
 namespace {
 

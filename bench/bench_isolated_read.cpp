@@ -1,4 +1,4 @@
-// What the HDF5 crash guard costs (nodes/support/hdf5_isolated.hpp): ReadHDF5 of a 241 x 401 x 401
+// What the HDF5 crash guard costs (io/hdf5/hdf5_isolated.hpp): ReadHDF5 of a 241 x 401 x 401
 // float32 dataset (155 MB) through the executor, in-process (PLASMAFLOW_HDF5_ISOLATION=off)
 // against the helper process (process: spawn, read into shared memory, map it), interleaved in
 // the same run, median of 7 after one warm-up read of each, so the file is in the page cache and
@@ -19,8 +19,8 @@
 #include "core/executor.hpp"
 #include "core/graph_json.hpp"
 #include "nodes/register_all_nodes.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/hdf5_isolated.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/hdf5/hdf5_isolated.hpp"
 
 namespace {
 

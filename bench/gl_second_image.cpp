@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "bench/bench_process.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
-#include "nodes/support/volume_defaults.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "kernels/volume/volume_defaults.hpp"
 #include "render/gl/gl_renderer.hpp"
 #include "render/scene.hpp"
 #include "render/transfer_function_defaults.hpp"

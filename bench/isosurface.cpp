@@ -35,8 +35,8 @@
 
 #include "bench/bench_process.hpp"
 #include "bench/surface_distance.hpp"
-#include "nodes/support/marching_cubes.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "kernels/isosurface/marching_cubes.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 
 namespace {
 

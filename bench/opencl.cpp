@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "nodes/support/opencl/cl_runtime.hpp"
-#include "nodes/support/opencl/cl_spectral.hpp"
-#include "nodes/support/poisson.hpp"
+#include "backends/opencl/cl_runtime.hpp"
+#include "backends/opencl/cl_spectral.hpp"
+#include "kernels/poisson/poisson.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace {

@@ -18,7 +18,7 @@
 
 #include "core/node_type.hpp"
 #include "nodes/register_all_nodes.hpp"
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 
 namespace {
 

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "bench/bench_process.hpp"
-#include "nodes/support/poisson.hpp"
+#include "kernels/poisson/poisson.hpp"
 
 namespace {
 

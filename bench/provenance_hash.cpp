@@ -17,8 +17,8 @@
 #include "core/graph_json.hpp"
 #include "core/sha256.hpp"
 #include "nodes/register_all_nodes.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/software_versions.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "nodes/common/software_versions.hpp"
 
 namespace {
 

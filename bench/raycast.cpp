@@ -16,8 +16,8 @@
 #include <memory>
 #include <vector>
 
-#include "nodes/support/synthetic_wakefield.hpp"
-#include "nodes/support/volume_defaults.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "kernels/volume/volume_defaults.hpp"
 #include "render/scene.hpp"
 
 namespace {

@@ -34,9 +34,9 @@
 #include <string>
 #include <vector>
 
-#include "nodes/support/synthetic_wakefield.hpp"
-#include "nodes/support/volume_defaults.hpp"
-#include "render/image_difference.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "kernels/volume/volume_defaults.hpp"
+#include "kernels/image/image_difference.hpp"
 #include "render/gl/gl_renderer.hpp"
 #include "render/scene.hpp"
 #include "render/transfer_function_defaults.hpp"

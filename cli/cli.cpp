@@ -25,12 +25,12 @@
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
-#include "nodes/support/fft.hpp"
-#include "nodes/support/opencl/cl_runtime.hpp"
+#include "kernels/fft/fft.hpp"
+#include "nodes/common/opencl_node.hpp"
 
 #include <nlohmann/json.hpp>
-#include "nodes/support/openpmd.hpp"
-#include "nodes/support/software_versions.hpp"
+#include "io/openpmd/openpmd.hpp"
+#include "nodes/common/software_versions.hpp"
 
 
 
@@ -390,7 +390,7 @@ int cmd_run(const RunArgs& r, const NodeRegistry& registry, std::ostream& out, s
 // plans of their transforms and keeps them as wisdom (fft.hpp: wisdom_path). Later runs of the same
 // grids use that wisdom even with the default fft_effort=estimate (FFTW serves an estimate request
 // from measured wisdom), and planning costs them nothing. A free-space potential run with measure
-// also keeps its kernel spectrum there (nodes/support/kept_kernel.hpp), which later runs read
+// also keeps its kernel spectrum there (kernels/fft/kept_kernel.hpp), which later runs read
 // instead of computing. Once per machine and grid size.
 int cmd_wisdom(const std::vector<std::string>& args, const NodeRegistry& registry, std::ostream& out,
                std::ostream& err, const std::atomic<bool>* cancel) {

@@ -5,7 +5,7 @@
 #include <optional>
 
 #include "cli/volume.hpp"
-#include "nodes/support/opencl/cl_runtime.hpp"
+#include "backends/opencl/cl_runtime.hpp"
 #include "viewer/app/editor.hpp"
 
 namespace pf {

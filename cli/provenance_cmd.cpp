@@ -16,8 +16,8 @@
 #include "core/node_type.hpp"
 #include "core/sha256.hpp"
 #include "core/validate.hpp"
-#include "nodes/support/output_compare.hpp"
-#include "nodes/support/provenance_io.hpp"
+#include "io/provenance/output_compare.hpp"
+#include "io/provenance/provenance_io.hpp"
 
 namespace pf {
 

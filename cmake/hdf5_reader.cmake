@@ -1,4 +1,4 @@
-# plasmaflow_link_hdf5_reader(TARGET): links the HDF5 reader helper (nodes/support/hdf5_reader_main.cpp)
+# plasmaflow_link_hdf5_reader(TARGET): links the HDF5 reader helper (io/hdf5/hdf5_reader_main.cpp)
 # with HDF5's static library where there is one (Debian's libhdf5-dev has it). The shared one
 # pulls in libcurl and ~30 more libraries for its S3 driver, and loading them was most of the
 # helper's 20 ms start (5 ms static; bench/README.md "HDF5 crash guard"): every file's check pays it.

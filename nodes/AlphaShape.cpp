@@ -5,7 +5,7 @@
 // plus the number of solid components (tetrahedra connected through facets). Why: unlike an
 // isosurface of a deposited density it needs no grid or kernel width, and alpha is a length^2
 // with a direct meaning (a probe sphere of radius sqrt(alpha) carves the outside).
-// Method (nodes/support/cgal/alpha_shape_impl.hpp, CGAL 5.5): Delaunay triangulation built from
+// Method (kernels/alpha_shape/cgal/alpha_shape_impl.hpp, CGAL 5.5): Delaunay triangulation built from
 // the whole range (spatial sort; CGAL's Parallel_tag with TBB from 100k points when the arena has
 // >= 4 threads); each tetrahedron is solid when CGAL's exact compare_squared_radius_3 says r^2 <=
 // alpha (the test Fixed_alpha_shape_3 applies to cells, without its edge and vertex
@@ -30,7 +30,7 @@
 #include <string>
 
 #include "core/node_type.hpp"
-#include "nodes/support/alpha_shape.hpp"
+#include "kernels/alpha_shape/alpha_shape.hpp"
 
 namespace pf {
 namespace {
@@ -147,10 +147,10 @@ void compute(ComputeContext& ctx) {
             throw ctx.error(ErrorCode::BadInput, kPoints, "x, y and z position arrays differ in length");
 
     ctx.progress(0.0);
-    const kernels::AlphaShapePhases phases{[&](double done) {
+    const kernels::Progress phases{[&](double done) {
         ctx.progress(done);
         ctx.check_cancelled();
-    }};
+    }, {}};
     kernels::AlphaShapeResult r = kernels::alpha_shape(points->position, opt, phases);
     ctx.check_cancelled();
     if (r.too_many)

@@ -1,13 +1,9 @@
 # Every nodes/<Name>.cpp is one node type ending in PLASMAFLOW_REGISTER_NODE(<Name>, ...).
 # The registration list is generated from the file names, so adding a node touches one file.
 file(GLOB node_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
-# The HDF5 reader helper is an executable of its own (below), not part of the library.
-list(REMOVE_ITEM support_sources ${CMAKE_CURRENT_SOURCE_DIR}/support/hdf5_reader_main.cpp)
-# The distributed potential (FFTW-MPI) exists in the MPI flavour only (added below).
-list(REMOVE_ITEM support_sources ${CMAKE_CURRENT_SOURCE_DIR}/support/poisson_mpi.cpp)
-# So does the parallel HDF5 writer (serial HDF5 has no MPI-IO driver).
-list(REMOVE_ITEM support_sources ${CMAKE_CURRENT_SOURCE_DIR}/support/hdf5_parallel.cpp)
+# The glue that only nodes use (nodes/common/: error context, device choice, shared parameters)
+# is not globbed above (the glob is not recursive), so it is never taken for a node file.
+file(GLOB common_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
 
 set(decls "")
 set(calls "")
@@ -44,43 +40,10 @@ const NodeRegistry& built_in_registry() {
 }  // namespace pf
 ")
 
-# CGAL code lives in support/cgal/ (not globbed above): its own library, so that its compile
-# options (-frounding-math) and its compile cost stay in those few files.
-file(GLOB cgal_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/cgal/*.cpp)
-add_library(plasmaflow_cgal STATIC ${cgal_sources})
-target_include_directories(plasmaflow_cgal PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(plasmaflow_cgal PUBLIC plasmaflow_core PRIVATE CGAL::CGAL CGAL::TBB_support plasmaflow_warnings)
-
-# The OpenCL backend (support/opencl/): its own library; cl_fft.cpp alone includes VkFFT's
-# 32k-line header (~30 s to compile).
-file(GLOB opencl_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/opencl/*.cpp)
-add_library(plasmaflow_opencl STATIC ${opencl_sources})
-target_include_directories(plasmaflow_opencl PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(plasmaflow_opencl PUBLIC CL_TARGET_OPENCL_VERSION=300)
-target_link_libraries(plasmaflow_opencl PUBLIC plasmaflow_core OpenCL::OpenCL PRIVATE plasmaflow_fftw plasmaflow_warnings)
-
-add_library(plasmaflow_nodes STATIC ${node_sources} ${support_sources} ${generated})
+add_library(plasmaflow_nodes STATIC ${node_sources} ${common_sources} ${generated})
 target_include_directories(plasmaflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core plasmaflow_opencl
-  PRIVATE plasmaflow_cgal HDF5::HDF5 plasmaflow_fftw PNG::PNG nlohmann_json::nlohmann_json plasmaflow_warnings)
-target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render)
-if(PLASMAFLOW_MPI)
-  target_sources(plasmaflow_nodes PRIVATE support/poisson_mpi.cpp)
-endif()
-if(PLASMAFLOW_MPI)
-  target_sources(plasmaflow_nodes PRIVATE support/hdf5_parallel.cpp)
-endif()
+target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_core plasmaflow_io plasmaflow_kernels plasmaflow_opencl
+  plasmaflow_render PRIVATE HDF5::HDF5 plasmaflow_fftw PNG::PNG nlohmann_json::nlohmann_json plasmaflow_warnings)
 if(TARGET plasmaflow_render_gl)
   target_link_libraries(plasmaflow_nodes PUBLIC plasmaflow_render_gl)
 endif()
-
-# plasmaflow-hdf5-reader: the HDF5 calls a damaged file can crash, in a process of its own
-# (support/hdf5_isolated.hpp). HDF5 only, so it starts fast; built with the library so every
-# executable linking it (CLI, tests, benchmarks) has it, found at run time beside the executable,
-# in ../nodes/ of it, or at the path compiled into hdf5_isolated.cpp.
-add_executable(plasmaflow-hdf5-reader support/hdf5_reader_main.cpp)
-include(${PROJECT_SOURCE_DIR}/cmake/hdf5_reader.cmake)
-plasmaflow_link_hdf5_reader(plasmaflow-hdf5-reader)
-add_dependencies(plasmaflow_nodes plasmaflow-hdf5-reader)
-set_property(SOURCE support/hdf5_isolated.cpp APPEND PROPERTY COMPILE_DEFINITIONS
-  PLASMAFLOW_HDF5_READER_PATH="$<TARGET_FILE:plasmaflow-hdf5-reader>")

@@ -54,7 +54,7 @@ NodeDecl declare() {
 
 }  // namespace
 
-namespace kernels {
+namespace {  // the kernel, file-local: nothing outside this node uses it
 
 // The output lattice; factors are clamped to [1, n] per axis.
 Grid3 downsampled_grid(const Grid3& g, Dims3& k, bool average) {
@@ -107,7 +107,7 @@ std::vector<T> downsample(const SampleArray<T>& src, const Grid3& g, const Grid3
     return dst;
 }
 
-}  // namespace kernels
+}  // namespace
 
 namespace {
 
@@ -121,7 +121,7 @@ void describe(ComputeContext& ctx) {
     if (!in) return;
     FieldInfo out = *in;
     Dims3 k = factors(ctx);
-    out.grid = kernels::downsampled_grid(in->grid, k, ctx.string(kMethod) == kAverage);
+    out.grid = downsampled_grid(in->grid, k, ctx.string(kMethod) == kAverage);
     ctx.set_output_info(kField, out);
 }
 
@@ -130,9 +130,9 @@ void compute(ComputeContext& ctx) {
     const Int3 f = ctx.int3(kFactor);
     Dims3 k{static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2])};
     const bool average = ctx.string(kMethod) == kAverage;
-    const Grid3 out = kernels::downsampled_grid(field->grid(), k, average);
+    const Grid3 out = downsampled_grid(field->grid(), k, average);
     SampleBuffer samples = field->visit([&](const auto& src) -> SampleBuffer {
-        return kernels::downsample(src, field->grid(), out, k, average, ctx.boolean(kIgnoreNonfinite),
+        return downsample(src, field->grid(), out, k, average, ctx.boolean(kIgnoreNonfinite),
                                    [&] { return ctx.cancelled(); });
     });
     ctx.check_cancelled();

@@ -9,7 +9,7 @@
 // Accuracy: float64 ~1e-15, float32 ~1e-6 relative to max |result| (tests, vs a direct sum).
 // Cost: ~2 (3 without the cached kernel) real 3D FFTs of the padded size. Related:
 // PotentialFromDensity (the Coulomb kernel, pruned transforms). backend=opencl: VkFFT transforms and
-// our complex multiply on an OpenCL device (nodes/support/opencl/cl_spectral.cpp), the result left
+// our complex multiply on an OpenCL device (backends/opencl/cl_spectral.cpp), the result left
 // there; equal to the CPU to 2e-5 (float32) / 1e-12 (float64) of max |result|.
 #include <cmath>
 #include <complex>
@@ -23,9 +23,10 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include "core/node_type.hpp"
-#include "nodes/support/fft.hpp"
-#include "nodes/support/opencl/cl_spectral.hpp"
-#include "nodes/support/poisson.hpp"
+#include "kernels/fft/fft.hpp"
+#include "backends/opencl/cl_spectral.hpp"
+#include "nodes/common/opencl_node.hpp"
+#include "kernels/poisson/poisson.hpp"
 
 namespace pf {
 namespace {
@@ -86,7 +87,7 @@ NodeDecl declare() {
 
 }  // namespace
 
-namespace kernels {
+namespace {  // the kernel, file-local: nothing outside this node uses it
 
 using std::size_t;
 
@@ -196,7 +197,7 @@ std::vector<T> fft_convolve(const ScalarField3D& f, const ScalarField3D& g, fft:
     return out;
 }
 
-}  // namespace kernels
+}  // namespace
 
 namespace {
 
@@ -226,9 +227,9 @@ void compute(ComputeContext& ctx) {
     }
     SampleBuffer out;
     if (ctx.string(kPrecision) == "float32")
-        out = kernels::fft_convolve<float>(*f, *g, effort, check);
+        out = fft_convolve<float>(*f, *g, effort, check);
     else
-        out = kernels::fft_convolve<double>(*f, *g, effort, check);
+        out = fft_convolve<double>(*f, *g, effort, check);
     ctx.progress(1.0);
     ctx.set_output(kResult, std::make_shared<const ScalarField3D>(f->grid(), std::move(out), f->name(), unit));
 }

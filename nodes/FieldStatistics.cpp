@@ -25,8 +25,8 @@
 #include "core/memory_plan.hpp"
 #include "core/node_type.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/field_statistics.hpp"
-#include "nodes/support/field_statistics_ranks.hpp"
+#include "kernels/statistics/field_statistics.hpp"
+#include "kernels/statistics/field_statistics_ranks.hpp"
 
 namespace pf {
 namespace {
@@ -148,7 +148,7 @@ void compute(ComputeContext& ctx) {
         // cancels MPI runs between nodes).
         st = kernels::field_statistics_on_ranks(*own, opt, comm, {[&](double f) { ctx.progress(f); }, {}});
     } else {
-        const kernels::Phases ph{[&](double f) { ctx.progress(f); }, [&] { return ctx.cancelled(); }};
+        const kernels::Progress ph{[&](double f) { ctx.progress(f); }, [&] { return ctx.cancelled(); }};
         st = kernels::field_statistics(*field, opt, ph);
         ctx.check_cancelled();
     }

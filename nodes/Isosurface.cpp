@@ -2,7 +2,7 @@
 // the electron sheath of a wake's charge density. Two methods, both watertight and 2-manifold by
 // construction (every interior edge in exactly two triangles, consistently wound):
 // - cubes (default): marching cubes whose case table is derived in code
-//   (nodes/support/marching_cubes_table.hpp): per cell, segments on its faces, closed loops of
+//   (kernels/isosurface/marching_cubes_table.hpp): per cell, segments on its faces, closed loops of
 //   them, k - 2 triangles per loop of k crossings. An ambiguous face (corner signs alternating)
 //   is resolved by the asymptotic decider, which both cells of the face evaluate on the same four
 //   samples, so they agree and no crack opens; Lorensen & Cline's original table, deciding
@@ -29,8 +29,8 @@
 #include "core/data_request.hpp"
 #include "core/node_type.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/isosurface_ranks.hpp"
-#include "nodes/support/marching_cubes.hpp"
+#include "kernels/isosurface/isosurface_ranks.hpp"
+#include "kernels/isosurface/marching_cubes.hpp"
 
 namespace pf {
 namespace {
@@ -112,7 +112,7 @@ NodeDecl declare() {
     d.request_inputs = request_inputs;
     d.memory = memory_need;
     // MPI runs: each rank extracts the cells of its x-rows and rank 0 joins the pieces, equal to
-    // the serial surface (nodes/support/isosurface_ranks.hpp).
+    // the serial surface (kernels/isosurface/isosurface_ranks.hpp).
     d.distribution = Distribution::Collective;
     return d;
 }
@@ -206,7 +206,7 @@ void compute(ComputeContext& ctx) {
     const double iso = ctx.string(kMode) == kAuto ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
     const kernels::IsosurfaceOptions opt = options(ctx, iso, stride_left(ctx, *field), color.get());
     kernels::IsosurfaceStats stats;
-    const kernels::IsosurfacePhases phases{[&](double done) {
+    const kernels::Progress phases{[&](double done) {
                                                ctx.progress(done);
                                                ctx.check_cancelled();
                                            },
@@ -218,7 +218,7 @@ void compute(ComputeContext& ctx) {
 }
 
 // MPI runs (Distribution::Collective): every rank extracts the slabs of its rows from its piece
-// and the ghost rows they read; rank 0 joins the pieces (nodes/support/isosurface_ranks.hpp).
+// and the ghost rows they read; rank 0 joins the pieces (kernels/isosurface/isosurface_ranks.hpp).
 // Errors are decided from what all ranks know alike, so all raise them. No cancel half-way: the
 // executor cancels MPI runs between nodes.
 void compute_on_ranks(ComputeContext& ctx) {
@@ -276,7 +276,7 @@ void compute_on_ranks(ComputeContext& ctx) {
     const kernels::IsosurfaceOptions opt = options(ctx, iso, s, piece_color.get());
     const kernels::IsosurfacePiece where{lattice, row_of(*piece), piece_color ? row_of(*piece_color) : 0, first, end};
     kernels::IsosurfaceStats stats;
-    const kernels::IsosurfacePhases phases{[&](double done) { ctx.progress(0.9 * done); }, {}};
+    const kernels::Progress phases{[&](double done) { ctx.progress(0.9 * done); }, {}};
     TriangleMesh mine = kernels::isosurface_planes(*piece, opt, where, phases, stats);
     std::int64_t totals[3] = {static_cast<std::int64_t>(mine.vertices.size()),
                               static_cast<std::int64_t>(mine.triangles.size()), static_cast<std::int64_t>(stats.nan_cells)};

@@ -16,8 +16,10 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include "core/node_type.hpp"
+#include "kernels/common/progress.hpp"
 #include "core/sample_memory.hpp"
-#include "nodes/support/opencl/cl_runtime.hpp"
+#include "backends/opencl/magnitude.hpp"
+#include "nodes/common/opencl_node.hpp"
 
 namespace pf {
 namespace {
@@ -52,7 +54,7 @@ NodeDecl declare() {
 
 }  // namespace
 
-namespace kernels {
+namespace {  // the kernel, file-local: nothing outside this node uses it
 
 // |(x, y, z)| without overflow or underflow in the intermediate squares.
 inline double vector_norm(double x, double y, double z) {
@@ -72,57 +74,25 @@ inline float vector_norm(float x, float y, float z) {
     return static_cast<float>(std::sqrt(dx * dx + dy * dy + dz * dz));  // cannot leave double's range
 }
 
-// |v| per sample, in `chunks` parallel passes; between(fraction done) runs on the calling thread.
-template <class T, class Between>
+// |v| per sample, in `chunks` parallel passes; the fraction done is reported between them.
+template <class T>
 SampleArray<T> vector_magnitude(const SampleArray<T>& x, const SampleArray<T>& y, const SampleArray<T>& z,
-                         std::size_t chunks, const Between& between) {
-    between(0.0);
+                                std::size_t chunks, const kernels::Progress& progress) {
+    progress.report(0.0);
     const std::size_t n = x.size();
     SampleArray<T> out = uninitialised_samples<T>(n);  // every sample is written below
     for (std::size_t c = 0; c < chunks; ++c) {
-        if (c > 0) between(static_cast<double>(c) / static_cast<double>(chunks));
+        if (c > 0) progress.report(static_cast<double>(c) / static_cast<double>(chunks));
         tbb::parallel_for(tbb::blocked_range<std::size_t>(n * c / chunks, n * (c + 1) / chunks, 4096),
                           [&](const auto& r) {
                               for (std::size_t i = r.begin(); i != r.end(); ++i) out[i] = vector_norm(x[i], y[i], z[i]);
                           });
     }
-    between(1.0);
+    progress.report(1.0);
     return out;
 }
 
-// The same on an OpenCL device: squares summed in double where the device has it (then the
-// float32 result equals the CPU's); otherwise, and outside double's safe range, hypot, which
-// neither overflows nor underflows.
-constexpr const char* kMagnitudeSource = R"CLC(
-__kernel void magnitude(__global const REAL* x, __global const REAL* y, __global const REAL* z, __global REAL* out,
-                        ulong n) {
-    const ulong id = get_global_id(0);
-    if (id >= n) return;
-#ifdef HAVE_FP64
-    const double a = x[id], b = y[id], c = z[id];
-    const double s = a * a + b * b + c * c;
-    out[id] = (REAL)((s > 0x1p-900 && s < 0x1p900) ? sqrt(s) : hypot(hypot(a, b), c));
-#else
-    out[id] = hypot(hypot(x[id], y[id]), z[id]);
-#endif
-}
-)CLC";
-
-std::shared_ptr<const DeviceSamples> magnitude_on_device(const std::shared_ptr<opencl::Device>& device,
-                                                         const std::array<opencl::DeviceArray, 3>& v, std::size_t n) {
-    opencl::Device& d = *device;
-    const Precision p = v[0].precision;
-    d.require(p, "the field's precision");
-    auto lock = d.lock();
-    opencl::Buffer out(d, n * (p == Precision::Float32 ? sizeof(float) : sizeof(double)), "the magnitude");
-    opencl::Kernel k(d, d.program("magnitude", kMagnitudeSource, d.real_options(p)), "magnitude");
-    k.arg(*v[0].buffer).arg(*v[1].buffer).arg(*v[2].buffer).arg(out).arg(cl_ulong(n));
-    k.enqueue(n);
-    d.finish();
-    return opencl::keep_on_device(device, std::move(out), n, p);
-}
-
-}  // namespace kernels
+}  // namespace
 
 namespace {
 
@@ -132,7 +102,7 @@ void compute(ComputeContext& ctx) {
         auto samples = opencl::run_on_device(ctx, [&] {
             std::array<opencl::DeviceArray, 3> v;
             for (int c = 0; c < 3; ++c) v[static_cast<std::size_t>(c)] = opencl::on_device(*device, *field, c, ctx);
-            return kernels::magnitude_on_device(device, v, field->size());
+            return opencl::magnitude_on_device(device, v, field->size());
         });
         auto magnitude = std::make_shared<ScalarField3D>(field->grid(), std::move(samples), "|" + field->name() + "|",
                                                          field->unit());
@@ -142,14 +112,14 @@ void compute(ComputeContext& ctx) {
         return;
     }
     auto field = ctx.input<VectorField3D>(kField);
-    auto between = [&](double done) {
+    const kernels::Progress between{[&](double done) {
         ctx.check_cancelled();
         ctx.progress(done);
-    };
+    }, {}};
     SampleBuffer samples = std::visit(
         [&](const auto& x) -> SampleBuffer {
             using V = std::remove_cvref_t<decltype(x)>;
-            return kernels::vector_magnitude(x, std::get<V>(field->component(1)), std::get<V>(field->component(2)), 8,
+            return vector_magnitude(x, std::get<V>(field->component(1)), std::get<V>(field->component(2)), 8,
                                       between);
         },
         field->component(0));

@@ -53,7 +53,7 @@ NodeDecl declare() {
 
 }  // namespace
 
-namespace kernels {
+namespace {  // the kernel, file-local: nothing outside this node uses it
 
 constexpr double kSpeedOfLight = 299792458.0;  // m/s
 
@@ -90,7 +90,7 @@ Particles select(const Particles& in, const std::vector<std::size_t>& keep) {
     return out;
 }
 
-}  // namespace kernels
+}  // namespace
 
 namespace {
 
@@ -118,7 +118,7 @@ std::vector<double> attribute_values(const ComputeContext& ctx, const Particles&
             throw ctx.error(ErrorCode::BadParameter, kAttribute,
                             name + " needs the particle mass, but species '" + p.species + "' has mass " +
                                 plain_to_string(p.mass) + " kg");
-        return kernels::from_momentum(p, name == "energy");
+        return from_momentum(p, name == "energy");
     }
     throw ctx.error(ErrorCode::BadParameter, kAttribute,
                     "no attribute '" + name + "' in species '" + p.species + "'; available: " + available(p));
@@ -173,7 +173,7 @@ void compute(ComputeContext& ctx) {
         if (passed++ % every == 0) keep.push_back(i);
     }
     ctx.set_output(kCount, static_cast<std::int64_t>(keep.size()));
-    ctx.set_output(kParticles, std::make_shared<const Particles>(kernels::select(*in, keep)));
+    ctx.set_output(kParticles, std::make_shared<const Particles>(select(*in, keep)));
 }
 
 }  // namespace

@@ -13,9 +13,9 @@
 // CPU (1.2-1.5 s wall on 2 cores), 2.2 s CPU more the first time (kernel spectrum), peak RSS 1.2 GB.
 // method=direct: O(N^2) TBB sum, the reference (free only). float32 above 3e38 V: error.
 // backend=opencl (or auto on a GPU): the same three boundaries and two kernels on an OpenCL device
-// (nodes/support/opencl/cl_spectral.cpp: VkFFT, our Green's function and multiply kernels); the
+// (backends/opencl/cl_spectral.cpp: VkFFT, our Green's function and multiply kernels); the
 // potential stays on the device for the next device node. Agrees with the CPU to 2e-5 (float32) and
-// 1e-11 (float64) of max V (tests/nodes/OpenCLBackend_test.cpp).
+// 1e-11 (float64) of max V (tests/backends/opencl_backend_test.cpp).
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -24,11 +24,12 @@
 #include <oneapi/tbb/info.h>
 
 #include "core/node_type.hpp"
-#include "nodes/support/opencl/cl_spectral.hpp"
-#include "nodes/support/poisson.hpp"
+#include "backends/opencl/cl_spectral.hpp"
+#include "nodes/common/opencl_node.hpp"
+#include "kernels/poisson/poisson.hpp"
 #ifdef PLASMAFLOW_MPI
 #include "core/slabs.hpp"
-#include "nodes/support/poisson_mpi.hpp"
+#include "kernels/poisson/poisson_mpi.hpp"
 #endif
 
 namespace pf {
@@ -188,7 +189,7 @@ void compute_on_ranks(ComputeContext& ctx, const poisson::Options& opt, const Co
     try {
         // A cancel (Ctrl-C, a scheduler's SIGTERM) stops every rank at the same point between
         // the transform's phases: the kernel agrees on it with an allreduce (agree_on_cancel).
-        poisson::Hooks hooks{[&] { return ctx.cancelled(); }, [&](double f) { ctx.progress(f); }};
+        kernels::Progress hooks{[&](double f) { ctx.progress(f); }, [&] { return ctx.cancelled(); }};
         auto potential = std::make_shared<ScalarField3D>(poisson::potential_distributed(*rho, global, opt, comm, hooks));
         FieldMetadata meta = rho->metadata();
         meta.dimension = dimension::potential();
@@ -219,7 +220,7 @@ void compute(ComputeContext& ctx) {
             throw ctx.error(ErrorCode::BadInput, kDensity, what, {}, "set nonfinite=zero to treat them as zero charge");
         ctx.warn("input 'density': " + what + " treated as zero charge");
     }
-    poisson::Hooks hooks{[&] { return ctx.cancelled(); }, [&](double f) { ctx.progress(f); }};
+    kernels::Progress hooks{[&](double f) { ctx.progress(f); }, [&] { return ctx.cancelled(); }};
     std::shared_ptr<opencl::Device> device;
     if (opt.method == poisson::Method::Direct) {
         if (ctx.string(opencl::kBackendParam) == "opencl")

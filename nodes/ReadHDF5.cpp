@@ -7,16 +7,17 @@
 // Limits: rank 3 only (dataset axis 0 is x, C order); integer data becomes float64 (exact up to
 // 2^53) with a warning; strings and compounds are refused. Reads in slabs of x-planes, reporting
 // progress and honouring cancellation between slabs; by default in a helper process, so a
-// damaged file that crashes libhdf5 fails this node only (nodes/support/hdf5_isolated.hpp).
+// damaged file that crashes libhdf5 fails this node only (io/hdf5/hdf5_isolated.hpp).
 #include <algorithm>
 #include <cmath>
 #include <new>
 
 #include "core/node_type.hpp"
 #include "core/sample_memory.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/hdf5_isolated.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/hdf5/hdf5_isolated.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "nodes/common/node_errors.hpp"
 
 namespace pf {
 namespace {
@@ -196,7 +197,7 @@ void sampling(ComputeContext& ctx, hid_t ds, const fs::path& fpath, const std::s
     const auto zeros = std::count(spacing.begin(), spacing.end(), 0.0);
     if (zeros == 3) {
         const std::string& attr = ctx.string(kSpacingAttribute);
-        auto v = attr.empty() ? std::nullopt : h5::for_key(ctx, kSpacingAttribute, [&] {
+        auto v = attr.empty() ? std::nullopt : node::for_key(ctx, kSpacingAttribute, [&] {
             return h5::read_vec3_attribute(ds, attr, fpath);
         });
         if (v && std::any_of(v->begin(), v->end(), [](double x) { return !std::isfinite(x) || x <= 0; }))
@@ -211,7 +212,7 @@ void sampling(ComputeContext& ctx, hid_t ds, const fs::path& fpath, const std::s
     origin = ctx.vec3(kOrigin);
     if (ctx.boolean(kOriginFromFile)) {
         const std::string& attr = ctx.string(kOriginAttribute);
-        auto v = attr.empty() ? std::nullopt : h5::for_key(ctx, kOriginAttribute, [&] {
+        auto v = attr.empty() ? std::nullopt : node::for_key(ctx, kOriginAttribute, [&] {
             return h5::read_vec3_attribute(ds, attr, fpath);
         });
         if (v && std::any_of(v->begin(), v->end(), [](double x) { return !std::isfinite(x); }))
@@ -266,7 +267,7 @@ SampleBuffer read_field(ComputeContext& ctx, hid_t ds, const kernels::Hyperslab&
                         const std::string& path, const fs::path& fpath) {
     const auto progress = [&](double x) { ctx.progress(0.05 + 0.95 * x); };
     const auto check_cancelled = [&] { ctx.check_cancelled(); };
-    return h5::for_key(ctx, kDataset, [&]() -> SampleBuffer {
+    return node::for_key(ctx, kDataset, [&]() -> SampleBuffer {
         try {
             if (precision == Precision::Float32)
                 return kernels::read_samples<float>(ds, H5T_NATIVE_FLOAT, slab, fpath, path, progress, check_cancelled);
@@ -317,10 +318,10 @@ ReadPlan plan_file(ComputeContext& ctx, const h5::File& f, h5::Dataset& ds, cons
     Vec3 spacing, origin;
     sampling(ctx, ds, fpath, path, spacing, origin);
     plan.grid = kernels::hyperslab_grid(plan.slab, spacing, origin);
-    plan.name = h5::for_key(ctx, kDataset, [&] {
+    plan.name = node::for_key(ctx, kDataset, [&] {
         return h5::read_string_attribute(ds, "name", fpath).value_or(h5::base_name(path));
     });
-    plan.unit = h5::for_key(ctx, kDataset, [&] { return h5::read_string_attribute(ds, "unit", fpath); }).value_or("");
+    plan.unit = node::for_key(ctx, kDataset, [&] { return h5::read_string_attribute(ds, "unit", fpath); }).value_or("");
     return plan;
 }
 
@@ -350,7 +351,7 @@ void describe(ComputeContext& ctx) {
     if (fpath.empty()) {
         plan = plan_builtin(ctx);
     } else {
-        h5::File f = h5::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
+        h5::File f = node::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
         h5::Dataset ds;
         std::string path;
         plan = plan_file(ctx, f, ds, fpath, path);
@@ -380,7 +381,7 @@ void compute(ComputeContext& ctx) {
     if (fpath.empty()) return read_builtin(ctx);
     const std::string file = fpath.string();
     ctx.progress(0.0);
-    h5::File f = h5::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
+    h5::File f = node::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
     h5::Dataset ds;
     std::string path;
     const ReadPlan plan = plan_file(ctx, f, ds, fpath, path);

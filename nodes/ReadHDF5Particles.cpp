@@ -16,8 +16,9 @@
 #include <set>
 
 #include "core/node_type.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "nodes/common/node_errors.hpp"
 
 namespace pf {
 namespace {
@@ -147,7 +148,7 @@ struct Source {
 
 Source open_source(const ComputeContext& ctx, hid_t loc, const char* key, std::string path, const fs::path& file) {
     Source s{key, std::move(path), {}, {}};
-    s.ds = h5::for_key(ctx, key, [&] { return h5::open_dataset(loc, s.path, file); });
+    s.ds = node::for_key(ctx, key, [&] { return h5::open_dataset(loc, s.path, file); });
     std::string what;
     if (!h5::numeric_type(s.ds, &what))
         throw ctx.error(ErrorCode::BadFile, key, s.path + " holds " + what + " data, not numbers", file.string());
@@ -214,7 +215,7 @@ std::vector<Source> open_sources(ComputeContext& ctx, hid_t file, const fs::path
         const auto& xs = sources[0].shape;
         for (const auto& name : h5::child_datasets(group)) {
             if (name == "x" || name == "y" || name == "z") continue;
-            Source s{kGroup, name, h5::for_key(ctx, kGroup, [&] { return h5::open_dataset(group, name, fpath); }), {}};
+            Source s{kGroup, name, node::for_key(ctx, kGroup, [&] { return h5::open_dataset(group, name, fpath); }), {}};
             s.shape = h5::shape_of(s.ds);
             if (!h5::numeric_type(s.ds) || s.shape.size() != 1 || xs.size() != 1 || s.shape[0] != xs[0]) {
                 ctx.warn("skipped " + g + "/" + name + " (shape " + h5::shape_text(s.shape) +
@@ -234,7 +235,7 @@ void read_all(ComputeContext& ctx, const std::vector<Source>& sources, const std
     const std::size_t first_attribute = rows ? 1 : 3;
     for (std::size_t i = 0; i < sources.size(); ++i) {
         const Source& s = sources[i];
-        h5::for_key(ctx, s.key, [&] {
+        node::for_key(ctx, s.key, [&] {
             try {
                 if (rows && i == 0)
                     p.position = kernels::read_strided_rows(s.ds, n, stride, fpath);
@@ -270,13 +271,13 @@ void set_species(const ComputeContext& ctx, const h5::Group& group, const fs::pa
     const auto group_number = [&](const char* key) {
         const double v = ctx.number(key);
         if (v != 0.0 || !group.valid()) return v;
-        return h5::for_key(ctx, kGroup, [&] { return h5::read_double_attribute(group, key, fpath); }).value_or(0.0);
+        return node::for_key(ctx, kGroup, [&] { return h5::read_double_attribute(group, key, fpath); }).value_or(0.0);
     };
     p.charge = group_number(kCharge);
     p.mass = group_number(kMass);
     p.species = ctx.string(kSpecies);
     if (p.species.empty() && group.valid())
-        p.species = h5::for_key(ctx, kGroup, [&] { return h5::read_string_attribute(group, kSpecies, fpath); })
+        p.species = node::for_key(ctx, kGroup, [&] { return h5::read_string_attribute(group, kSpecies, fpath); })
                         .value_or(h5::base_name(ctx.string(kGroup)));
 }
 
@@ -318,7 +319,7 @@ void compute(ComputeContext& ctx) {
     const double scale = ctx.number(kPositionScale);
     if (scale <= 0) throw ctx.error(ErrorCode::BadParameter, kPositionScale, "must be greater than 0");
     ctx.progress(0.0);
-    h5::File f = h5::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
+    h5::File f = node::for_key(ctx, kFile, [&] { return h5::open_file(fpath); });
     h5::Group group;
     std::vector<kernels::AttributeSource> attrs;
     bool rows = false;
@@ -326,7 +327,7 @@ void compute(ComputeContext& ctx) {
     const std::size_t n = check_layout(ctx, sources, rows, fpath);
     const auto stride = static_cast<std::size_t>(ctx.integer(kStride));
     check_memory(ctx, n, stride, attrs.size(), rows, fpath);
-    const auto unit = h5::for_key(ctx, sources[0].key, [&] { return h5::read_string_attribute(sources[0].ds, "unit", fpath); });
+    const auto unit = node::for_key(ctx, sources[0].key, [&] { return h5::read_string_attribute(sources[0].ds, "unit", fpath); });
     if (unit && !unit->empty() && *unit != "m" && scale == 1.0)
         ctx.warn("positions have unit '" + *unit + "' in the file and are taken as metres; set position_scale to convert");
 

@@ -12,7 +12,8 @@
 #include <filesystem>
 
 #include "core/node_type.hpp"
-#include "nodes/support/mesh_io.hpp"
+#include "io/mesh/mesh_io.hpp"
+#include "nodes/common/node_errors.hpp"
 
 namespace pf {
 namespace {
@@ -42,13 +43,9 @@ void compute(ComputeContext& ctx) {
     // Clamped below 2^64 so that the conversion is defined for any limit.
     const auto max_bytes = static_cast<std::uint64_t>(std::min(ctx.number(kMaxMemory) * 1048576.0, 1.8e19));
     ctx.progress(0.0);
-    TriangleMesh mesh;
-    try {
-        mesh = kernels::read_mesh(file, max_bytes);
-    } catch (const UserError& e) {
-        const char* key = e.code() == ErrorCode::TooLarge ? kMaxMemory : kFile;
-        throw ctx.error(e.code(), key, e.message(), e.where().file, e.where().hint);
-    }
+    // A size over the limit is the max_memory parameter's business; anything else the file's.
+    const auto key = [](const UserError& e) { return e.code() == ErrorCode::TooLarge ? kMaxMemory : kFile; };
+    TriangleMesh mesh = node::for_key(ctx, key, [&] { return kernels::read_mesh(file, max_bytes); });
     ctx.set_output(kMesh, std::make_shared<const TriangleMesh>(std::move(mesh)));
     ctx.progress(1.0);
 }

@@ -12,8 +12,8 @@
 // The iteration is a parameter (by number, index or time) and part of the cache key, together
 // with the identity of the files holding it.
 #include "core/node_type.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/openpmd_node.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "nodes/common/openpmd_node.hpp"
 
 namespace pf {
 namespace {

@@ -11,8 +11,8 @@
 // read to the patches the box touches) and a momentum range; box/momentum read positions and
 // momenta of the candidates first and the other records only for the particles kept.
 #include "core/node_type.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/openpmd_node.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "nodes/common/openpmd_node.hpp"
 
 namespace pf {
 namespace {

@@ -14,7 +14,8 @@
 #include <string>
 
 #include "core/node_type.hpp"
-#include "nodes/support/volume_defaults.hpp"
+#include "kernels/volume/volume_defaults.hpp"
+#include "nodes/common/colour_params.hpp"
 #include "render/overlay.hpp"
 
 namespace pf {
@@ -66,7 +67,7 @@ NodeDecl declare() {
                    "them; auto colours come from the slice); field: the whole field (auto colours from all of it, "
                    "one scale for slices at any position)"),
     };
-    for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
+    for (auto& p : node::colour_params()) d.params.push_back(std::move(p));
     d.request_inputs = request_inputs;
     return d;
 }
@@ -138,7 +139,7 @@ void compute(ComputeContext& ctx) {
         planes.box.lo[axis] = planes.box.hi[axis] = at;
         colour_source = restrict_field(field, select_samples(g, planes));
     }
-    const render::TransferSpec spec = kernels::colour_spec(ctx, *colour_source);
+    const render::TransferSpec spec = node::colour_spec(ctx, *colour_source);
     const render::TransferFunction tf = render::build_transfer_function(spec);
     const std::size_t nh = g.dims[ha], nv = g.dims[va];
     std::size_t pps = static_cast<std::size_t>(ctx.integer(kPixels));

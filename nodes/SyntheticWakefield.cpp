@@ -9,13 +9,13 @@
 // seed, precision, particles_per_species.
 // Limits: electrons are the sheath and bunch only (the uniform background would dominate the count);
 // no laser field or density ripple in front; the bubble surface distance is first-order (exact for a
-// sphere). At most 50M particles in all; the grid at most 16 GiB. Generator: nodes/support/synthetic_wakefield.
+// sphere). At most 50M particles in all; the grid at most 16 GiB. Generator: kernels/synthetic/synthetic_wakefield.
 #include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "core/node_type.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 
 namespace pf {
 namespace {

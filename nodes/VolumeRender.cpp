@@ -21,7 +21,7 @@
 // the sampling step is diagonal / slices), compositing (pre-integrated slabs, point or jittered
 // samples: render/scene.hpp), precision (u8/f16/f32 texture), colour parameters
 // shared with Slice, background, overlays (box, axes with SI ticks, colour bar).
-// MPI runs (Distribution::Collective, nodes/support/volume_ranks.hpp): sort-last. Every rank ray
+// MPI runs (Distribution::Collective, kernels/volume/volume_ranks.hpp): sort-last. Every rank ray
 // casts its own x-rows (with the ghost rows its samples read, complete_rows) on the sampling of
 // the whole field, rank 0 composites the partial images in visibility order and adds background
 // and overlays: the serial image within RMS 0.05 (8-bit levels), from the serial transfer
@@ -40,8 +40,9 @@
 
 #include "core/node_type.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/volume_defaults.hpp"
-#include "nodes/support/volume_ranks.hpp"
+#include "kernels/volume/volume_defaults.hpp"
+#include "nodes/common/colour_params.hpp"
+#include "kernels/volume/volume_ranks.hpp"
 #include "render/overlay.hpp"
 #ifdef PLASMAFLOW_HAVE_GL_RENDERER
 #include "render/gl/gl_renderer.hpp"
@@ -195,7 +196,7 @@ NodeDecl declare() {
                      "(2 = coarser, 0.5 = finer than auto). The pixel size is taken at the centre of the box with "
                      "the box fitted in view; fit = visible zooms closer, so its samples look coarser than that"),
     };
-    for (auto& p : kernels::colour_params()) d.params.push_back(std::move(p));
+    for (auto& p : node::colour_params()) d.params.push_back(std::move(p));
     d.request_inputs = request_inputs;
     d.memory = memory_need;
     // MPI runs: sort-last (each rank casts its rows, rank 0 composites; volume_ranks.hpp).
@@ -416,7 +417,7 @@ Rendered render_whole(ComputeContext& ctx, const std::shared_ptr<const ScalarFie
     if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2) ctx.warn(kFlat);
 
     detail_pixels(ctx);  // checks the parameter
-    render::TransferSpec spec = kernels::colour_spec(ctx, *field);
+    render::TransferSpec spec = node::colour_spec(ctx, *field);
     Vec3 lo, hi;
     whole_box(ctx, g, lo, hi);
     opacity(ctx, spec, lo, hi);
@@ -565,7 +566,7 @@ void compute_on_ranks(ComputeContext& ctx) {
     if ((g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2) && speaks) ctx.warn(kFlat);
 
     const render::DataSummary summary = kernels::summarize_on_ranks(*field, rows.own, comm);
-    render::TransferSpec spec = kernels::colour_spec(
+    render::TransferSpec spec = node::colour_spec(
         ctx, summary, g.size(), [&] { return kernels::positive_percentiles_on_ranks(*field, rows.own, comm); }, speaks);
     Vec3 lo, hi;
     whole_box(ctx, g, lo, hi);

@@ -17,12 +17,12 @@
 // of the data can change that without copying it, so viewer (X, Y, Z) = our (z, y, x) with true
 // coordinates in metres; line vertices, particle positions and vector components are listed
 // z, y, x too, so the whole scene shares that frame (also stated in the .xdmf's Information).
-// The run's provenance record: root attribute plasmaflow_provenance (support/provenance_io.hpp).
+// The run's provenance record: root attribute plasmaflow_provenance (io/provenance/provenance_io.hpp).
 // Knobs: file, a dataset/group name per input (empty = "/" + the data's name, or "/<input>" when
 // that is taken), compression (gzip level with shuffle, ~1 MiB chunks), xdmf.
 // Limits: replaces the whole file (no appending); not cached, runs every time.
 // MPI runs (the MPI flavour): when its fields come from nodes on slabs, every rank writes its own
-// rows of them into the one file through parallel HDF5 (support/hdf5_parallel.hpp); the file is
+// rows of them into the one file through parallel HDF5 (io/hdf5/hdf5_parallel.hpp); the file is
 // the one the serial writer makes of the whole fields (chunked differently when compressed).
 #include <algorithm>
 #include <fstream>
@@ -30,9 +30,10 @@
 
 #include "core/atomic_file.hpp"
 #include "core/node_type.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/provenance_io.hpp"
-#include "nodes/support/xdmf.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/provenance/provenance_io.hpp"
+#include "io/xdmf/xdmf.hpp"
+#include "nodes/common/node_errors.hpp"
 
 #ifdef PLASMAFLOW_MPI
 #include <cmath>
@@ -42,7 +43,7 @@
 #include <stdexcept>
 
 #include "core/slabs.hpp"
-#include "nodes/support/hdf5_parallel.hpp"
+#include "io/hdf5/hdf5_parallel.hpp"
 #endif
 
 namespace pf {
@@ -296,7 +297,7 @@ using WrittenGrids = std::map<std::string, Grid3, std::less<>>;
 
 // One item into an open file, as the serial writer writes it.
 void write_item(const ComputeContext& ctx, hid_t f, const Item& it, const fs::path& dest, int level, bool xdmf) {
-    h5::for_key(ctx, it.input, [&] {
+    node::for_key(ctx, it.input, [&] {
         if (auto s = ctx.optional_input<ScalarField3D>(it.input))
             kernels::write_field(f, it.path, *s, level, dest);
         else if (auto v = ctx.optional_input<VectorField3D>(it.input))
@@ -342,7 +343,7 @@ void write_xdmf(const ComputeContext& ctx, const std::vector<Item>& items, const
                 const WrittenGrids& written = {}) {
     const fs::path file = xdmf_path(h5_file);
     const std::string text = xdmf::document(xdmf_contents(ctx, items, h5_file, written));
-    h5::for_key(ctx, kXdmf, [&] {
+    node::for_key(ctx, kXdmf, [&] {
         write_file_atomically(file, [&](const fs::path& tmp) {
             std::ofstream out(tmp, std::ios::binary);
             out << text;
@@ -404,7 +405,7 @@ template <class F>
 void on_every_rank(const ComputeContext& ctx, const Communicator& comm, std::string_view key, F&& f) {
     std::optional<UserError> failed;
     try {
-        h5::for_key(ctx, key, f);
+        node::for_key(ctx, key, f);
     } catch (const UserError& e) {
         failed = e;
     }
@@ -611,7 +612,7 @@ void compute_on_ranks(ComputeContext& ctx, const std::vector<Item>& items, const
     if (root) {
         enum class Stage { Starting, Writing, Renaming } stage = Stage::Starting;
         try {
-            h5::for_key(ctx, kFile, [&] {
+            node::for_key(ctx, kFile, [&] {
                 write_file_atomically(dest, [&](const fs::path& tmp) {
                     // MPI-IO's own error for a folder it cannot create files in says little.
                     std::optional<UserError> unwritable;
@@ -673,7 +674,7 @@ void compute(ComputeContext& ctx) {
 #endif
     const std::string record = ctx.provenance(dest);
     ctx.progress(0.0);
-    h5::for_key(ctx, kFile, [&] {
+    node::for_key(ctx, kFile, [&] {
         write_file_atomically(dest, [&](const fs::path& tmp) {
             h5::File f = h5::create_file(tmp, dest);
             kernels::write_hdf5_provenance(f, record, dest);

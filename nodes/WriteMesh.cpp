@@ -1,7 +1,7 @@
 // WriteMesh: writes a triangle mesh as PLY (binary little endian), OBJ or OFF.
 // Why: the formats ParaView, Blender, MeshLab and CGAL read; ReadMesh reads them back (PLY
 // bit-exactly, OBJ/OFF exactly too: floats are written as their shortest exact text).
-// Layout (details in nodes/support/mesh_io.cpp): PLY vertex x y z [nx ny nz] + one float property
+// Layout (details in io/mesh/mesh_io.cpp): PLY vertex x y z [nx ny nz] + one float property
 // per vertex scalar, faces as uchar/uint lists; OBJ v, vn, f a//a (1-based); OFF or NOFF (normals).
 // Knobs: file (relative paths: in the output folder), format (auto = from the file's extension).
 // The run's provenance record goes in a header comment (all three formats).
@@ -12,7 +12,8 @@
 
 #include "core/atomic_file.hpp"
 #include "core/node_type.hpp"
-#include "nodes/support/mesh_io.hpp"
+#include "io/mesh/mesh_io.hpp"
+#include "nodes/common/node_errors.hpp"
 
 namespace pf {
 namespace {
@@ -59,7 +60,7 @@ void compute(ComputeContext& ctx) {
         ctx.warn(std::string(kernels::mesh_format_name(*format)) + " cannot store vertex scalars; not written: " + list);
     }
     ctx.progress(0.0);
-    kernels::with_key(ctx, kFile, [&] {
+    node::for_key(ctx, kFile, [&] {
         const std::string record = ctx.provenance(dest);
         write_file_atomically(dest, [&](const fs::path& tmp) { kernels::write_mesh(tmp, *mesh, *format, record); });
     });

@@ -12,8 +12,9 @@
 
 #include "core/atomic_file.hpp"
 #include "core/node_type.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/openpmd.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/openpmd/openpmd.hpp"
+#include "nodes/common/node_errors.hpp"
 
 namespace pf {
 namespace {
@@ -115,7 +116,7 @@ void compute(ComputeContext& ctx) {
     const std::string record = ctx.provenance(dest);
     ctx.progress(0.0);
     std::vector<std::string> warnings;
-    h5::for_key(ctx, kFile, [&] {
+    node::for_key(ctx, kFile, [&] {
         write_file_atomically(dest, [&](const fs::path& tmp) {
             opmd::write_series_file(tmp, dest, pattern, static_cast<std::uint64_t>(iteration), time, records, warnings,
                                     record);

@@ -8,8 +8,8 @@
 
 #include "core/atomic_file.hpp"
 #include "core/node_type.hpp"
-#include "nodes/support/provenance_io.hpp"
-#include "render/png_io.hpp"
+#include "io/provenance/provenance_io.hpp"
+#include "io/png/png_io.hpp"
 
 namespace pf {
 namespace {

@@ -14,7 +14,7 @@
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
-#include "nodes/support/software_versions.hpp"
+#include "nodes/common/software_versions.hpp"
 
 namespace pf::python {
 

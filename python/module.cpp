@@ -4,9 +4,9 @@
 #include <pybind11/stl.h>
 
 #include "core/version.hpp"
-#include "nodes/support/output_compare.hpp"
+#include "io/provenance/output_compare.hpp"
 #include "python/graph_binding.hpp"
-#include "render/png_io.hpp"
+#include "io/png/png_io.hpp"
 
 namespace py = pybind11;
 using namespace pf::python;

@@ -30,7 +30,7 @@ inline constexpr double kHighPercentile = 99.5;  // %
 inline constexpr double kSmallMagnitudePercentile = 25.0;  // % of the non-zero |v|
 inline constexpr double kManyDecades = 1e3;
 
-// The numbers the defaults are chosen from (computed by nodes/support/volume_defaults.hpp with the
+// The numbers the defaults are chosen from (computed by kernels/volume/volume_defaults.hpp with the
 // exact percentiles FieldStatistics uses; tests can fill them by hand).
 struct DataSummary {
     std::uint64_t finite = 0;

@@ -53,9 +53,13 @@ if(PLASMAFLOW_TSAN)
   return()
 endif()
 
-# One test binary: core tests, one file per node in tests/nodes/, CLI tests.
+# One test binary; its folders mirror the source tree: core, io (one file per format), kernels,
+# backends, nodes (one file per node), render, viewer, cli. tests/support/ holds the helpers.
 file(GLOB test_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/backends/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
@@ -76,3 +80,8 @@ target_compile_definitions(plasmaflow_tests PRIVATE PLASMAFLOW_CLI_EXE="$<TARGET
 # Every test gets a timeout so a deadlock fails fast instead of hanging CI.
 gtest_discover_tests(plasmaflow_tests DISCOVERY_MODE PRE_TEST
   PROPERTIES TIMEOUT 300 FAIL_REGULAR_EXPRESSION "${sanitizer_report}")
+
+# The layers (docs/architecture.md): which folder may include which, checked on the source tree;
+# and the check itself, which must fail on each kind of break.
+add_test(NAME architecture_layers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME architecture_layers_catch_breaks COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers_test.sh)

@@ -13,5 +13,5 @@ add_library(plasmaflow_viewer STATIC
 target_include_directories(plasmaflow_viewer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_viewer
   PUBLIC plasmaflow_editor_model plasmaflow_core
-  PRIVATE plasmaflow_render plasmaflow_glad PkgConfig::IMGUI glfw OpenGL::GL ${CMAKE_DL_LIBS}
+  PRIVATE plasmaflow_render plasmaflow_io plasmaflow_glad PkgConfig::IMGUI glfw OpenGL::GL ${CMAKE_DL_LIBS}
           nlohmann_json::nlohmann_json plasmaflow_warnings)

@@ -34,7 +34,8 @@
 #ifndef CL_USE_DEPRECATED_OPENCL_1_2_APIS
 #define CL_USE_DEPRECATED_OPENCL_1_2_APIS
 #endif
-#include "nodes/support/opencl/cl_fft.hpp"
+#include "backends/opencl/cl_fft.hpp"
+#include "backends/opencl/zero_imag.cl.hpp"
 
 #include <cstdint>
 #include <mutex>
@@ -222,20 +223,6 @@ std::mutex& plan_mutex() {
     return m;
 }
 
-// For nz == 1: set the imaginary slot of each of `count` interleaved complex values to 0.
-const char* const zero_imag_source = R"CLC(
-#ifdef PF_DOUBLE
-#pragma OPENCL EXTENSION cl_khr_fp64 : enable
-typedef double real_t;
-#else
-typedef float real_t;
-#endif
-__kernel void pf_zero_imag(__global real_t* data, ulong count) {
-    ulong i = get_global_id(0);
-    if (i < count) data[2 * i + 1] = (real_t)0;
-}
-)CLC";
-
 }  // namespace
 
 struct RealFft3D::Impl {
@@ -309,7 +296,7 @@ RealFft3D::RealFft3D(cl_context context, cl_device_id device, cl_command_queue q
         m.zero_imag = true;
         m.complex_count = nx * ny;
         cl_int e = CL_SUCCESS;
-        const char* source = zero_imag_source;  // the API takes const char** (not ...const*)
+        const char* source = cl_source::kZeroImag;  // the API takes const char** (not ...const*)
         m.program = clCreateProgramWithSource(context, 1, &source, nullptr, &e);
         if (e != CL_SUCCESS) throw_cl(e, "clCreateProgramWithSource (zero-imag kernel)", dims,
                                       double_precision);

@@ -1,12 +1,10 @@
-#include "nodes/support/opencl/cl_runtime.hpp"
+#include "backends/opencl/cl_runtime.hpp"
 
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
 #include <sstream>
 
-#include "core/node_decl.hpp"
-#include "core/node_type.hpp"
 #include "core/sample_memory.hpp"
 
 namespace pf::opencl {
@@ -420,15 +418,14 @@ SampleBuffer ClSamples::download() const {
 
 namespace {
 
-// A copy of host samples in a new device buffer, counted for the node of ctx.
-DeviceArray upload(Device& device, const SampleBuffer& host, Precision p, const ComputeContext& ctx) {
+// A copy of host samples in a new device buffer.
+DeviceArray upload(Device& device, const SampleBuffer& host, Precision p) {
     return std::visit(
         [&](const auto& v) {
             const std::size_t bytes = v.size() * sizeof(v[0]);
             auto holder = std::make_shared<Buffer>(device, bytes, "an input field");
             device.write(*holder, v.data(), bytes);
-            ctx.note_copy_to_device(bytes);
-            return DeviceArray{holder.get(), p, holder};
+            return DeviceArray{holder.get(), p, holder, bytes};
         },
         host);
 }
@@ -436,17 +433,17 @@ DeviceArray upload(Device& device, const SampleBuffer& host, Precision p, const 
 }  // namespace
 
 // A field held by another device is read through the host (samples() copies it there).
-DeviceArray on_device(Device& device, const ScalarField3D& f, const ComputeContext& ctx) {
+DeviceArray on_device(Device& device, const ScalarField3D& f) {
     if (auto cl = std::dynamic_pointer_cast<const ClSamples>(f.device_samples()); cl && &cl->device() == &device)
         return {&cl->buffer(), cl->precision(), cl};
-    return upload(device, f.samples(), f.precision(), ctx);
+    return upload(device, f.samples(), f.precision());
 }
 
-DeviceArray on_device(Device& device, const VectorField3D& f, int component, const ComputeContext& ctx) {
+DeviceArray on_device(Device& device, const VectorField3D& f, int component) {
     if (auto cl = std::dynamic_pointer_cast<const ClSamples>(f.device_component(component));
         cl && &cl->device() == &device)
         return {&cl->buffer(), cl->precision(), cl};
-    return upload(device, f.component(component), f.precision(), ctx);
+    return upload(device, f.component(component), f.precision());
 }
 
 std::shared_ptr<const DeviceSamples> keep_on_device(std::shared_ptr<Device> device, Buffer buffer, std::size_t count,
@@ -460,49 +457,6 @@ std::string auto_fallback_notice() {
     return "backend auto: no OpenCL GPU" +
            (all.empty() ? " (" + problem + ")" : std::string(" (only CPU devices: ") + available(all) + ")") +
            ": nodes with backend auto run on the CPU";
-}
-
-std::shared_ptr<Device> choose_backend(ComputeContext& ctx) {
-    const std::string& backend = ctx.string(kBackendParam);
-    const std::string& device_spec = ctx.string(kDeviceParam);
-    if (backend == "cpu") return nullptr;
-    try {
-        if (backend == "auto") {
-            auto gpu = find_device(device_spec, true);
-            if (!gpu) return nullptr;  // the CLI and the editor say so (auto_fallback_notice)
-            return Device::open(*gpu);
-        }
-        return Device::open(*find_device(device_spec, false));
-    } catch (const NoDevice& e) {
-        throw ctx.error(ErrorCode::BadParameter, device_spec.empty() ? kBackendParam : kDeviceParam, e.what(), {},
-                        "`plasmaflow devices` lists the OpenCL devices; backend=cpu runs without one");
-    } catch (const Error& e) {
-        throw ctx.error(ErrorCode::BadParameter, kBackendParam, e.what());
-    }
-}
-
-void rethrow_device_error(ComputeContext& ctx) {
-    try {
-        throw;
-    } catch (const TooLarge& e) {
-        throw ctx.error(ErrorCode::TooLarge, kBackendParam, e.what(), {}, "backend=cpu has no such limit");
-    } catch (const Error& e) {
-        throw ctx.error(ErrorCode::BadParameter, kBackendParam, e.what(), {}, "backend=cpu runs without OpenCL");
-    }
-}
-
-ParamDecl backend_param() {
-    return enum_param(kBackendParam, "auto", {"auto", "cpu", "opencl"},
-                      "where it runs: cpu (FFTW + TBB), opencl (the device named by `device`, e.g. PoCL on a CPU), or "
-                      "auto: an OpenCL GPU when there is one, else the CPU (a CPU OpenCL device is never picked by "
-                      "auto). A result computed on a device stays there for the next device node");
-}
-
-ParamDecl device_param() {
-    return string_param(kDeviceParam, "",
-                        "OpenCL device: 'P:D' (platform and device index), or part of the platform or device name; "
-                        "empty: $PLASMAFLOW_OPENCL_DEVICE, else the first GPU, else the first device. `plasmaflow "
-                        "devices` lists them");
 }
 
 }  // namespace pf::opencl

@@ -20,11 +20,6 @@
 #include <vector>
 
 #include "core/data_types.hpp"
-#include "core/node_decl.hpp"
-
-namespace pf {
-class ComputeContext;
-}
 
 namespace pf::opencl {
 
@@ -211,47 +206,22 @@ private:
 };
 
 // The samples of `f` (one component of a vector field, or a scalar field) on `device`: the
-// field's own device buffer when it is already there, otherwise a copy of its host samples,
-// counted as a copy to the device for the node of `ctx`. Keeps the source alive through `hold`.
+// field's own device buffer when it is already there, otherwise a copy of its host samples
+// (`copied` says how many bytes went to the device). Keeps the source alive through `hold`.
 struct DeviceArray {
     const Buffer* buffer = nullptr;
     Precision precision = Precision::Float32;
     std::shared_ptr<const void> hold;
+    std::size_t copied = 0;
 };
-DeviceArray on_device(Device& device, const ScalarField3D& f, const ComputeContext& ctx);
-DeviceArray on_device(Device& device, const VectorField3D& f, int component, const ComputeContext& ctx);
+DeviceArray on_device(Device& device, const ScalarField3D& f);
+DeviceArray on_device(Device& device, const VectorField3D& f, int component);
 
 // Wraps a result buffer as a device-resident field's samples.
 std::shared_ptr<const DeviceSamples> keep_on_device(std::shared_ptr<Device> device, Buffer buffer, std::size_t count,
                                                     Precision precision);
 
-// The node's `backend` parameter (three values) and its `device` one, resolved: nullptr
-// means the CPU. auto: the named (or first) GPU when there is one, else the CPU (silently here:
-// the CLI prints auto_fallback_notice once per run, not once per node). opencl: the named (or
-// first) device of any type, or an error naming the `device` parameter.
-std::shared_ptr<Device> choose_backend(ComputeContext& ctx);
 // "backend auto: no OpenCL GPU (only CPU devices: ...), so ... run on the CPU ...".
 std::string auto_fallback_notice();
-
-// Runs device work for the node of ctx, turning the backend's errors into the node's: TooLarge
-// (with its numbers) and any OpenCL or kernel build failure, naming the `backend` parameter.
-template <class F>
-decltype(auto) run_on_device(ComputeContext& ctx, F&& work);
-[[noreturn]] void rethrow_device_error(ComputeContext& ctx);
-
-// The declarations of the `backend` and `device` parameters shared by the device-capable nodes.
-ParamDecl backend_param();
-ParamDecl device_param();
-inline constexpr const char* kBackendParam = "backend";
-inline constexpr const char* kDeviceParam = "device";
-
-template <class F>
-decltype(auto) run_on_device(ComputeContext& ctx, F&& work) {
-    try {
-        return work();
-    } catch (const Error&) {
-        rethrow_device_error(ctx);
-    }
-}
 
 }  // namespace pf::opencl

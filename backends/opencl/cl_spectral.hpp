@@ -1,5 +1,5 @@
 // FFT methods on an OpenCL device: the potential of a charge density (all three boundaries, both
-// Green's functions, as nodes/support/poisson.hpp does on the CPU) and the linear convolution of
+// Green's functions, as kernels/poisson/poisson.hpp does on the CPU) and the linear convolution of
 // two fields (as FFTConvolve does on the CPU). VkFFT transforms (cl_fft.hpp); our own OpenCL C
 // kernels for padding, building the Green's function, the pointwise spectrum multiply and the
 // extraction of the result, which stays on the device.
@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "core/data_types.hpp"
-#include "nodes/support/opencl/cl_runtime.hpp"
-#include "nodes/support/poisson.hpp"
+#include "backends/opencl/cl_runtime.hpp"
+#include "kernels/poisson/poisson.hpp"
 
 namespace pf::opencl {
 
@@ -31,7 +31,7 @@ struct SpectralStats {
 // Throws poisson::NotRepresentable on overflow, TooLarge when a buffer would exceed the device's
 // largest allocation, Error / BuildError on an OpenCL failure, Cancelled when hooks say so.
 std::shared_ptr<const DeviceSamples> potential(const std::shared_ptr<Device>& device, const ScalarField3D& rho,
-                                               const poisson::Options& opt, const poisson::Hooks& hooks,
+                                               const poisson::Options& opt, const kernels::Progress& hooks,
                                                SpectralStats* stats = nullptr);
 
 // sum_j f(j) g(i - j + c), c = floor(N_g / 2), on f's grid, on the device (see FFTConvolve).

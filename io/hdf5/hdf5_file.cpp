@@ -1,11 +1,11 @@
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 
 #include <algorithm>
 #include <functional>
 #include <system_error>
 
-#include "nodes/support/hdf5_error_text.hpp"
-#include "nodes/support/hdf5_isolated.hpp"
+#include "io/hdf5/hdf5_error_text.hpp"
+#include "io/hdf5/hdf5_isolated.hpp"
 
 namespace pf::h5 {
 

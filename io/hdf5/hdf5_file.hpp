@@ -3,7 +3,7 @@
 // inspection, and Silence, which turns off HDF5's automatic error printing for one scope.
 // In the thread-safe HDF5 build the error-stack settings are per thread, so every entry point
 // (each node's compute) starts with an h5::Silence guard. Errors raised here carry the file but
-// no node or parameter; nodes add those with h5::for_key().
+// no node or parameter; nodes add those with node::for_key() (nodes/common/node_errors.hpp).
 #pragma once
 
 #include <hdf5.h>
@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "core/data_types.hpp"
-#include "core/node_type.hpp"
+#include "core/errors.hpp"
 
 namespace pf::h5 {
 
@@ -78,19 +78,8 @@ using PropList = Handle<H5Pclose>;
 std::string innermost_error();
 std::string failure(const std::string& what);
 
-// A UserError with only the file set (the node adds itself and the parameter with for_key()).
+// A UserError with only the file set (the node adds itself and the parameter with node::for_key()).
 UserError file_error(ErrorCode code, std::string message, const std::filesystem::path& file);
-
-// Runs f(); a UserError from it that names no node gets ctx's node and `key` attached.
-template <class F>
-decltype(auto) for_key(const ComputeContext& ctx, std::string_view key, F&& f) {
-    try {
-        return f();
-    } catch (const UserError& e) {
-        if (!e.where().node_id.empty()) throw;
-        throw ctx.error(e.code(), key, e.message(), e.where().file, e.where().hint);
-    }
-}
 
 // Opens an existing HDF5 file read-only. Throws FileNotFound (no such file) or BadFile (not an
 // HDF5 file, or HDF5 cannot open it) with the innermost HDF5 message.

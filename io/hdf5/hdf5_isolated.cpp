@@ -1,4 +1,4 @@
-#include "nodes/support/hdf5_isolated.hpp"
+#include "io/hdf5/hdf5_isolated.hpp"
 
 #include <dlfcn.h>
 #include <fcntl.h>
@@ -26,7 +26,7 @@
 #include <tuple>
 #include <utility>
 
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 
 extern char** environ;
 
@@ -331,7 +331,7 @@ fs::path reader_executable(const fs::path& file) {
     const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
     if (!ec) {
         looked.push_back(exe.parent_path() / kHelperName);
-        looked.push_back(exe.parent_path().parent_path() / "nodes" / kHelperName);
+        looked.push_back(exe.parent_path().parent_path() / "io" / kHelperName);
     }
     if (const fs::path lib = own_image_folder(); !lib.empty()) looked.push_back(lib / kHelperName);
 #ifdef PLASMAFLOW_HDF5_READER_PATH

@@ -11,7 +11,7 @@
 //
 // PLASMAFLOW_HDF5_ISOLATION=process (default) or off (everything in-process, as before).
 // PLASMAFLOW_HDF5_READER=PATH names the helper; else it is looked for beside the executable, in
-// ../nodes/ of it (the build tree), beside the library holding this code, and at the path it was
+// ../io/ of it (the build tree), beside the library holding this code, and at the path it was
 // built at. Isolation on and no helper found is an error (no silent in-process fallback).
 #pragma once
 
@@ -27,7 +27,7 @@
 
 #include "core/sample_array.hpp"
 #include "core/sample_memory.hpp"
-#include "nodes/support/hdf5_reader_protocol.hpp"
+#include "io/hdf5/hdf5_reader_protocol.hpp"
 
 namespace pf::h5 {
 

@@ -1,4 +1,4 @@
-#include "nodes/support/hdf5_parallel.hpp"
+#include "io/hdf5/hdf5_parallel.hpp"
 
 #include <mpi.h>
 

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "core/communicator.hpp"
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 
 namespace pf::h5 {
 

@@ -30,8 +30,8 @@
 #include <string>
 #include <vector>
 
-#include "nodes/support/hdf5_error_text.hpp"
-#include "nodes/support/hdf5_reader_protocol.hpp"
+#include "io/hdf5/hdf5_error_text.hpp"
+#include "io/hdf5/hdf5_reader_protocol.hpp"
 
 namespace {
 

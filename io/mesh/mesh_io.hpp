@@ -1,7 +1,7 @@
 // Triangle-mesh files: PLY (written binary little endian; read ascii or binary of either byte
 // order), Wavefront OBJ and OFF. Used by WriteMesh, ReadMesh and the tests.
 // Errors are UserErrors with only the file set; nodes attach themselves and the parameter with
-// with_key(). Layouts written and what each reader accepts are described in mesh_io.cpp.
+// node::for_key() (nodes/common/node_errors.hpp). Layouts written and what each reader accepts are described in mesh_io.cpp.
 #pragma once
 
 #include <cstdint>
@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/data_types.hpp"
-#include "core/node_type.hpp"
+#include "core/errors.hpp"
 
 namespace pf::kernels {
 
@@ -47,16 +47,5 @@ std::string read_mesh_provenance(const std::filesystem::path& path);
 // max_bytes) before allocating.
 TriangleMesh read_mesh(const std::filesystem::path& path,
                        std::uint64_t max_bytes = std::numeric_limits<std::uint64_t>::max());
-
-// Runs f(); a UserError from it that names no node gets ctx's node and `key` attached.
-template <class F>
-decltype(auto) with_key(const ComputeContext& ctx, std::string_view key, F&& f) {
-    try {
-        return f();
-    } catch (const UserError& e) {
-        if (!e.where().node_id.empty()) throw;
-        throw ctx.error(e.code(), key, e.message(), e.where().file, e.where().hint);
-    }
-}
 
 }  // namespace pf::kernels

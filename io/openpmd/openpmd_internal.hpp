@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "nodes/support/openpmd.hpp"
+#include "io/openpmd/openpmd.hpp"
 
 namespace pf::opmd::detail {
 

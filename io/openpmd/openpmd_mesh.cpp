@@ -8,10 +8,11 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include "core/sample_memory.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/hdf5_isolated.hpp"
-#include "nodes/support/openpmd.hpp"
-#include "nodes/support/openpmd_internal.hpp"
+#include "core/value.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/hdf5/hdf5_isolated.hpp"
+#include "io/openpmd/openpmd.hpp"
+#include "io/openpmd/openpmd_internal.hpp"
 
 namespace pf::opmd {
 

@@ -1,5 +1,5 @@
 // The record a first picture shows (see openpmd_picture.hpp).
-#include "nodes/support/openpmd_picture.hpp"
+#include "io/openpmd/openpmd_picture.hpp"
 
 #include <algorithm>
 #include <functional>

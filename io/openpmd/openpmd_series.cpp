@@ -7,9 +7,9 @@
 #include <set>
 #include <sstream>
 
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/openpmd.hpp"
-#include "nodes/support/openpmd_internal.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/openpmd/openpmd.hpp"
+#include "io/openpmd/openpmd_internal.hpp"
 
 namespace pf::opmd {
 

@@ -4,10 +4,10 @@
 #include <chrono>
 #include <ctime>
 
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 #include "core/version.hpp"
-#include "nodes/support/openpmd.hpp"
-#include "nodes/support/provenance_io.hpp"
+#include "io/openpmd/openpmd.hpp"
+#include "io/provenance/provenance_io.hpp"
 
 namespace pf::opmd {
 

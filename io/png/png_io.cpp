@@ -1,6 +1,6 @@
 // PNG reading with libpng's png_image API (every colour type and bit depth), writing with its
 // full API (text chunks).
-#include "render/png_io.hpp"
+#include "io/png/png_io.hpp"
 
 #include <png.h>
 

@@ -1,15 +1,15 @@
-#include "nodes/support/output_compare.hpp"
+#include "io/provenance/output_compare.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/mesh_io.hpp"
-#include "nodes/support/provenance_io.hpp"
-#include "render/image_difference.hpp"
-#include "render/png_io.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/mesh/mesh_io.hpp"
+#include "io/provenance/provenance_io.hpp"
+#include "kernels/image/image_difference.hpp"
+#include "io/png/png_io.hpp"
 
 namespace pf::kernels {
 

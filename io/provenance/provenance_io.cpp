@@ -1,10 +1,10 @@
-#include "nodes/support/provenance_io.hpp"
+#include "io/provenance/provenance_io.hpp"
 
 #include <fstream>
 
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/mesh_io.hpp"
-#include "render/png_io.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/mesh/mesh_io.hpp"
+#include "io/png/png_io.hpp"
 
 namespace pf::kernels {
 

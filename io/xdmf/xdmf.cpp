@@ -1,4 +1,4 @@
-#include "nodes/support/xdmf.hpp"
+#include "io/xdmf/xdmf.hpp"
 
 #include <algorithm>
 #include <array>

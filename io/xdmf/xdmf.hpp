@@ -15,7 +15,7 @@
 // ParaView 5.11's Xdmf3ReaderS shows only the scalar fields: its VTK code asks an item's number
 // type before evaluating it, so the HyperSlab, Function and X_Y_Z items (the no-copy vector,
 // line and particle descriptions) come out empty there. Checked with pvpython in
-// tests/nodes/WriteHDF5_xdmf_test.cpp.
+// tests/io/xdmf_test.cpp.
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // The CGAL-free part of kernels::alpha_shape: the subsample and the choice of triangulation.
-#include "nodes/support/alpha_shape.hpp"
+#include "kernels/alpha_shape/alpha_shape.hpp"
 
 #include <oneapi/tbb/task_arena.h>
 
@@ -39,7 +39,7 @@ std::vector<std::size_t> subsample_indices(std::size_t n, std::size_t count, std
 }
 
 AlphaShapeResult alpha_shape(const std::array<std::vector<double>, 3>& points, const AlphaShapeOptions& opt,
-                             const AlphaShapePhases& phases) {
+                             const Progress& phases) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::size_t n = points[0].size();
     std::vector<std::size_t> finite;
@@ -54,7 +54,7 @@ AlphaShapeResult alpha_shape(const std::array<std::vector<double>, 3>& points, c
         used[k] = {points[0][i], points[1][i], points[2][i]};
     }
     const double subsample_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (phases.between) phases.between(0.05);
+    phases.report(0.05);
     const bool parallel =
         opt.triangulation == TriangulationMode::Parallel ||
         (opt.triangulation == TriangulationMode::Auto && used.size() >= opt.parallel_min_points &&

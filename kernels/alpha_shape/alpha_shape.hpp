@@ -1,4 +1,4 @@
-// Kernels of the AlphaShape node, free of CGAL in this header (CGAL lives in nodes/support/cgal/,
+// Kernels of the AlphaShape node, free of CGAL in this header (CGAL lives in kernels/alpha_shape/cgal/,
 // a separate library, so that only two translation units pay its compile time and -frounding-math).
 //
 // The alpha shape of a point set (Edelsbrunner & Muecke 1994), regularized: the solid is the union
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/data_types.hpp"
+#include "kernels/common/progress.hpp"
 
 namespace pf::kernels {
 
@@ -38,12 +39,6 @@ struct AlphaShapeOptions {
     std::size_t max_points = 0;   // 0 = all; else a uniform subsample without replacement
     std::uint64_t seed = 1;       // of the subsample
     bool normals = true;          // area-weighted vertex normals
-};
-
-struct AlphaShapePhases {
-    // Calling thread, between phases (subsample, triangulation, classification, each extraction),
-    // with the fraction done; may throw to stop.
-    std::function<void(double)> between;
 };
 
 struct AlphaShapeLevel {
@@ -72,12 +67,12 @@ std::vector<std::size_t> subsample_indices(std::size_t n, std::size_t count, std
 
 // points: x, y, z arrays of equal length (m); points with a NaN/Inf coordinate are skipped.
 AlphaShapeResult alpha_shape(const std::array<std::vector<double>, 3>& points, const AlphaShapeOptions& opt,
-                             const AlphaShapePhases& phases);
+                             const Progress& phases);
 
-// The implementations for each triangulation kind (nodes/support/cgal/*.cpp); alpha_shape picks one.
+// The implementations for each triangulation kind (kernels/alpha_shape/cgal/*.cpp); alpha_shape picks one.
 AlphaShapeResult alpha_shape_sequential(const std::vector<std::array<double, 3>>& points, const AlphaShapeOptions& opt,
-                                        const AlphaShapePhases& phases);
+                                        const Progress& phases);
 AlphaShapeResult alpha_shape_parallel(const std::vector<std::array<double, 3>>& points, const AlphaShapeOptions& opt,
-                                      const AlphaShapePhases& phases);
+                                      const Progress& phases);
 
 }  // namespace pf::kernels

@@ -8,7 +8,7 @@
 //    cache and wisdom import/export are shared maps/files: one mutex per precision covers them,
 //    so "set nthreads, plan, insert, export wisdom" is atomic with respect to other nodes.
 //  - fftw_execute_* on an existing plan is thread-safe in FFTW and needs no lock.
-#include "nodes/support/fft.hpp"
+#include "kernels/fft/fft.hpp"
 
 #include <unistd.h>
 

@@ -1,5 +1,5 @@
 // Kernel spectra kept on disk (see kept_kernel.hpp).
-#include "nodes/support/kept_kernel.hpp"
+#include "kernels/fft/kept_kernel.hpp"
 
 #include <unistd.h>
 
@@ -14,7 +14,7 @@
 #include <memory>
 #include <string>
 
-#include "nodes/support/fft.hpp"
+#include "kernels/fft/fft.hpp"
 
 namespace pf::kept_kernel {
 namespace {

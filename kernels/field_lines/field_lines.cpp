@@ -1,4 +1,4 @@
-#include "nodes/support/field_lines.hpp"
+#include "kernels/field_lines/field_lines.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -321,7 +321,7 @@ struct Tracer {
 
 template <class T>
 Polylines trace(const VectorField3D& f, const std::vector<Vec3>& seeds, const FieldLineOptions& opt,
-                const FieldLinePhases& ph, FieldLineStats* stats) {
+                const Progress& ph, FieldLineStats* stats) {
     const Sampler<T> field(f);
     const double cell = field_line_cell(f.grid());
     double max_length = opt.max_length;
@@ -534,7 +534,7 @@ std::vector<Vec3> field_line_random_seeds(const VectorField3D& f, std::size_t co
 }
 
 Polylines trace_field_lines(const VectorField3D& f, const std::vector<Vec3>& seeds, const FieldLineOptions& opt,
-                            const FieldLinePhases& ph, FieldLineStats* stats) {
+                            const Progress& ph, FieldLineStats* stats) {
     if (f.size() == 0 || seeds.empty()) {
         if (stats) *stats = {0, seeds.size(), 0};
         return empty_lines();

@@ -13,11 +13,7 @@
 #include <vector>
 
 #include "core/data_types.hpp"
-
-namespace pf::opencl {
-class Device;
-struct DeviceArray;
-}  // namespace pf::opencl
+#include "kernels/common/progress.hpp"
 
 namespace pf::kernels {
 
@@ -35,11 +31,6 @@ struct FieldLineOptions {
     double max_length = 0.0;        // m, a whole line (both halves); 0 = 2 x the box diagonal
     std::size_t max_steps = 100000; // a whole line (both halves)
     double closure_distance = 0.5;  // in units of the smallest cell size; 0 = no loop detection
-};
-
-struct FieldLinePhases {
-    std::function<void(double)> progress;  // called from the calling thread only
-    std::function<bool()> cancelled;       // polled by the workers
 };
 
 struct FieldLineStats {
@@ -66,18 +57,6 @@ std::vector<Vec3> field_line_random_seeds(const VectorField3D& f, std::size_t co
 // unit) and "seed" (the index of the line's seed). Seeds outside the box (see field_line_box)
 // give no line. Returns no lines when cancelled; callers check.
 Polylines trace_field_lines(const VectorField3D& f, const std::vector<Vec3>& seeds, const FieldLineOptions& opt,
-                            const FieldLinePhases& ph, FieldLineStats* stats = nullptr);
-
-// The same lines traced on an OpenCL device, one work-item per seed, from the components `c`
-// (device arrays of the samples of grid `g`, one precision): the same vertices, magnitudes,
-// seeds and stats as trace_field_lines (see nodes/FieldLines.cpp for the agreement). Cancellation
-// and progress between batches of seeds. Throws opencl::Error (TooLarge when one line's vertices
-// exceed the device's largest allocation) on a device failure.
-Polylines trace_field_lines_on_device(opencl::Device& device, const std::array<opencl::DeviceArray, 3>& c,
-                                      const Grid3& g, const std::vector<Vec3>& seeds, const FieldLineOptions& opt,
-                                      const FieldLinePhases& ph, FieldLineStats* stats = nullptr);
-// field_line_max_magnitude of `n` samples on a device.
-double field_line_max_magnitude_on_device(opencl::Device& device, const std::array<opencl::DeviceArray, 3>& c,
-                                          std::size_t n);
+                            const Progress& ph, FieldLineStats* stats = nullptr);
 
 }  // namespace pf::kernels

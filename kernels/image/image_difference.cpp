@@ -1,4 +1,4 @@
-#include "render/image_difference.hpp"
+#include "kernels/image/image_difference.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "nodes/support/isosurface_ranks.hpp"
+#include "kernels/isosurface/isosurface_ranks.hpp"
 
 #include <algorithm>
 #include <cstring>

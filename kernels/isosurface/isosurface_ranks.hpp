@@ -18,7 +18,7 @@
 #include "core/communicator.hpp"
 #include "core/data_types.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/marching_cubes.hpp"
+#include "kernels/isosurface/marching_cubes.hpp"
 
 namespace pf::kernels {
 

@@ -1,7 +1,7 @@
-#include "nodes/support/marching_cubes.hpp"
+#include "kernels/isosurface/marching_cubes.hpp"
 
 #include "core/sample_memory.hpp"
-#include "nodes/support/marching_cubes_table.hpp"
+#include "kernels/isosurface/marching_cubes_table.hpp"
 
 #include <algorithm>
 #include <array>
@@ -523,12 +523,12 @@ private:
 
 template <bool Cubes, class T, class C>
 TriangleMesh extract(const SampleArray<T>& f, const IsosurfaceOptions& opt, const SampleArray<C>* color,
-                     const IsosurfacePiece& where, const IsosurfacePhases& ph, IsosurfaceStats& stats) {
+                     const IsosurfacePiece& where, const Progress& ph, IsosurfaceStats& stats) {
     TriangleMesh mesh;
     const Extractor<T, C, Cubes> ex(f, where.lattice, opt, color, where.row0, where.color_row0);
     const Dims3 n = ex.dims();
     auto between = [&](double done) {
-        if (ph.between) ph.between(done);
+        ph.report(done);
     };
     auto cancelled = [&] { return ph.cancelled && ph.cancelled(); };
     between(0.0);
@@ -639,7 +639,7 @@ std::pair<std::size_t, std::size_t> isosurface_piece_rows(std::size_t rows, std:
 }
 
 TriangleMesh isosurface_planes(const ScalarField3D& piece, const IsosurfaceOptions& opt, const IsosurfacePiece& where,
-                               const IsosurfacePhases& phases, IsosurfaceStats& stats) {
+                               const Progress& phases, IsosurfaceStats& stats) {
     stats = {};
     auto run = [&](const auto& v, const auto* c) {
         return opt.method == IsosurfaceMethod::Cubes ? extract<true>(v, opt, c, where, phases, stats)
@@ -672,7 +672,7 @@ void drop_unused_vertices(TriangleMesh& mesh) {
     for (auto& [name, values] : mesh.vertex_scalars) values.resize(kept);
 }
 
-TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const IsosurfacePhases& phases,
+TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const Progress& phases,
                         IsosurfaceStats& stats) {
     const IsosurfacePiece whole{f.grid(), 0, 0, 0, isosurface_dims(f.grid().dims, opt.stride)[0]};
     TriangleMesh mesh = isosurface_planes(f, opt, whole, phases, stats);

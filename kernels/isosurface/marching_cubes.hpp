@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "core/data_types.hpp"
+#include "kernels/common/progress.hpp"
 
 namespace pf::kernels {
 
@@ -40,7 +41,7 @@ std::vector<std::uint64_t> abs_value_histogram(const ScalarField3D& f, double ma
 double iso_from_abs_histogram(const std::vector<std::uint64_t>& counts, const FieldRange& range);
 
 // Cubes: one polygon per crossed cube (marching cubes with the asymptotic decider on ambiguous
-// faces; nodes/support/marching_cubes_table.hpp), about a third of the triangles of Tetrahedra:
+// faces; kernels/isosurface/marching_cubes_table.hpp), about a third of the triangles of Tetrahedra:
 // the 6 Kuhn tetrahedra per cube, no ambiguity at all. Both watertight and 2-manifold.
 enum class IsosurfaceMethod { Cubes, Tetrahedra };
 
@@ -54,11 +55,6 @@ struct IsosurfaceOptions {
     std::size_t chunks = 16;                // parallel passes; between() runs between them
 };
 
-struct IsosurfacePhases {
-    std::function<void(double)> between;  // calling thread, between passes; may throw to stop
-    std::function<bool()> cancelled;      // polled by the workers
-};
-
 struct IsosurfaceStats {
     std::size_t nan_cells = 0;   // cells skipped because a corner is NaN/Inf
     bool too_many = false;       // over 2^32 - 1 vertices: no mesh returned
@@ -68,7 +64,7 @@ struct IsosurfaceStats {
 // partial cells, so it is floor((n - 1) / stride) + 1 (up to stride - 1 last samples unused).
 Dims3 isosurface_dims(const Dims3& dims, std::size_t stride);
 
-// A piece of a field to extract part of the surface from (an MPI rank's rows, nodes/support/
+// A piece of a field to extract part of the surface from (an MPI rank's rows, kernels/isosurface/
 // isosurface_ranks.hpp): its samples (and the color field's) are rows [row0, row0 + dims[0]) of
 // `lattice`, the whole field's grid (same y, z, spacing). Slab c of the coarse lattice (at the
 // options' stride) is the vertices of plane c's edges (in the plane, and towards plane c + 1) and
@@ -91,7 +87,7 @@ std::pair<std::size_t, std::size_t> isosurface_piece_rows(std::size_t rows, std:
 // vertex count refers to the next piece's vertices (index - count). Vertices of skipped (NaN)
 // cells are kept: drop_unused_vertices, once the pieces are joined.
 TriangleMesh isosurface_planes(const ScalarField3D& piece, const IsosurfaceOptions& opt, const IsosurfacePiece& where,
-                               const IsosurfacePhases& phases, IsosurfaceStats& stats);
+                               const Progress& phases, IsosurfaceStats& stats);
 
 // Removes the vertices no triangle uses, keeping the order of the others.
 void drop_unused_vertices(TriangleMesh& mesh);
@@ -99,7 +95,7 @@ void drop_unused_vertices(TriangleMesh& mesh);
 // One vertex per crossed lattice edge (the 3 axes; for tetrahedra also the 3 face diagonals and
 // the cube diagonal of the triangulation), shared by every triangle that uses it. Returns no triangles when
 // cancelled; callers check.
-TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const IsosurfacePhases& phases,
+TriangleMesh isosurface(const ScalarField3D& f, const IsosurfaceOptions& opt, const Progress& phases,
                         IsosurfaceStats& stats);
 
 }  // namespace pf::kernels

@@ -1,4 +1,4 @@
-#include "nodes/support/marching_cubes_table.hpp"
+#include "kernels/isosurface/marching_cubes_table.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -12,7 +12,7 @@
 // Extremes: rho is scaled by 2^-e (max |rho| in [1, 2)) and the kernel is stored as
 // L <1/r> (L = the largest spacing), so every transform works on O(1) numbers in float32;
 // the physical factor k V_cell / L * 2^e / (M0 M1 M2) is applied once, in double.
-#include "nodes/support/poisson.hpp"
+#include "kernels/poisson/poisson.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -32,7 +32,7 @@
 
 #include "core/errors.hpp"
 #include "core/sample_memory.hpp"
-#include "nodes/support/kept_kernel.hpp"
+#include "kernels/fft/kept_kernel.hpp"
 
 namespace pf::poisson {
 
@@ -58,13 +58,13 @@ double antiderivative(double x, double y, double z) {
     return as(x, y, z) + as(y, z, x) + as(z, x, y) - at(x, y, z) - at(y, z, x) - at(z, x, y);
 }
 
-void check_cancel(const Hooks& h) {
+void check_cancel(const kernels::Progress& h) {
     if (h.cancelled && h.cancelled()) throw Cancelled();
 }
-void report(const Hooks& h, double f) {
+void report(const kernels::Progress& h, double f) {
     if (h.progress) h.progress(f);
 }
-bool stop(const Hooks& h) { return h.cancelled && h.cancelled(); }
+bool stop(const kernels::Progress& h) { return h.cancelled && h.cancelled(); }
 
 // The stored kernel L * <1/r> at displacement d (cells along each axis), for either kernel type.
 struct Green {
@@ -170,7 +170,7 @@ std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3
 // ---- free space by FFT -----------------------------------------------------------------
 
 template <class T>
-SampleArray<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks, double& factor) {
+SampleArray<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, const kernels::Progress& hooks, double& factor) {
     using C = std::complex<T>;
     const Grid3& g = rho.grid();
     const Dims3 n = g.dims;
@@ -275,7 +275,7 @@ SampleArray<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, 
 // ---- free space by direct summation ----------------------------------------------------
 
 template <class T>
-SampleArray<T> free_direct(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
+SampleArray<T> free_direct(const ScalarField3D& rho, double s, const Options& opt, const kernels::Progress& hooks,
                            double& factor) {
     const Grid3& g = rho.grid();
     const Dims3 n = g.dims;
@@ -337,7 +337,7 @@ SampleArray<T> free_direct(const ScalarField3D& rho, double s, const Options& op
 // ---- periodic and Dirichlet spectral solves --------------------------------------------
 
 template <class T>
-SampleArray<T> periodic_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
+SampleArray<T> periodic_fft(const ScalarField3D& rho, double s, const Options& opt, const kernels::Progress& hooks,
                             double& factor) {
     using C = std::complex<T>;
     const Grid3& g = rho.grid();
@@ -395,7 +395,7 @@ SampleArray<T> periodic_fft(const ScalarField3D& rho, double s, const Options& o
 }
 
 template <class T>
-SampleArray<T> dirichlet_fft(const ScalarField3D& rho, double s, const Options& opt, const Hooks& hooks,
+SampleArray<T> dirichlet_fft(const ScalarField3D& rho, double s, const Options& opt, const kernels::Progress& hooks,
                              double& factor) {
     const Grid3& g = rho.grid();
     const Dims3 n = g.dims;
@@ -435,7 +435,7 @@ SampleArray<T> dirichlet_fft(const ScalarField3D& rho, double s, const Options& 
 }
 
 template <class T>
-SampleArray<T> solve(const ScalarField3D& rho, const Options& opt, const Hooks& hooks) {
+SampleArray<T> solve(const ScalarField3D& rho, const Options& opt, const kernels::Progress& hooks) {
     const SampleScan sc = scan_samples(rho);
     if (sc.max_abs == 0) return SampleArray<T>(rho.size(), T(0));  // exactly zero, no transforms
     const int e = scale_exponent(sc.max_abs);
@@ -547,7 +547,7 @@ SampleScan scan_samples(const ScalarField3D& f) {
     });
 }
 
-ScalarField3D potential(const ScalarField3D& rho, const Options& opt, const Hooks& hooks) {
+ScalarField3D potential(const ScalarField3D& rho, const Options& opt, const kernels::Progress& hooks) {
     if (opt.method == Method::Direct && opt.boundary != Boundary::Free)
         throw std::invalid_argument("method 'direct' supports boundary 'free' only");
     SampleBuffer out;

@@ -14,7 +14,8 @@
 #include <string>
 
 #include "core/data_types.hpp"
-#include "nodes/support/fft.hpp"
+#include "kernels/common/progress.hpp"
+#include "kernels/fft/fft.hpp"
 
 namespace pf::poisson {
 
@@ -34,11 +35,6 @@ struct Options {
     fft::Effort effort = fft::Effort::Estimate;
 };
 
-struct Hooks {
-    std::function<bool()> cancelled;        // may be called from worker threads
-    std::function<void(double)> progress;   // called from the calling thread only
-};
-
 // The result does not fit the output precision (float32 overflow): use float64.
 struct NotRepresentable : std::overflow_error {
     using std::overflow_error::overflow_error;
@@ -47,7 +43,7 @@ struct NotRepresentable : std::overflow_error {
 // V in volts on rho's grid (name "V", unit "V", storage in opt.precision). Non-finite samples
 // of rho count as zero (callers check them first). Throws pf::Cancelled when hooks say so,
 // std::invalid_argument for Direct with a non-free boundary, NotRepresentable on overflow.
-ScalarField3D potential(const ScalarField3D& rho, const Options& opt, const Hooks& hooks = {});
+ScalarField3D potential(const ScalarField3D& rho, const Options& opt, const kernels::Progress& hooks = {});
 
 // What potential() allocates besides its result, in bytes, for the memory plan: the transform's
 // work array, the kernel spectrum (kept in a small process-wide cache afterwards) and the

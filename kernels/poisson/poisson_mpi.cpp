@@ -20,7 +20,7 @@
 // Collective discipline: every MPI call and every decision that leads to one (cancellation,
 // overflow, cache hits, bad input) is taken from values all ranks agree on, via allreduce.
 // FFTW's threads run the local transforms only; MPI is called from the calling thread.
-#include "nodes/support/poisson_mpi.hpp"
+#include "kernels/poisson/poisson_mpi.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -47,7 +47,7 @@
 #include "core/errors.hpp"
 #include "core/sample_memory.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/fft.hpp"
+#include "kernels/fft/fft.hpp"
 
 namespace pf::poisson {
 
@@ -212,14 +212,14 @@ void alltoallv(const void* out, MPI_Datatype out_type, void* in, MPI_Datatype in
 
 // Cancellation decided together: a rank that saw the flag (or skipped work because of it) makes
 // every rank throw at the same point.
-void agree_on_cancel(const Hooks& h, const Communicator& comm, bool skipped) {
+void agree_on_cancel(const kernels::Progress& h, const Communicator& comm, bool skipped) {
     const double mine = skipped || (h.cancelled && h.cancelled()) ? 1.0 : 0.0;
     if (comm.allreduce(mine, ReduceOp::Max) > 0) throw Cancelled();
 }
-void report(const Hooks& h, double f) {
+void report(const kernels::Progress& h, double f) {
     if (h.progress) h.progress(f);
 }
-bool stop(const Hooks& h) { return h.cancelled && h.cancelled(); }
+bool stop(const kernels::Progress& h) { return h.cancelled && h.cancelled(); }
 
 template <class T, class S>
 inline T load(S v, double s) {
@@ -442,7 +442,7 @@ FreeLayout free_layout(const Dims3& n, const std::vector<RowRange>& q_blocks, in
 
 template <class T>
 SampleArray<T> free_distributed(const ScalarField3D& rho, const Grid3& global, double s, const Options& opt,
-                                const Hooks& hooks, const Communicator& comm, double factor) {
+                                const kernels::Progress& hooks, const Communicator& comm, double factor) {
     using C = std::complex<T>;
     const MPI_Comm mc = mpi_comm(comm);
     const Dims3 n = global.dims;
@@ -709,7 +709,7 @@ void scale_lines(T* R, size_t lines, size_t pitch, size_t count, double factor) 
 
 template <class T>
 SampleArray<T> periodic_distributed(const ScalarField3D& rho, const Grid3& global, double s, const Options& opt,
-                                    const Hooks& hooks, const Communicator& comm, double factor) {
+                                    const kernels::Progress& hooks, const Communicator& comm, double factor) {
     using C = std::complex<T>;
     const MPI_Comm mc = mpi_comm(comm);
     const Dims3 n = global.dims;
@@ -761,7 +761,7 @@ SampleArray<T> periodic_distributed(const ScalarField3D& rho, const Grid3& globa
 
 template <class T>
 SampleArray<T> dirichlet_distributed(const ScalarField3D& rho, const Grid3& global, double s, const Options& opt,
-                                     const Hooks& hooks, const Communicator& comm, double factor) {
+                                     const kernels::Progress& hooks, const Communicator& comm, double factor) {
     const MPI_Comm mc = mpi_comm(comm);
     const Dims3 n = global.dims;
     const ptrdiff_t N[3] = {static_cast<ptrdiff_t>(n[0]), static_cast<ptrdiff_t>(n[1]), static_cast<ptrdiff_t>(n[2])};
@@ -804,7 +804,7 @@ SampleArray<T> dirichlet_distributed(const ScalarField3D& rho, const Grid3& glob
 }
 
 template <class T>
-SampleArray<T> solve(const ScalarField3D& rho, const Grid3& global, const Options& opt, const Hooks& hooks,
+SampleArray<T> solve(const ScalarField3D& rho, const Grid3& global, const Options& opt, const kernels::Progress& hooks,
                      const Communicator& comm) {
     const double max_abs = comm.allreduce(scan_samples(rho).max_abs, ReduceOp::Max);
     if (max_abs == 0) return SampleArray<T>(rho.size(), T(0));  // exactly zero on every rank, no transforms
@@ -831,7 +831,7 @@ std::string dims_text(const Dims3& d) {
 }  // namespace
 
 ScalarField3D potential_distributed(const ScalarField3D& rho_rows, const Grid3& global, const Options& opt,
-                                    const Communicator& comm, const Hooks& hooks) {
+                                    const Communicator& comm, const kernels::Progress& hooks) {
     if (opt.method == Method::Direct)
         throw std::invalid_argument("the distributed potential supports method 'fft' only");
     if (!comm.native()) return potential(rho_rows, opt, hooks);  // one process without MPI: the whole field

@@ -20,7 +20,7 @@
 
 #include "core/communicator.hpp"
 #include "core/data_types.hpp"
-#include "nodes/support/poisson.hpp"
+#include "kernels/poisson/poisson.hpp"
 
 namespace pf::poisson {
 
@@ -32,7 +32,7 @@ namespace pf::poisson {
 // pf::Cancelled on every rank alike, std::invalid_argument for Method::Direct or rows that are not
 // the rank's slab (also on every rank alike).
 ScalarField3D potential_distributed(const ScalarField3D& rho_rows, const Grid3& global, const Options& opt,
-                                    const Communicator& comm, const Hooks& hooks = {});
+                                    const Communicator& comm, const kernels::Progress& hooks = {});
 
 // Bytes rank `rank` of `size` allocates besides its result (for the memory plan), like
 // working_bytes(): its share of the transform arrays, the band held twice, its block of the kernel

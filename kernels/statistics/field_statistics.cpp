@@ -1,6 +1,6 @@
-// Exact statistics of a scalar field (see nodes/support/field_statistics.hpp and the method notes
+// Exact statistics of a scalar field (see kernels/statistics/field_statistics.hpp and the method notes
 // in nodes/FieldStatistics.cpp).
-#include "nodes/support/field_statistics.hpp"
+#include "kernels/statistics/field_statistics.hpp"
 
 #include "core/sample_memory.hpp"
 
@@ -94,7 +94,7 @@ inline std::pair<std::size_t, double> percentile_rank(double p, std::size_t n) {
 
 // Splits the chunks of [0, n) over the arena's threads; f(chunk, begin, length).
 template <class F>
-void for_chunks(std::size_t n, const Phases& ph, F&& f) {
+void for_chunks(std::size_t n, const Progress& ph, F&& f) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (n + kChunk - 1) / kChunk), [&](const auto& r) {
         for (std::size_t c = r.begin(); c != r.end() && !ph.cancelled(); ++c)
             f(c, c * kChunk, std::min(n, (c + 1) * kChunk) - c * kChunk);
@@ -104,7 +104,7 @@ void for_chunks(std::size_t n, const Phases& ph, F&& f) {
 // Puts the order statistic (by `less`) of every rank in `ranks` (sorted, unique, in [lo, hi)) at its place.
 template <class T, class Less>
 void select_ranks(T* a, std::size_t lo, std::size_t hi, std::span<const std::size_t> ranks, Less less,
-                  const Phases& ph) {
+                  const Progress& ph) {
     while (!ranks.empty() && ranks.front() == lo) {  // smallest: a linear scan, not a selection
         std::iter_swap(a + lo, std::min_element(a + lo, a + hi, less));
         ranks = ranks.subspan(1), ++lo;
@@ -161,7 +161,7 @@ struct Query {
 // few % of n each), and std::nth_element on those copies finds the ranks.
 template <class T>
 std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, const std::vector<PercentileQuery>& in,
-                                                   const Phases& ph) {
+                                                   const Progress& ph) {
     constexpr T minus_inf = -std::numeric_limits<T>::infinity();
     std::vector<Query<T>> qs;
     for (const auto& q : in) qs.push_back(Query<T>{q.of, q.ps, {}, 0, 0, {}, false});
@@ -335,7 +335,7 @@ std::vector<std::vector<double>> multi_percentiles(const T* a, std::size_t n, co
 // Equal bins over [lo, hi]; values outside go to below/above. Bin b holds edges[b] <= v < edges[b+1]
 // (the last bin also v == hi). kFiniteOnly: NaN and Inf are skipped (else a[] must be all finite).
 template <bool kFiniteOnly = false, class T>
-Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t bins, const Phases& ph) {
+Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t bins, const Progress& ph) {
     if (!(hi > lo)) {
         const double w = lo == 0 ? 0.5 : std::abs(lo) * 0.5;
         lo -= w, hi += w;
@@ -386,7 +386,7 @@ Histogram histogram(const T* a, std::size_t n, double lo, double hi, std::size_t
 // Counts, min, max, max|v| per chunk (each chunk's offset: where its finite values start in a
 // compact copy of them), and over all.
 template <class T>
-SampleScan scan_chunks(const T* a, std::size_t n, const Phases& ph, std::vector<ChunkScan>& cs) {
+SampleScan scan_chunks(const T* a, std::size_t n, const Progress& ph, std::vector<ChunkScan>& cs) {
     cs.assign((n + kChunk - 1) / kChunk, ChunkScan{});
     for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) { scan_chunk(a + b, len, b, cs[c]); });
     SampleScan s;
@@ -401,7 +401,7 @@ SampleScan scan_chunks(const T* a, std::size_t n, const Phases& ph, std::vector<
 
 // The finite values' moments chunk by chunk, as field_statistics() sums them from its compact copy.
 template <class T>
-Moments finite_moments(const T* a, std::size_t n, double scale, double shift, const Phases& ph) {
+Moments finite_moments(const T* a, std::size_t n, double scale, double shift, const Progress& ph) {
     std::vector<ChunkScan> cs((n + kChunk - 1) / kChunk);
     for_chunks(n, ph, [&](std::size_t c, std::size_t b, std::size_t len) {
         const T* v = a + b;
@@ -421,7 +421,7 @@ Moments finite_moments(const T* a, std::size_t n, double scale, double shift, co
 }
 
 template <class T>
-FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, const Phases& ph) {
+FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, const Progress& ph) {
     FieldStats st;
     const std::size_t n = src.size();
     std::vector<ChunkScan> cs;
@@ -470,7 +470,7 @@ FieldStats field_statistics(const SampleArray<T>& src, const StatsOptions& opt, 
 
 }  // namespace
 
-SampleScan scan_samples(const ScalarField3D& field, const Phases& ph) {
+SampleScan scan_samples(const ScalarField3D& field, const Progress& ph) {
     std::vector<ChunkScan> cs;
     return field.visit([&](const auto& v) { return scan_chunks(v.data(), v.size(), ph, cs); });
 }
@@ -487,7 +487,7 @@ void merge_moments(Moments& m, double count, double mean, double m2) {
     m.count = tot;
 }
 
-Moments finite_moments(const ScalarField3D& field, double scale, double shift, const Phases& ph) {
+Moments finite_moments(const ScalarField3D& field, double scale, double shift, const Progress& ph) {
     return field.visit([&](const auto& v) { return finite_moments(v.data(), v.size(), scale, shift, ph); });
 }
 
@@ -522,21 +522,21 @@ std::vector<double> percentiles_from_ranks(const std::vector<double>& ps, std::s
     return out;
 }
 
-Histogram finite_histogram(const ScalarField3D& field, double lo, double hi, std::size_t bins, const Phases& ph) {
+Histogram finite_histogram(const ScalarField3D& field, double lo, double hi, std::size_t bins, const Progress& ph) {
     return field.visit([&](const auto& v) { return histogram<true>(v.data(), v.size(), lo, hi, bins, ph); });
 }
 
-FieldStats field_statistics(const ScalarField3D& field, const StatsOptions& opt, const Phases& ph) {
+FieldStats field_statistics(const ScalarField3D& field, const StatsOptions& opt, const Progress& ph) {
     return field.visit([&](const auto& v) { return field_statistics(v, opt, ph); });
 }
 
 std::vector<std::vector<double>> field_percentiles(const ScalarField3D& field, const std::vector<PercentileQuery>& queries,
-                                                   const Phases& ph) {
+                                                   const Progress& ph) {
     return field.visit([&](const auto& src) { return multi_percentiles(src.data(), src.size(), queries, ph); });
 }
 
 std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf what, const std::vector<double>& ps,
-                                      const Phases& ph) {
+                                      const Progress& ph) {
     return field_percentiles(field, {{what, ps}}, ph)[0];
 }
 

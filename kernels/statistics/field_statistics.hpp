@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/data_types.hpp"
+#include "kernels/common/progress.hpp"
 
 namespace pf::kernels {
 
@@ -29,12 +30,7 @@ struct FieldStats {
 
 // Called from the calling thread between phases with the fraction done; may throw to stop.
 // `cancelled` is polled from worker threads to skip remaining work early.
-struct Phases {
-    std::function<void(double)> progress;
-    std::function<bool()> cancelled;
-};
-
-FieldStats field_statistics(const ScalarField3D& field, const StatsOptions& opt, const Phases& ph);
+FieldStats field_statistics(const ScalarField3D& field, const StatsOptions& opt, const Progress& ph);
 
 // What field_percentiles() ranks: the finite values, their |v|, |v| of the finite non-zero values,
 // or the finite positive values.
@@ -42,7 +38,7 @@ enum class PercentileOf { Value, Magnitude, NonzeroMagnitude, Positive };
 // Exact percentiles (numpy 'linear', p in [0,100]) of one kind of the finite samples; one entry
 // per p; empty when no sample qualifies. The samples are read in place (no copy of them).
 std::vector<double> field_percentiles(const ScalarField3D& field, PercentileOf what, const std::vector<double>& ps,
-                                      const Phases& ph);
+                                      const Progress& ph);
 
 struct PercentileQuery {
     PercentileOf of;
@@ -51,7 +47,7 @@ struct PercentileQuery {
 // Several queries at once, in two passes over the samples for all of them: one result per query,
 // as field_percentiles(field, of, ps, ph) would give it.
 std::vector<std::vector<double>> field_percentiles(const ScalarField3D& field, const std::vector<PercentileQuery>& queries,
-                                                   const Phases& ph);
+                                                   const Progress& ph);
 
 // ---- The steps field_statistics() is made of, shared with field_statistics_on_ranks()
 // (field_statistics_ranks.hpp) so that a field cut into pieces gets the same arithmetic.
@@ -62,7 +58,7 @@ struct SampleScan {
     std::size_t first_nonfinite = std::numeric_limits<std::size_t>::max();  // linear index; max: none
     double min = std::numeric_limits<double>::infinity(), max = -std::numeric_limits<double>::infinity(), max_abs = 0;
 };
-SampleScan scan_samples(const ScalarField3D& field, const Phases& ph);
+SampleScan scan_samples(const ScalarField3D& field, const Progress& ph);
 
 // Count, mean and sum of squared deviations of the finite values v * scale - shift (scale: a power
 // of two near 1 / max|v| from moment_scale(); shift: min * scale), so that 1e-300..1e300 neither
@@ -74,7 +70,7 @@ double moment_scale(double max_abs);
 // Adds a set of `count` values of that mean and m2 to `m` (Chan et al.); nothing when count is 0.
 void merge_moments(Moments& m, double count, double mean, double m2);
 // Per 64 Ki-sample chunk of the field's storage, merged in chunk order: field_statistics()'s sums.
-Moments finite_moments(const ScalarField3D& field, double scale, double shift, const Phases& ph);
+Moments finite_moments(const ScalarField3D& field, double scale, double shift, const Progress& ph);
 // st.mean (clamped to [st.min, st.max]) and st.std (population) from the moments of all samples.
 void set_mean_and_std(FieldStats& st, const Moments& m, double scale, double shift);
 
@@ -86,7 +82,7 @@ std::vector<double> percentiles_from_ranks(const std::vector<double>& ps, std::s
 
 // The histogram field_statistics() makes over [lo, hi] (widened when empty), of the field's finite
 // samples only (NaN and Inf skipped).
-Histogram finite_histogram(const ScalarField3D& field, double lo, double hi, std::size_t bins, const Phases& ph);
+Histogram finite_histogram(const ScalarField3D& field, double lo, double hi, std::size_t bins, const Progress& ph);
 
 namespace detail {
 // The key a PercentileOf ranks, with every sample it leaves out mapped to -inf (below every kept

@@ -1,5 +1,5 @@
 // FieldStatistics over the ranks of an MPI run (see field_statistics_ranks.hpp).
-#include "nodes/support/field_statistics_ranks.hpp"
+#include "kernels/statistics/field_statistics_ranks.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -311,8 +311,8 @@ std::vector<std::vector<double>> field_percentiles_on_ranks(const ScalarField3D&
 }
 
 FieldStats field_statistics_on_ranks(const ScalarField3D& own_rows, const StatsOptions& opt, const Communicator& comm,
-                                     const Phases& ph) {
-    const Phases uncancelled{{}, [] { return false; }};
+                                     const Progress& ph) {
+    const Progress uncancelled{{}, [] { return false; }};
     const auto progress = [&](double f) {
         if (ph.progress) ph.progress(f);
     };

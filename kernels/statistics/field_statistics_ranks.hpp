@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "core/communicator.hpp"
-#include "nodes/support/field_statistics.hpp"
+#include "kernels/statistics/field_statistics.hpp"
 
 namespace pf::kernels {
 
@@ -28,7 +28,7 @@ namespace pf::kernels {
 // precision of samples. ph.progress is called between steps; ph.cancelled is never polled: one
 // rank stopping alone would leave the others waiting inside a collective step.
 FieldStats field_statistics_on_ranks(const ScalarField3D& own_rows, const StatsOptions& opt, const Communicator& comm,
-                                     const Phases& ph);
+                                     const Progress& ph);
 
 // How the percentile brackets are refined (tests use small numbers to exercise many passes).
 struct Refinement {

@@ -1,7 +1,7 @@
 // Generator behind SyntheticWakefield; see synthetic_wakefield.hpp for the picture and geometry.
 // Cost model: per-axis factors are precomputed, whole rows outside the bubble skip the
 // distance computation, and exp() runs only in the thin sheath shell.
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 
 #include "core/sample_memory.hpp"
 

@@ -1,7 +1,7 @@
 // Summary of a field for the render defaults: exact percentiles of the values, |v| and non-zero |v|
 // (two passes over the samples for the three), and of the positive values only when the data is
 // positive and may need log scale.
-#include "nodes/support/volume_defaults.hpp"
+#include "kernels/volume/volume_defaults.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -10,15 +10,15 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include "core/errors.hpp"
-#include "nodes/support/field_statistics.hpp"
-#include "nodes/support/marching_cubes.hpp"
+#include "kernels/statistics/field_statistics.hpp"
+#include "kernels/isosurface/marching_cubes.hpp"
 
 namespace pf::kernels {
 
 namespace {
 
 render::DataSummary compute_summary(const ScalarField3D& field, const std::function<bool()>& cancelled) {
-    const Phases ph{[](double) {}, [&] { return cancelled && cancelled(); }};
+    const Progress ph{[](double) {}, [&] { return cancelled && cancelled(); }};
     render::DataSummary s;
     const FieldRange r = field_range(field);
     s.finite = r.finite;
@@ -56,83 +56,6 @@ render::DataSummary summarize_for_rendering(const ScalarField3D& field, const st
         if (cancelled && cancelled()) throw Cancelled();  // a cut-short summary is not kept
         return s;
     });
-}
-
-}  // namespace pf::kernels
-
-namespace pf::kernels {
-namespace {
-
-constexpr const char* kColormap = "colormap";
-constexpr const char* kScale = "scale";
-constexpr const char* kSymlogThreshold = "symlog_threshold";
-constexpr const char* kRange = "range";
-constexpr const char* kRangeLo = "range_lo";
-constexpr const char* kRangeHi = "range_hi";
-constexpr const char* kAuto = "auto";
-
-}  // namespace
-
-std::vector<ParamDecl> colour_params() {
-    std::vector<std::string> maps{kAuto};
-    for (const auto& n : render::colormap_names()) maps.push_back(n);
-    return {
-        enum_param(kColormap, kAuto, maps,
-                   "auto: diverging (blue-white-red, 0 in the middle) when the data has both signs, else sequential "
-                   "(viridis-like); two_colour is the paper's blue-to-red line"),
-        enum_param(kScale, kAuto, {kAuto, "linear", "log", "symlog"},
-                   "value scale; auto: log (one sign) or symlog (both signs) when |v| spans over 3 decades, else linear"),
-        number_param(kSymlogThreshold, 0.0, 0.0, std::nullopt, "",
-                     "symlog: |v| below this is mapped linearly (field's unit); 0 = p25 of the non-zero |v|"),
-        enum_param(kRange, kAuto, {kAuto, "manual"},
-                   "value range: auto = robust percentiles (p0.5..p99.5; +-p99.5(|v|) for both signs), manual = range_lo..range_hi"),
-        number_param(kRangeLo, 0.0, std::nullopt, std::nullopt, "", "lower end of a manual range (field's unit)"),
-        number_param(kRangeHi, 1.0, std::nullopt, std::nullopt, "", "upper end of a manual range (field's unit)"),
-    };
-}
-
-render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field) {
-    const render::DataSummary s = summarize_for_rendering(field, [&] { return ctx.cancelled(); });
-    ctx.check_cancelled();
-    const auto positive = [&] {
-        const Phases ph{[](double) {}, [&] { return ctx.cancelled(); }};
-        return field_percentiles(field, PercentileOf::Positive, {render::kLowPercentile, render::kHighPercentile}, ph);
-    };
-    return colour_spec(ctx, s, field.size(), positive, true);
-}
-
-render::TransferSpec colour_spec(ComputeContext& ctx, const render::DataSummary& s, std::uint64_t samples,
-                                 const std::function<std::vector<double>()>& positive, bool warns) {
-    if (s.finite == 0 && warns)
-        ctx.warn(samples == 0 ? "the field has no samples" : "the field has no finite sample: nothing to draw");
-    render::TransferSpec spec = render::choose_transfer(s);
-    if (ctx.string(kRange) != kAuto) {
-        spec.lo = ctx.number(kRangeLo);
-        spec.hi = ctx.number(kRangeHi);
-        if (!(spec.hi > spec.lo))
-            throw ctx.error(ErrorCode::BadParameter, kRangeHi,
-                            "range_hi " + plain_to_string(spec.hi) + " must exceed range_lo " + plain_to_string(spec.lo));
-        spec.reason = "manual range [" + plain_to_string(spec.lo) + ", " + plain_to_string(spec.hi) + "]";
-    }
-    const std::string& map = ctx.string(kColormap);
-    if (map != kAuto) spec.colormap = *render::colormap_from_name(map);
-    const std::string& scale = ctx.string(kScale);
-    if (scale == "linear") spec.scale = render::Scale::Linear;
-    else if (scale == "log") spec.scale = render::Scale::Log;
-    else if (scale == "symlog") spec.scale = render::Scale::Symlog;
-    if (scale != kAuto && ctx.string(kRange) == kAuto && spec.scale == render::Scale::Log && s.positive_high > 0.0) {
-        spec.lo = s.positive_low, spec.hi = s.positive_high;
-    }
-    if (scale == "log" && ctx.string(kRange) == kAuto && !(s.positive_high > 0.0) && s.max > 0.0) {
-        // The summary skipped the positive percentiles (no sign of many decades): compute them now.
-        const auto p = positive();
-        if (p.size() == 2 && p[1] > p[0]) spec.lo = p[0], spec.hi = p[1];
-    }
-    if (ctx.number(kSymlogThreshold) > 0.0) spec.linear_threshold = ctx.number(kSymlogThreshold);
-    if (map != kAuto || ctx.string(kRange) != kAuto) spec.ramp = render::default_ramp(spec.colormap, spec.lo, spec.hi);
-    spec.reverse_colormap = spec.ramp == render::AlphaRamp::Falling;
-    if (auto msg = render::make_valid(spec, s); msg && warns) ctx.warn(*msg);
-    return spec;
 }
 
 namespace {

@@ -1,6 +1,7 @@
 // The data summary the render defaults are chosen from (render/transfer_function_defaults.hpp),
-// computed with FieldStatistics' exact percentiles, and the colour parameters VolumeRender and
-// Slice share (colormap, scale, value range), resolved against those defaults.
+// computed with FieldStatistics' exact percentiles; the box of what a transfer function shows; a
+// field's value label. The colour parameters that resolve these against a node's choices are in
+// nodes/common/colour_params.hpp.
 #pragma once
 
 #include <cstddef>
@@ -9,7 +10,6 @@
 #include <vector>
 
 #include "core/data_types.hpp"
-#include "core/node_type.hpp"
 #include "render/transfer_function_defaults.hpp"
 
 namespace pf::kernels {
@@ -17,17 +17,6 @@ namespace pf::kernels {
 // cancelled() is polled between the passes (may be empty).
 render::DataSummary summarize_for_rendering(const ScalarField3D& field, const std::function<bool()>& cancelled = {});
 
-// colormap (auto|names), scale (auto|linear|log|symlog), symlog_threshold, range (auto|manual),
-// range_lo, range_hi.
-std::vector<ParamDecl> colour_params();
-// The defaults from the data with the user's overrides applied and made valid (warnings through ctx).
-render::TransferSpec colour_spec(ComputeContext& ctx, const ScalarField3D& field);
-// The same from a summary made elsewhere (the ranks of an MPI run, nodes/support/volume_ranks.hpp):
-// `samples` is the field's sample count, positive() gives the p0.5 and p99.5 of its positive
-// values when the log scale asks for them (on every rank alike: it depends on the parameters and
-// the summary only), and only a process that `warns` warns.
-render::TransferSpec colour_spec(ComputeContext& ctx, const render::DataSummary& s, std::uint64_t samples,
-                                 const std::function<std::vector<double>()>& positive, bool warns);
 // The box of the samples whose table alpha exceeds `fraction` of the table's largest alpha (what
 // the picture shows), grown by one sample; false when no sample qualifies.
 bool visible_region(const ScalarField3D& field, const render::TransferFunction& tf, double fraction, Vec3& lo, Vec3& hi);

@@ -1,4 +1,4 @@
-#include "nodes/support/volume_ranks.hpp"
+#include "kernels/volume/volume_ranks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,10 +10,10 @@
 #include <type_traits>
 
 #include "core/sample_memory.hpp"
-#include "nodes/support/field_statistics.hpp"
-#include "nodes/support/field_statistics_ranks.hpp"
-#include "nodes/support/isosurface_ranks.hpp"
-#include "nodes/support/volume_defaults.hpp"
+#include "kernels/statistics/field_statistics.hpp"
+#include "kernels/statistics/field_statistics_ranks.hpp"
+#include "kernels/isosurface/isosurface_ranks.hpp"
+#include "kernels/volume/volume_defaults.hpp"
 
 namespace pf::kernels {
 namespace {

@@ -1,8 +1,8 @@
-#include "nodes/support/openpmd_node.hpp"
+#include "nodes/common/openpmd_node.hpp"
 
 #include <set>
 
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 
 namespace pf::opmd::node {
 

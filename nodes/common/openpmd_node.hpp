@@ -8,7 +8,8 @@
 #include <vector>
 
 #include "core/node_type.hpp"
-#include "nodes/support/openpmd.hpp"
+#include "nodes/common/node_errors.hpp"
+#include "io/openpmd/openpmd.hpp"
 
 namespace pf::opmd::node {
 
@@ -25,18 +26,8 @@ std::vector<ParamDecl> series_params();
 // The iteration and time outputs.
 std::vector<PortDecl> iteration_outputs();
 
-// Runs f(); a UserError without a node gets ctx's node, the parameter its context names (the
-// raw key in where().key) or `key`, and keeps file and hint.
-template <class F>
-decltype(auto) for_key(const ComputeContext& ctx, std::string_view key, F&& f) {
-    try {
-        return f();
-    } catch (const UserError& e) {
-        if (!e.where().node_id.empty()) throw;
-        const std::string k = e.where().key.empty() ? std::string(key) : e.where().key;
-        throw ctx.error(e.code(), k, e.message(), e.where().file, e.where().hint);
-    }
-}
+// The one error helper (nodes/common/node_errors.hpp), as on::for_key for the openPMD nodes.
+using pf::node::for_key;
 
 struct Selected {
     Series series;

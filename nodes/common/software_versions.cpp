@@ -1,4 +1,4 @@
-#include "nodes/support/software_versions.hpp"
+#include "nodes/common/software_versions.hpp"
 
 #include <fftw3.h>
 #include <hdf5.h>

@@ -10,7 +10,7 @@ namespace pf {
 std::string software_versions_json();
 
 namespace kernels {
-std::string cgal_version();  // nodes/support/cgal/version.cpp (compiled with CGAL's flags)
+std::string cgal_version();  // kernels/alpha_shape/cgal/version.cpp (compiled with CGAL's flags)
 }
 
 }  // namespace pf

@@ -11,8 +11,8 @@
 
 #include "core/executor.hpp"
 #include "core/graph_json.hpp"
-#include "nodes/support/opencl/cl_runtime.hpp"
-#include "nodes/support/poisson.hpp"
+#include "backends/opencl/cl_runtime.hpp"
+#include "kernels/poisson/poisson.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nodes/support/opencl/cl_runtime.hpp"
+#include "backends/opencl/cl_runtime.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 

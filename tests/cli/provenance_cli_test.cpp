@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "core/sha256.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/provenance_io.hpp"
-#include "render/png_io.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/provenance/provenance_io.hpp"
+#include "io/png/png_io.hpp"
 #include "tests/support/cli_run.hpp"
 #include "tests/support/node_harness.hpp"
 

@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "cli/cli.hpp"
-#include "render/png_io.hpp"
+#include "io/png/png_io.hpp"
 #include "tests/support/cli_run.hpp"
 #include "tests/support/node_harness.hpp"
 

@@ -6,8 +6,8 @@
 #include <gtest/gtest.h>
 
 
-#include "render/image_difference.hpp"
-#include "render/png_io.hpp"
+#include "kernels/image/image_difference.hpp"
+#include "io/png/png_io.hpp"
 #include "tests/support/cli_run.hpp"
 #include "tests/support/golden.hpp"
 #include "tests/support/node_harness.hpp"

@@ -1,6 +1,6 @@
 // libFuzzer target: any bytes as an HDF5 file, through the ReadHDF5 and ReadHDF5Particles nodes,
 // run by the executor as `plasmaflow run` runs them, with libhdf5's work on the file in the
-// reader process (nodes/support/hdf5_isolated.hpp): a file that crashes libhdf5 must come back as
+// reader process (io/hdf5/hdf5_isolated.hpp): a file that crashes libhdf5 must come back as
 // a node error naming the file. Our own code must not crash, leak, trip a sanitizer, or fail
 // with anything but a user error (an internal error is ours, or a broken setup such as a missing
 // helper: it aborts). Seeds: the HDF5 files the

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "core/errors.hpp"
-#include "nodes/support/mesh_io.hpp"
+#include "io/mesh/mesh_io.hpp"
 
 namespace {
 

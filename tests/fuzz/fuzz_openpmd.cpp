@@ -1,5 +1,5 @@
 // libFuzzer target: any bytes as an openPMD HDF5 file, through the openPMD layer the readers,
-// `inspect` and `view` use (nodes/support/openpmd.hpp): the series, every iteration's meshes
+// `inspect` and `view` use (io/openpmd/openpmd.hpp): the series, every iteration's meshes
 // (each component, and vector records whole) and species (particles), within 64 MiB, and the
 // inspect text. libhdf5's work on the file runs in the reader process (hdf5_isolated.hpp), so a
 // file that crashes libhdf5 is an error naming the file. Anything but a UserError from our code
@@ -14,7 +14,7 @@
 #include <string>
 
 #include "core/errors.hpp"
-#include "nodes/support/openpmd.hpp"
+#include "io/openpmd/openpmd.hpp"
 
 namespace {
 

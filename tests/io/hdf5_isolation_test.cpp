@@ -1,4 +1,4 @@
-// HDF5 reads in the helper process (nodes/support/hdf5_isolated.hpp): a file that crashes libhdf5
+// HDF5 reads in the helper process (io/hdf5/hdf5_isolated.hpp): a file that crashes libhdf5
 // fails the node with a BadFile error and the test process lives on; the samples are the same as
 // in-process, bit for bit; cancellation kills and reaps the helper; errors are one line.
 #include <gtest/gtest.h>
@@ -17,8 +17,8 @@
 #include <thread>
 
 #include "core/executor.hpp"
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/hdf5_isolated.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/hdf5/hdf5_isolated.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 #include "tests/support/scoped_env.hpp"

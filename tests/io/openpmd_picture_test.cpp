@@ -1,10 +1,10 @@
-// The record a first picture of an openPMD iteration shows (nodes/support/openpmd_picture.hpp):
+// The record a first picture of an openPMD iteration shows (io/openpmd/openpmd_picture.hpp):
 // charge density by name, then by dimension, then |E|, then |B|, then the first record that is not
 // constant; the choice said with its reason; requests checked against what exists.
 #include <gtest/gtest.h>
 
 #include "core/errors.hpp"
-#include "nodes/support/openpmd_picture.hpp"
+#include "io/openpmd/openpmd_picture.hpp"
 
 namespace pf::opmd {
 namespace {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "nodes/support/openpmd.hpp"
+#include "io/openpmd/openpmd.hpp"
 #include "tests/support/node_harness.hpp"
 #include "tests/support/real_data.hpp"
 

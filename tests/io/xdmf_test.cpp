@@ -10,8 +10,8 @@
 #include <set>
 #include <sstream>
 
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/xdmf.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "io/xdmf/xdmf.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
@@ -247,7 +247,7 @@ void expect_probes(const json& block, const std::vector<Probe>& probes, std::siz
 }
 
 // What a reader must show. XDMFReader shows everything; ParaView 5.11's Xdmf3ReaderS only the
-// scalar fields (see nodes/support/xdmf.hpp). What a reader shows must be right either way.
+// scalar fields (see io/xdmf/xdmf.hpp). What a reader shows must be right either way.
 struct Reader {
     std::string name;
     bool shows_all = true;

@@ -1,4 +1,4 @@
-// Kernel spectra kept on disk (nodes/support/kept_kernel.hpp): what is read back is what was
+// Kernel spectra kept on disk (kernels/fft/kept_kernel.hpp): what is read back is what was
 // written, for that key only; a corrupt, short or long file, or another key, reads as "not kept";
 // a potential from a kept spectrum equals the computed one bit for bit, and a corrupt kept file
 // only costs the computation.
@@ -13,8 +13,8 @@
 #include <fstream>
 #include <vector>
 
-#include "nodes/support/kept_kernel.hpp"
-#include "nodes/support/poisson.hpp"
+#include "kernels/fft/kept_kernel.hpp"
+#include "kernels/poisson/poisson.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
 #include "tests/support/scoped_env.hpp"

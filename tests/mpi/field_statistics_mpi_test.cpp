@@ -20,8 +20,8 @@
 
 #include "core/executor.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/field_statistics.hpp"
-#include "nodes/support/field_statistics_ranks.hpp"
+#include "kernels/statistics/field_statistics.hpp"
+#include "kernels/statistics/field_statistics_ranks.hpp"
 #include "tests/mpi/mpi_test_support.hpp"
 #include "tests/support/graph_text.hpp"
 #include "tests/support/node_harness.hpp"
@@ -46,7 +46,7 @@ constexpr double kMomentsRel = 1e-14;
 // 17 rows: uneven on 2, 3 and 4 ranks.
 constexpr Dims3 kDims{17, 9, 7};
 
-kernels::Phases quiet() { return {[](double) {}, [] { return false; }}; }
+kernels::Progress quiet() { return {[](double) {}, [] { return false; }}; }
 
 std::shared_ptr<const ScalarField3D> to_float32(const ScalarField3D& f) {
     std::vector<float> v(f.size());

@@ -20,8 +20,8 @@
 
 #include "core/executor.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/isosurface_ranks.hpp"
-#include "nodes/support/marching_cubes.hpp"
+#include "kernels/isosurface/isosurface_ranks.hpp"
+#include "kernels/isosurface/marching_cubes.hpp"
 #include "tests/mpi/mpi_test_support.hpp"
 #include "tests/support/graph_text.hpp"
 #include "tests/support/node_harness.hpp"

@@ -1,4 +1,4 @@
-// The distributed potential (nodes/support/poisson_mpi.hpp) against the serial one: every rank
+// The distributed potential (kernels/poisson/poisson_mpi.hpp) against the serial one: every rank
 // computes the serial potential of the whole (small) field itself and compares its own rows.
 // Errors are relative to max |V| over the whole grid and agreed over the ranks, so every rank
 // checks the same number. Run on 1 to 4 ranks by ctest; the grids' x sizes do not divide evenly.
@@ -26,8 +26,8 @@
 #include "core/errors.hpp"
 #include "core/sample_memory.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/poisson.hpp"
-#include "nodes/support/poisson_mpi.hpp"
+#include "kernels/poisson/poisson.hpp"
+#include "kernels/poisson/poisson_mpi.hpp"
 #include "tests/mpi/mpi_test_support.hpp"
 
 namespace pf::test {
@@ -88,7 +88,7 @@ ScalarField3D rows_of(const ScalarField3D& whole, RowRange r) {
 
 RowRange my_rows(std::size_t n0) { return slab_rows(n0, world().rank(), world().size()); }
 
-ScalarField3D distributed(const ScalarField3D& whole, const Options& opt, const poisson::Hooks& hooks = {}) {
+ScalarField3D distributed(const ScalarField3D& whole, const Options& opt, const kernels::Progress& hooks = {}) {
     return poisson::potential_distributed(rows_of(whole, my_rows(whole.grid().dims[0])), whole.grid(), opt, world(),
                                           hooks);
 }
@@ -259,14 +259,14 @@ TEST(PoissonMpi, RepeatedSolveIsIdentical) {
 TEST(PoissonMpi, CancellingOneRankCancelsAll) {
     for_every_solver([](const Options& o) {
         const ScalarField3D rho = random_rho(grid_of({13, 10, 9}, kCubic), o.precision);
-        poisson::Hooks hooks;
+        kernels::Progress hooks;
         hooks.cancelled = [] { return world().rank() == 0; };
         EXPECT_THROW(distributed(rho, o, hooks), Cancelled);
     });
     // Cancelled late (after some checks passed): still together.
     const ScalarField3D rho = random_rho(grid_of({13, 10, 9}, kCubic), Precision::Float32);
     int calls = 0;
-    poisson::Hooks hooks;
+    kernels::Progress hooks;
     hooks.cancelled = [&] { return world().rank() == world().size() - 1 && ++calls > 3; };
     EXPECT_THROW(distributed(rho, options(Boundary::Free, Precision::Float32), hooks), Cancelled);
 }
@@ -274,7 +274,7 @@ TEST(PoissonMpi, CancellingOneRankCancelsAll) {
 TEST(PoissonMpi, ProgressEndsAtOne) {
     const ScalarField3D rho = random_rho(grid_of({13, 10, 9}, kCubic), Precision::Float32);
     std::vector<double> seen;
-    poisson::Hooks hooks;
+    kernels::Progress hooks;
     hooks.progress = [&](double f) { seen.push_back(f); };
     distributed(rho, options(Boundary::Free, Precision::Float32), hooks);
     ASSERT_FALSE(seen.empty());

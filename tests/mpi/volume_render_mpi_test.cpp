@@ -23,9 +23,9 @@
 
 #include "core/executor.hpp"
 #include "core/slabs.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
-#include "nodes/support/volume_ranks.hpp"
-#include "render/image_difference.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "kernels/volume/volume_ranks.hpp"
+#include "kernels/image/image_difference.hpp"
 #include "render/scene.hpp"
 #include "render/transfer_function_defaults.hpp"
 #include "tests/mpi/mpi_test_support.hpp"

@@ -26,7 +26,7 @@
 #include "core/provenance.hpp"
 #include "core/slabs.hpp"
 #include "nodes/register_all_nodes.hpp"
-#include "nodes/support/hdf5_parallel.hpp"
+#include "io/hdf5/hdf5_parallel.hpp"
 #include "tests/mpi/mpi_test_support.hpp"
 #include "tests/support/graph_text.hpp"
 #include "tests/support/node_harness.hpp"

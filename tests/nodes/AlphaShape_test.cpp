@@ -9,7 +9,7 @@
 #include <set>
 #include <utility>
 
-#include "nodes/support/alpha_shape.hpp"
+#include "kernels/alpha_shape/alpha_shape.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"

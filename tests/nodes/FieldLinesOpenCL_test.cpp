@@ -1,4 +1,4 @@
-// FieldLines with backend opencl: the same lines as the CPU (nodes/support/field_lines.cpp) on
+// FieldLines with backend opencl: the same lines as the CPU (kernels/field_lines/field_lines.cpp) on
 // analytic fields, both integrators and directions, the stopping rules, batches and re-traced long
 // lines, errors, and a field computed on the device (Gradient backend opencl) traced without a copy.
 // Skipped when there is no OpenCL device (PoCL: apt-get install pocl-opencl-icd).
@@ -17,8 +17,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/executor.hpp"
-#include "nodes/support/field_lines.hpp"
-#include "nodes/support/opencl/cl_runtime.hpp"
+#include "kernels/field_lines/field_lines.hpp"
+#include "backends/opencl/field_lines.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/field_math.hpp"
 #include "tests/support/graph_text.hpp"
@@ -46,7 +46,7 @@ constexpr double kVertexTolerance = 1e-5;
     } while (0)
 
 // No progress, never cancelled (the CPU tracer polls `cancelled`).
-const kernels::FieldLinePhases kPhases{nullptr, [] { return false; }};
+const kernels::Progress kPhases{nullptr, [] { return false; }};
 
 std::shared_ptr<opencl::Device> device() { return opencl::Device::open(*opencl::find_device("", false)); }
 
@@ -174,7 +174,7 @@ Compared compare(opencl::Device& d, const Case& c, const kernels::FieldLineOptio
     kernels::FieldLineStats sc, so;
     const auto cpu = kernels::trace_field_lines(*c.field, c.seeds, opt, kPhases, &sc);
     auto on = upload(d, *c.field);
-    const auto cl = kernels::trace_field_lines_on_device(d, on->arrays, c.field->grid(), c.seeds, opt, kPhases, &so);
+    const auto cl = opencl::trace_field_lines_on_device(d, on->arrays, c.field->grid(), c.seeds, opt, kPhases, &so);
     expect_same_stats(sc, so, what);
     Vec3 lo, hi;
     kernels::field_line_box(c.field->grid(), lo, hi);
@@ -288,11 +288,11 @@ TEST(FieldLinesOpenCL, BatchesAndLongLinesTracedAgainGiveTheSameLines) {
     EXPECT_GT(longest, 1000u) << "some lines overflow a slot of 256";
     EXPECT_LT(longest * 16, 65536u) << "and fit one buffer";
     std::vector<double> progress;
-    kernels::FieldLinePhases ph{[&](double f) { progress.push_back(f); }, [] { return false; }};
+    kernels::Progress ph{[&](double f) { progress.push_back(f); }, [] { return false; }};
     kernels::FieldLineStats sc, so;
     kernels::trace_field_lines(*many.field, many.seeds, opt, kPhases, &sc);
     auto on = upload(*d, *many.field);
-    const auto cl = kernels::trace_field_lines_on_device(*d, on->arrays, many.field->grid(), many.seeds, opt, ph, &so);
+    const auto cl = opencl::trace_field_lines_on_device(*d, on->arrays, many.field->grid(), many.seeds, opt, ph, &so);
     expect_same_stats(sc, so, "batched");
     expect_same_lines(cpu, cl, 4 * std::sqrt(2.0), kVertexTolerance, "batched");
     EXPECT_GE(progress.size(), 8u) << "a progress report per batch";
@@ -300,7 +300,7 @@ TEST(FieldLinesOpenCL, BatchesAndLongLinesTracedAgainGiveTheSameLines) {
     EXPECT_EQ(progress.back(), 1.0);
     // Cancelled between batches: no lines.
     int polls = 0;
-    const auto none = kernels::trace_field_lines_on_device(*d, on->arrays, many.field->grid(), many.seeds, opt,
+    const auto none = opencl::trace_field_lines_on_device(*d, on->arrays, many.field->grid(), many.seeds, opt,
                                                            {nullptr, [&] { return ++polls > 2; }});
     EXPECT_EQ(none.line_count(), 0u);
 }
@@ -475,11 +475,11 @@ TEST(FieldLinesOpenCL, DISABLED_Timing64Cubed) {
     for (bool rk4 : {false, true}) {
         auto opt = options(rk4, "both");
         opt.min_magnitude = min_magnitude_of(*f);
-        kernels::trace_field_lines_on_device(*d, on->arrays, f->grid(), {seeds[0]}, opt, kPhases);  // builds the kernel
+        opencl::trace_field_lines_on_device(*d, on->arrays, f->grid(), {seeds[0]}, opt, kPhases);  // builds the kernel
         const auto t0 = std::chrono::steady_clock::now();
         const auto cpu = kernels::trace_field_lines(*f, seeds, opt, kPhases);
         const auto t1 = std::chrono::steady_clock::now();
-        const auto cl = kernels::trace_field_lines_on_device(*d, on->arrays, f->grid(), seeds, opt, kPhases);
+        const auto cl = opencl::trace_field_lines_on_device(*d, on->arrays, f->grid(), seeds, opt, kPhases);
         const auto t2 = std::chrono::steady_clock::now();
         const Compared r = expect_same_lines(cpu, cl, 3.2 * std::sqrt(3.0), kVertexTolerance, "timing");
         std::printf("%s: %zu seeds, %zu lines, %zu vertices: cpu %.3f s, opencl %.3f s (%s); max diff %.3g\n",

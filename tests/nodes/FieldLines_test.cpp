@@ -10,7 +10,7 @@
 
 #include <oneapi/tbb/task_arena.h>
 
-#include "nodes/support/field_lines.hpp"
+#include "kernels/field_lines/field_lines.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
@@ -399,7 +399,7 @@ TEST(FieldLines, ProgressFromTheCallingThreadAndCancellation) {
     const auto caller = std::this_thread::get_id();
     std::vector<double> fractions;
     bool other_thread = false;
-    const kernels::FieldLinePhases ph{[&](double x) {
+    const kernels::Progress ph{[&](double x) {
                                           other_thread |= std::this_thread::get_id() != caller;
                                           fractions.push_back(x);
                                       },

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numeric>
 
-#include "nodes/support/field_statistics.hpp"
+#include "kernels/statistics/field_statistics.hpp"
 #include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"
 
@@ -256,7 +256,7 @@ TEST(FieldPercentiles, EveryKindWithLeftOutSamplesIsExactAndQueriesTogetherEqual
         return (h - std::floor(h)) * 10.0 - 3.0 + 1e-3 * static_cast<double>(i);  // both signs
     });
     using kernels::PercentileOf;
-    const kernels::Phases ph{[](double) {}, [] { return false; }};
+    const kernels::Progress ph{[](double) {}, [] { return false; }};
     const std::vector<double> ps{0.0, 0.5, 1.0, 25.0, 50.0, 99.0, 99.5, 100.0};
     const std::vector<std::pair<PercentileOf, std::function<bool(double)>>> kinds{
         {PercentileOf::Value, [](double v) { return std::isfinite(v); }},

@@ -14,9 +14,9 @@
 #include <string>
 #include <utility>
 
-#include "nodes/support/marching_cubes.hpp"
-#include "nodes/support/marching_cubes_table.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "kernels/isosurface/marching_cubes.hpp"
+#include "kernels/isosurface/marching_cubes_table.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"

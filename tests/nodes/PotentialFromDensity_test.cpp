@@ -5,7 +5,7 @@
 #include <limits>
 #include <random>
 
-#include "nodes/support/poisson.hpp"
+#include "kernels/poisson/poisson.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 

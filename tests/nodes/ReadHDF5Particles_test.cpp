@@ -3,8 +3,8 @@
 #include <cmath>
 #include <functional>
 
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 

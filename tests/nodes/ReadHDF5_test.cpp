@@ -4,8 +4,8 @@
 #include <functional>
 #include <thread>
 
-#include "nodes/support/hdf5_file.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "io/hdf5/hdf5_file.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/field_math.hpp"
 #include "tests/support/node_harness.hpp"

@@ -10,7 +10,7 @@
 #include <oneapi/tbb/task_arena.h>
 
 #include "core/validate.hpp"
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "nodes/support/synthetic_wakefield.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 

@@ -5,7 +5,7 @@
 #include <functional>
 #include <sstream>
 
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"

@@ -6,7 +6,7 @@
 #include <random>
 #include <sstream>
 
-#include "nodes/support/mesh_io.hpp"
+#include "io/mesh/mesh_io.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"

@@ -2,7 +2,7 @@
 
 #include <fstream>
 
-#include "render/png_io.hpp"
+#include "io/png/png_io.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
 

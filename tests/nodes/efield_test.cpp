@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "cli/cli.hpp"
-#include "nodes/support/hdf5_file.hpp"
+#include "io/hdf5/hdf5_file.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {

@@ -1,6 +1,6 @@
 """Opens an .xdmf with one of ParaView's XDMF readers and prints, as JSON, what ParaView sees.
 
-Run by tests/nodes/WriteHDF5_xdmf_test.cpp: pvpython read_xdmf.py FILE READER PROBES
+Run by tests/io/xdmf_test.cpp: pvpython read_xdmf.py FILE READER PROBES
   READER  XDMFReader (XDMF 2 library) or Xdmf3ReaderS (XDMF 3 library)
   PROBES  JSON list of [X, Y, Z] points in ParaView's coordinates (m)
 Prints {"reader", "blocks": [{"name", "class", "points", "cells", "bounds", "cell_sizes",

@@ -10,9 +10,9 @@
 #include <cmath>
 #include <filesystem>
 
-#include "nodes/support/synthetic_wakefield.hpp"
-#include "render/image_difference.hpp"
-#include "render/png_io.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "kernels/image/image_difference.hpp"
+#include "io/png/png_io.hpp"
 #include "tests/support/golden.hpp"
 #include "tests/support/node_harness.hpp"
 

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "core/slabs.hpp"
-#include "render/image_difference.hpp"
+#include "kernels/image/image_difference.hpp"
 #include "render/scene.hpp"
 #include "render/transfer_function_defaults.hpp"
 #include "tests/support/node_harness.hpp"

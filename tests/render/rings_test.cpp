@@ -7,8 +7,8 @@
 
 #include <cmath>
 
-#include "nodes/support/synthetic_wakefield.hpp"
-#include "render/image_difference.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "kernels/image/image_difference.hpp"
 #include "tests/support/node_harness.hpp"
 
 namespace pf::test {

@@ -7,7 +7,7 @@
 #include <limits>
 #include <random>
 
-#include "nodes/support/volume_defaults.hpp"
+#include "kernels/volume/volume_defaults.hpp"
 #include "render/colormap.hpp"
 #include "render/transfer_function_defaults.hpp"
 #include "tests/support/node_harness.hpp"

@@ -9,8 +9,8 @@
 #include <limits>
 #include <random>
 
-#include "nodes/support/synthetic_wakefield.hpp"
-#include "nodes/support/volume_defaults.hpp"
+#include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "kernels/volume/volume_defaults.hpp"
 #include "render/gl/empty_space.hpp"
 #include "tests/render_gl/gl_test_support.hpp"
 

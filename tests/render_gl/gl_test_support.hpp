@@ -11,7 +11,7 @@
 #include <string>
 
 #include "core/data_types.hpp"
-#include "render/image_difference.hpp"
+#include "kernels/image/image_difference.hpp"
 #include "render/gl/gl_renderer.hpp"
 #include "render/gl/render_thread.hpp"
 #include "render/scene.hpp"

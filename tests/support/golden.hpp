@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <optional>
 
-#include "render/image_difference.hpp"
-#include "render/png_io.hpp"
+#include "kernels/image/image_difference.hpp"
+#include "io/png/png_io.hpp"
 
 namespace pf::test {
 

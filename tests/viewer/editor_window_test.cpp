@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "core/graph_json.hpp"
-#include "render/png_io.hpp"
+#include "io/png/png_io.hpp"
 #include "tests/support/files.hpp"
 
 namespace pf {

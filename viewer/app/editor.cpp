@@ -21,7 +21,7 @@
 #include "core/atomic_file.hpp"
 #include "core/graph_json.hpp"
 #include "core/subgraph.hpp"
-#include "render/png_io.hpp"
+#include "io/png/png_io.hpp"
 #include "viewer/app/editor_state.hpp"
 #include "viewer/app/event_script.hpp"
 #include "viewer/model/autosave.hpp"

@@ -42,7 +42,7 @@
 #include <numeric>
 #include <type_traits>
 
-#include "nodes/support/alpha_shape.hpp"
+#include "kernels/alpha_shape/alpha_shape.hpp"
 
 namespace pf::kernels::cgal_alpha {
 
@@ -203,12 +203,12 @@ void with_triangulation(const std::vector<Point>& points, bool parallel, Use&& u
 
 template <class Tag>
 AlphaShapeResult run(const std::vector<std::array<double, 3>>& in, const AlphaShapeOptions& opt,
-                     const AlphaShapePhases& phases) {
+                     const Progress& phases) {
     using T = Types<Tag>;
     AlphaShapeResult result;
     result.parallel = T::parallel;
     const auto between = [&](double f) {
-        if (phases.between) phases.between(f);
+        phases.report(f);
     };
     std::vector<Point> points;
     points.reserve(in.size());

@@ -3,12 +3,12 @@
 #ifndef CGAL_LINKED_WITH_TBB
 #error "CGAL's Parallel_tag needs TBB: link CGAL::TBB_support"
 #endif
-#include "nodes/support/cgal/alpha_shape_impl.hpp"
+#include "kernels/alpha_shape/cgal/alpha_shape_impl.hpp"
 
 namespace pf::kernels {
 
 AlphaShapeResult alpha_shape_parallel(const std::vector<std::array<double, 3>>& points, const AlphaShapeOptions& opt,
-                                      const AlphaShapePhases& phases) {
+                                      const Progress& phases) {
     return cgal_alpha::run<CGAL::Parallel_tag>(points, opt, phases);
 }
 

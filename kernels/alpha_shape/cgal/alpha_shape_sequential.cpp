@@ -1,10 +1,10 @@
 // kernels::alpha_shape with a sequential Delaunay triangulation (see alpha_shape_impl.hpp).
-#include "nodes/support/cgal/alpha_shape_impl.hpp"
+#include "kernels/alpha_shape/cgal/alpha_shape_impl.hpp"
 
 namespace pf::kernels {
 
 AlphaShapeResult alpha_shape_sequential(const std::vector<std::array<double, 3>>& points, const AlphaShapeOptions& opt,
-                                        const AlphaShapePhases& phases) {
+                                        const Progress& phases) {
     return cgal_alpha::run<CGAL::Sequential_tag>(points, opt, phases);
 }
 
