@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 #include "io/openpmd/openpmd.hpp"
 #include "nodes/common/software_versions.hpp"
+#include "core/settings.hpp"
 
 
 
@@ -55,6 +56,7 @@ const char* kUsage =
     "                 kept in ~/.cache/plasmaflow or $PLASMAFLOW_FFTW_WISDOM with the free-space potentials'\n"
     "                 kernel spectra: later runs' transforms are faster and their kernels are read, not computed)\n"
     "  plasmaflow devices [--json]   (the OpenCL devices the backend=opencl/auto nodes can use)\n"
+    "  plasmaflow settings [--json]  (the environment variables plasmaflow reads, their values now and defaults)\n"
     "  plasmaflow inspect FILE|FOLDER|PATTERN   (an openPMD series: iterations, times, meshes, species)\n"
     "  plasmaflow provenance FILE [--json] [--graph OUT.json]   (what made an output: graph, inputs, software)\n"
     "  plasmaflow reproduce FILE [--out DIR] [--threads N]      (rerun it and compare with FILE)\n"
@@ -648,6 +650,43 @@ int cmd_devices(const std::vector<std::string>& args, std::ostream& out, std::os
     return kOk;
 }
 
+// `plasmaflow settings`: every environment variable the program reads (core/settings.hpp), with its
+// value in this environment.
+int cmd_settings(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    bool as_json = false;
+    for (std::size_t i = 1; i < args.size(); ++i) {
+        if (args[i] == "--json") {
+            as_json = true;
+        } else {
+            err << "error: settings: unknown option '" << args[i] << "'\n" << kUsage;
+            return kBadInput;
+        }
+    }
+    if (as_json) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const pf::EnvSetting& s : pf::env_settings()) {
+            const char* v = pf::env_setting(s.name);
+            j.push_back({{"name", s.name},
+                         {"value", v ? nlohmann::json(v) : nlohmann::json(nullptr)},
+                         {"when_unset", s.when_unset},
+                         {"meaning", s.meaning},
+                         {"read_by", s.read_by},
+                         {"for_tests", s.for_tests}});
+        }
+        out << nlohmann::json{{"settings", j}}.dump(2) << "\n";
+        return kOk;
+    }
+    out << "environment variables plasmaflow reads (core/settings.cpp; docs/settings.md):\n";
+    for (const pf::EnvSetting& s : pf::env_settings()) {
+        const char* v = pf::env_setting(s.name);
+        out << "\n" << s.name << (s.for_tests ? "   (for tests and diagnosis)" : "") << "\n"
+            << "  now:      " << (v ? "'" + std::string(v) + "'" : std::string("unset")) << "\n"
+            << "  unset:    " << s.when_unset << "\n"
+            << "  meaning:  " << s.meaning << "\n";
+    }
+    return kOk;
+}
+
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
             const std::atomic<bool>* cancel, const Communicator* comm) {
     NodeRegistry registry;
@@ -671,6 +710,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         return kOk;
     }
     if (cmd == "devices") return cmd_devices(args, out, err);
+    if (cmd == "settings") return cmd_settings(args, out, err);
     if (cmd == "wisdom") return cmd_wisdom(args, registry, out, err, cancel);
     if (cmd == "inspect") return cmd_inspect(args, out, err);
     if (cmd == "edit") return cmd_edit(std::vector<std::string>(args.begin() + 1, args.end()), registry, out, err);

@@ -7,7 +7,10 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <stdexcept>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/value.hpp"
@@ -143,6 +146,33 @@ ParamDecl bool_param(std::string key, bool def, std::string doc);
 ParamDecl string_param(std::string key, std::string def, std::string doc);
 ParamDecl enum_param(std::string key, std::string def, std::vector<std::string> options,
                      std::string doc);
+// An enum parameter's options and the value each one stands for, declared once beside the
+// parameter: the declaration takes its keys (enum_param(key, def, choices, doc)) and compute its
+// value (ctx.choice(key, choices)), so no option is compared as a string at its point of use.
+template <class E>
+class Choices {
+public:
+    Choices(std::initializer_list<std::pair<std::string, E>> options) : options_(options) {}
+    std::vector<std::string> keys() const {
+        std::vector<std::string> k;
+        for (const auto& o : options_) k.push_back(o.first);
+        return k;
+    }
+    // The value of option `key` of parameter `param`; std::logic_error for an option that is not
+    // one (validation has refused such a graph before any compute, so this is a programming error).
+    const E& of(std::string_view key, std::string_view param) const {
+        for (const auto& o : options_)
+            if (o.first == key) return o.second;
+        throw std::logic_error("parameter '" + std::string(param) + "' has no option '" + std::string(key) + "'");
+    }
+
+private:
+    std::vector<std::pair<std::string, E>> options_;
+};
+template <class E>
+ParamDecl enum_param(std::string key, std::string def, const Choices<E>& choices, std::string doc) {
+    return enum_param(std::move(key), std::move(def), choices.keys(), std::move(doc));
+}
 ParamDecl vec3_param(std::string key, Vec3 def, std::optional<double> min,
                      std::optional<double> max, std::string unit, std::string doc);
 ParamDecl int3_param(std::string key, Int3 def, std::optional<double> min,

@@ -68,6 +68,11 @@ public:
     std::int64_t integer(std::string_view key) const;
     bool boolean(std::string_view key) const;
     const std::string& string(std::string_view key) const;  // string, enum and path params
+    // An enum parameter's value as what its option stands for (core/node_decl.hpp, Choices).
+    template <class E>
+    const E& choice(std::string_view key, const Choices<E>& choices) const {
+        return choices.of(string(key), key);
+    }
     Vec3 vec3(std::string_view key) const;
     Int3 int3(std::string_view key) const;
     // A FilePath parameter resolved: inputs relative to the graph file's folder, outputs

@@ -1,5 +1,6 @@
 // The pool of released large buffers (see sample_memory.hpp for its rules).
 #include "core/sample_memory.hpp"
+#include "core/settings.hpp"
 
 #include <unistd.h>
 
@@ -27,7 +28,7 @@ std::size_t rounded(std::size_t bytes) { return (bytes + kHugePageBytes - 1) / k
 
 std::size_t default_capacity() {
     if (kSanitized) return 0;
-    if (const char* env = std::getenv("PLASMAFLOW_BUFFER_POOL"); env && *env) {
+    if (const char* env = env_setting("PLASMAFLOW_BUFFER_POOL"); env && *env) {
         try {
             return static_cast<std::size_t>(std::stoull(env));
         } catch (const std::exception&) {

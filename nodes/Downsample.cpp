@@ -28,6 +28,8 @@ constexpr const char* kFactor = "factor";
 constexpr const char* kMethod = "method";
 constexpr const char* kStride = "stride";
 constexpr const char* kAverage = "average";
+// Whether each option averages the block (true) or keeps its first sample.
+const Choices<bool> kMethods{{kStride, false}, {kAverage, true}};
 constexpr const char* kIgnoreNonfinite = "ignore_nonfinite";
 
 void describe(ComputeContext& ctx);
@@ -42,7 +44,7 @@ NodeDecl declare() {
     d.outputs = {port(kField, ValueType::ScalarField3D, "the downsampled field, same precision")};
     d.params = {
         int3_param(kFactor, {2, 2, 2}, 1, std::nullopt, "samples per output sample along x, y, z"),
-        enum_param(kMethod, kAverage, {kStride, kAverage},
+        enum_param(kMethod, kAverage, kMethods,
                    "stride: every k-th sample; average: mean of each block (partial blocks at the end too)"),
         bool_param(kIgnoreNonfinite, false,
                    "average: leave NaN/Inf samples out of a block's mean (a block with none gives NaN)"),
@@ -121,7 +123,7 @@ void describe(ComputeContext& ctx) {
     if (!in) return;
     FieldInfo out = *in;
     Dims3 k = factors(ctx);
-    out.grid = downsampled_grid(in->grid, k, ctx.string(kMethod) == kAverage);
+    out.grid = downsampled_grid(in->grid, k, ctx.choice(kMethod, kMethods));
     ctx.set_output_info(kField, out);
 }
 
@@ -129,7 +131,7 @@ void compute(ComputeContext& ctx) {
     auto field = ctx.input<ScalarField3D>(kField);
     const Int3 f = ctx.int3(kFactor);
     Dims3 k{static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2])};
-    const bool average = ctx.string(kMethod) == kAverage;
+    const bool average = ctx.choice(kMethod, kMethods);
     const Grid3 out = downsampled_grid(field->grid(), k, average);
     SampleBuffer samples = field->visit([&](const auto& src) -> SampleBuffer {
         return downsample(src, field->grid(), out, k, average, ctx.boolean(kIgnoreNonfinite),

@@ -27,6 +27,7 @@
 #include "backends/opencl/cl_spectral.hpp"
 #include "nodes/common/opencl_node.hpp"
 #include "kernels/poisson/poisson.hpp"
+#include "nodes/common/sample_precision.hpp"
 
 namespace pf {
 namespace {
@@ -42,7 +43,7 @@ void describe(ComputeContext& ctx) {
     const FieldInfo* in = ctx.input_info(kField);
     if (!in) return;
     FieldInfo out = *in;
-    out.precision = ctx.string(kPrecision) == "float32" ? Precision::Float32 : Precision::Float64;
+    out.precision = ctx.choice(kPrecision, node::kSamplePrecisions);
     out.dimension.reset();  // the kernel's dimension multiplies it, unknown here
     ctx.set_output_info(kResult, out);
 }
@@ -52,7 +53,7 @@ MemoryNeed memory_need(ComputeContext& ctx) {
     const FieldInfo* f = ctx.input_info(kField);
     const FieldInfo* g = ctx.input_info(kKernel);
     if (!f || !g) throw std::runtime_error("an input's grid is unknown");
-    const std::uint64_t t = ctx.string(kPrecision) == "float32" ? 4 : 8;
+    const std::uint64_t t = ctx.choice(kPrecision, node::kSamplePrecisions) == Precision::Float32 ? 4 : 8;
     Dims3 m;
     for (std::size_t a = 0; a < 3; ++a) m[a] = fft::good_size(f->grid.dims[a] + g->grid.dims[a] - 1);
     MemoryNeed need;
@@ -73,7 +74,7 @@ NodeDecl declare() {
                 port(kKernel, ValueType::ScalarField3D, "kernel, centred at its sample floor(n/2) per axis")};
     d.outputs = {port(kResult, ValueType::ScalarField3D, "sum_j field(j) kernel(i - j + centre), on the field's grid")};
     d.params = {
-        enum_param(kPrecision, "float64", {"float32", "float64"},
+        enum_param(kPrecision, "float64", node::kSamplePrecisions,
                    "transform precision and output storage: float32 ~2x faster, relative error ~1e-6"),
         enum_param(kFftEffort, "estimate", {"estimate", "measure"},
                    "FFTW planning: estimate (instant) or measure (faster transforms, slow first plan, kept as wisdom)"),
@@ -217,7 +218,7 @@ void compute(ComputeContext& ctx) {
     std::string unit = f->unit();
     if (!g->unit().empty()) unit = unit.empty() ? g->unit() : unit + " " + g->unit();
     if (auto device = opencl::choose_backend(ctx)) {
-        const Precision p = ctx.string(kPrecision) == "float32" ? Precision::Float32 : Precision::Float64;
+        const Precision p = ctx.choice(kPrecision, node::kSamplePrecisions);
         opencl::SpectralStats stats;
         auto samples = opencl::run_on_device(ctx, [&] { return opencl::convolve(device, *f, *g, p, check, &stats); });
         for (const std::size_t b : stats.uploads) ctx.note_copy_to_device(b);
@@ -226,7 +227,7 @@ void compute(ComputeContext& ctx) {
         return;
     }
     SampleBuffer out;
-    if (ctx.string(kPrecision) == "float32")
+    if (ctx.choice(kPrecision, node::kSamplePrecisions) == Precision::Float32)
         out = fft_convolve<float>(*f, *g, effort, check);
     else
         out = fft_convolve<double>(*f, *g, effort, check);

@@ -66,6 +66,14 @@ constexpr const char* kBackward = "backward";
 constexpr const char* kIntegrator = "integrator";
 constexpr const char* kRK45 = "rk45";
 constexpr const char* kRK4 = "rk4";
+enum class Seeding { Lattice, Random, Points };
+const Choices<Seeding> kSeedings{{kLattice, Seeding::Lattice}, {kRandom, Seeding::Random}, {kPoints, Seeding::Points}};
+struct Directions {
+    bool forward, backward;
+};
+const Choices<Directions> kDirections{{kBoth, {true, true}}, {kForward, {true, false}}, {kBackward, {false, true}}};
+const Choices<kernels::FieldLineIntegrator> kIntegrators{{kRK45, kernels::FieldLineIntegrator::RK45},
+                                                         {kRK4, kernels::FieldLineIntegrator::RK4}};
 constexpr const char* kTolerance = "tolerance";
 constexpr const char* kMinStep = "min_step";
 constexpr const char* kMaxStep = "max_step";
@@ -95,15 +103,15 @@ NodeDecl declare() {
         port(kVertexCount, ValueType::Integer, "number of vertices of all lines"),
     };
     d.params = {
-        enum_param(kSeeding, kLattice, {kLattice, kRandom, kPoints},
+        enum_param(kSeeding, kLattice, kSeedings,
                    "lattice: regular lattice of about seed_count points over the box; random: seed_count points "
                    "with probability proportional to |F|; points: the positions of input seeds (at most "
                    "seed_count, every k-th when there are more; points outside the box give no line)"),
         integer_param(kSeedCount, 200, 1, 1e6, "number of seeds (lattice: about; random: exactly; points: at most)"),
         integer_param(kSeed, 0, 0, 9.007199254740992e15, "random seeding: random-number seed"),
-        enum_param(kDirection, kBoth, {kBoth, kForward, kBackward},
+        enum_param(kDirection, kBoth, kDirections,
                    "trace along F, against F, or both (one line through the seed)"),
-        enum_param(kIntegrator, kRK45, {kRK45, kRK4},
+        enum_param(kIntegrator, kRK45, kIntegrators,
                    "rk45: adaptive Dormand-Prince 5(4) (tolerance, min_step, max_step); rk4: fixed step"),
         number_param(kTolerance, 1e-6, 1e-12, 0.1, "",
                      "rk45: local position error allowed per step, relative to the step length; smaller costs "
@@ -159,19 +167,18 @@ std::vector<Vec3> seeds_from_points(const Particles& p, const Grid3& g, std::siz
 
 void compute(ComputeContext& ctx) {
     auto device = opencl::choose_backend(ctx);
-    const std::string& seeding = ctx.string(kSeeding);
+    const Seeding seeding = ctx.choice(kSeeding, kSeedings);
     // The CPU, and random seeding (|F| per voxel), read the samples on the host; lattice and
     // point seeding on a device use them where they are (a field computed there is not copied).
-    auto field = !device || seeding == kRandom ? ctx.input<VectorField3D>(kField)
+    auto field = !device || seeding == Seeding::Random ? ctx.input<VectorField3D>(kField)
                                                : ctx.device_input<VectorField3D>(kField);
     const Grid3& g = field->grid();
     const auto count = static_cast<std::size_t>(ctx.integer(kSeedCount));
     kernels::FieldLineOptions opt;
-    const std::string& direction = ctx.string(kDirection);
-    opt.forward = direction != kBackward;
-    opt.backward = direction != kForward;
-    opt.integrator = ctx.string(kIntegrator) == kRK4 ? kernels::FieldLineIntegrator::RK4
-                                                     : kernels::FieldLineIntegrator::RK45;
+    const Directions direction = ctx.choice(kDirection, kDirections);
+    opt.forward = direction.forward;
+    opt.backward = direction.backward;
+    opt.integrator = ctx.choice(kIntegrator, kIntegrators);
     opt.tolerance = ctx.number(kTolerance);
     opt.min_step = ctx.number(kMinStep);
     opt.max_step = ctx.number(kMaxStep);
@@ -186,14 +193,14 @@ void compute(ComputeContext& ctx) {
     ctx.progress(0.0);
 
     std::vector<Vec3> seeds;
-    if (seeding == kPoints) {
+    if (seeding == Seeding::Points) {
         auto points = ctx.optional_input<Particles>(kSeeds);
         if (!points) throw ctx.error(ErrorCode::BadInput, kSeeds, "seeding = points needs the seeds input connected");
         std::size_t outside = 0;
         seeds = seeds_from_points(*points, g, count, outside);
         if (outside > 0)
             ctx.warn(std::to_string(outside) + " seed points lie outside the field's box and give no line");
-    } else if (seeding == kRandom) {
+    } else if (seeding == Seeding::Random) {
         seeds = kernels::field_line_random_seeds(*field, count, static_cast<std::uint64_t>(ctx.integer(kSeed)));
     } else {
         seeds = kernels::field_line_lattice_seeds(g, count);

@@ -34,6 +34,8 @@ constexpr const char* kOrder = "order";
 constexpr const char* kNegate = "negate";
 constexpr const char* kOrder2 = "2";
 constexpr const char* kOrder4 = "4";
+// The stencil order each option stands for.
+const Choices<int> kOrders{{kOrder2, 2}, {kOrder4, 4}};
 
 NodeDecl declare() {
     NodeDecl d;
@@ -46,7 +48,7 @@ NodeDecl declare() {
                       "-grad field (named E) or grad field (named grad_<name>), unit <unit>/m, same precision",
                       "V/m")};
     d.params = {
-        enum_param(kOrder, kOrder2, {kOrder2, kOrder4},
+        enum_param(kOrder, kOrder2, kOrders,
                    "accuracy order of the differences: central inside, one-sided of the same order at the edges"),
         bool_param(kNegate, true, "output -grad field (the electric field of a potential) instead of grad field"),
         opencl::backend_param(),
@@ -82,7 +84,7 @@ void request_inputs(ComputeContext& ctx) {
     const FieldInfo* in = ctx.input_info(kField);
     if (!in) return;
     FieldRequest r = ctx.request();
-    const double reach = ctx.string(kOrder) == kOrder4 ? 2.0 : 1.0;
+    const double reach = ctx.choice(kOrder, kOrders) / 2;  // samples each side
     Vec3 margin{};
     for (std::size_t a = 0; a < 3; ++a) {
         const double h = std::abs(in->grid.spacing[a]);
@@ -93,7 +95,7 @@ void request_inputs(ComputeContext& ctx) {
 }
 
 void compute(ComputeContext& ctx) {
-    const int order = ctx.string(kOrder) == kOrder4 ? 4 : 2;
+    const int order = ctx.choice(kOrder, kOrders);
     const bool negate = ctx.boolean(kNegate);
     const std::string name = negate ? "E" : "grad_" + ctx.device_input<ScalarField3D>(kField)->name();
     if (auto device = opencl::choose_backend(ctx)) {

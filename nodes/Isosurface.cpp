@@ -48,6 +48,10 @@ constexpr const char* kComputeNormals = "compute_normals";
 constexpr const char* kMethod = "method";
 constexpr const char* kCubes = "cubes";
 constexpr const char* kTetrahedra = "tetrahedra";
+const Choices<kernels::IsosurfaceMethod> kMethods{{kCubes, kernels::IsosurfaceMethod::Cubes},
+                                                  {kTetrahedra, kernels::IsosurfaceMethod::Tetrahedra}};
+// Whether the iso-value comes from the data (true) or from the value parameter.
+const Choices<bool> kModes{{kValue, false}, {kAuto, true}};
 constexpr const char* kScalarName = "value";
 
 void request_inputs(ComputeContext& ctx);
@@ -64,7 +68,7 @@ MemoryNeed memory_need(ComputeContext& ctx) {
     const Dims3& n = in->grid.dims;
     const std::uint64_t a = n[0] / k + 1, b = n[1] / k + 1, c = n[2] / k + 1;
     const std::uint64_t planes = a * b + b * c + a * c;
-    const std::uint64_t triangles = ctx.string(kMethod) == kTetrahedra ? 4 * planes : 4 * planes / 3;
+    const std::uint64_t triangles = ctx.choice(kMethod, kMethods) == kernels::IsosurfaceMethod::Tetrahedra ? 4 * planes : 4 * planes / 3;
     MemoryNeed need;
     need.outputs = triangles * 32;
     need.working = triangles * 16;
@@ -97,14 +101,14 @@ NodeDecl declare() {
         port(kIsoValue, ValueType::Number, "the iso-value used, in the field's unit"),
     };
     d.params = {
-        enum_param(kMode, kAuto, {kValue, kAuto},
+        enum_param(kMode, kAuto, kModes,
                    "value: use the value parameter; auto: half the 99th percentile of |field|, with the sign of "
                    "the majority of that top 1% tail"),
         number_param(kValue, 0.0, std::nullopt, std::nullopt, "",
                      "the iso-value in the field's unit (mode value); samples >= value are inside"),
         integer_param(kStride, 1, 1, std::nullopt, "use every stride-th sample per axis, for a fast preview"),
         bool_param(kComputeNormals, true, "per-vertex normals from the field's gradient"),
-        enum_param(kMethod, kCubes, {kCubes, kTetrahedra},
+        enum_param(kMethod, kCubes, kMethods,
                    "cubes: marching cubes, one polygon per cell, faces resolved by the asymptotic decider "
                    "(watertight, about a third of the triangles); tetrahedra: 6 tetrahedra per cell, no "
                    "ambiguous case, about 3x the triangles and time"),
@@ -183,8 +187,7 @@ kernels::IsosurfaceOptions options(const ComputeContext& ctx, double iso, std::s
                                    const ScalarField3D* color) {
     kernels::IsosurfaceOptions opt;
     opt.iso = iso;
-    opt.method = ctx.string(kMethod) == kTetrahedra ? kernels::IsosurfaceMethod::Tetrahedra
-                                                    : kernels::IsosurfaceMethod::Cubes;
+    opt.method = ctx.choice(kMethod, kMethods);
     opt.stride = stride;
     opt.normals = ctx.boolean(kComputeNormals);
     opt.color = color;
@@ -203,7 +206,7 @@ void compute(ComputeContext& ctx) {
     auto color = ctx.optional_input<ScalarField3D>(kColorField);
     on_one_lattice(ctx, field, color);
     const kernels::FieldRange range = kernels::field_range(*field);
-    const double iso = ctx.string(kMode) == kAuto ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
+    const double iso = ctx.choice(kMode, kModes) ? kernels::auto_iso_value(*field, range) : ctx.number(kValue);
     const kernels::IsosurfaceOptions opt = options(ctx, iso, stride_left(ctx, *field), color.get());
     kernels::IsosurfaceStats stats;
     const kernels::Progress phases{[&](double done) {
@@ -250,7 +253,7 @@ void compute_on_ranks(ComputeContext& ctx) {
     const RowRange own = owned_rows(field->grid(), whole, comm.rank(), comm.size());
     const kernels::FieldRange range = kernels::field_range_on_ranks(*field, own, comm);
     const double iso =
-        ctx.string(kMode) == kAuto ? kernels::auto_iso_value_on_ranks(*field, own, range, comm) : ctx.number(kValue);
+        ctx.choice(kMode, kModes) ? kernels::auto_iso_value_on_ranks(*field, own, range, comm) : ctx.number(kValue);
 
     const std::size_t s = stride_left(ctx, *field);
     const std::size_t planes = kernels::isosurface_dims(lattice.dims, s)[0];

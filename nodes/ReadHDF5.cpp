@@ -18,6 +18,7 @@
 #include "io/hdf5/hdf5_isolated.hpp"
 #include "kernels/synthetic/synthetic_wakefield.hpp"
 #include "nodes/common/node_errors.hpp"
+#include "nodes/common/sample_precision.hpp"
 
 namespace pf {
 namespace {
@@ -60,7 +61,7 @@ NodeDecl declare() {
         int3_param(kOffset, {0, 0, 0}, 0, std::nullopt, "first sample read on each axis (x, y, z)"),
         int3_param(kCount, {0, 0, 0}, 0, std::nullopt, "samples read per axis; 0 = as many as fit to the end"),
         int3_param(kStride, {1, 1, 1}, 1, std::nullopt, "read every k-th sample per axis (the spacing grows by k)"),
-        enum_param(kPrecision, "auto", {"auto", "float32", "float64"},
+        enum_param(kPrecision, "auto", node::kSamplePrecisionsOrAuto,
                    "sample type in memory; auto keeps float32/float64 as stored and turns integers into float64"),
         vec3_param(kSpacing, {0, 0, 0}, 0, std::nullopt, "m",
                    "distance between samples of the dataset; [0, 0, 0] = the spacing attribute, else 1 m"),
@@ -231,8 +232,7 @@ Precision choose_precision(ComputeContext& ctx, hid_t ds, const fs::path& fpath,
     auto type = h5::numeric_type(ds, &what);
     if (!type)
         throw ctx.error(ErrorCode::BadFile, kDataset, path + " holds " + what + " data, not numbers", fpath.string());
-    const std::string& want = ctx.string(kPrecision);
-    if (want != "auto") return want == "float32" ? Precision::Float32 : Precision::Float64;
+    if (const auto want = ctx.choice(kPrecision, node::kSamplePrecisionsOrAuto)) return *want;
     if (type->is_float && type->bytes == 4) return Precision::Float32;
     if (!type->is_float || type->bytes != 8) ctx.warn(type->name + " dataset converted to float64 (" + path + ")");
     return Precision::Float64;
@@ -296,7 +296,7 @@ ReadPlan plan_builtin(const ComputeContext& ctx) {
     std::string bad_key, why;
     if (!kernels::plan_hyperslab(g.dims, ctx.int3(kOffset), ctx.int3(kCount), ctx.int3(kStride), plan.slab, bad_key, why))
         throw ctx.error(ErrorCode::BadParameter, bad_key, "built-in wakefield: " + why);
-    plan.precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
+    plan.precision = ctx.choice(kPrecision, node::kSamplePrecisionsOrAuto).value_or(Precision::Float32);
     plan.grid = kernels::hyperslab_grid(plan.slab, g.spacing, g.origin);
     plan.shape = g.dims;
     plan.name = "rho";

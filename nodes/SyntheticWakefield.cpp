@@ -16,6 +16,7 @@
 
 #include "core/node_type.hpp"
 #include "kernels/synthetic/synthetic_wakefield.hpp"
+#include "nodes/common/sample_precision.hpp"
 
 namespace pf {
 namespace {
@@ -97,7 +98,7 @@ NodeDecl declare() {
         number_param(kNoise, def.noise, 0.0, 0.5, "",
                      "relative rms of the seeded PIC-like noise on the electron density (0: none)"),
         integer_param(kSeed, 1, 0, 9007199254740992.0, "seed of every random number (noise and particles)"),
-        enum_param(kPrecision, "float32", {"float32", "float64"}, "sample type of rho"),
+        enum_param(kPrecision, "float32", node::kSamplePrecisions, "sample type of rho"),
         integer_param(kParticlesPerSpecies, 200000, 0, 1e9,
                       "macro-particles per species (electrons, protons); 0 gives empty particle sets"),
     };
@@ -123,7 +124,7 @@ kernels::WakefieldParams grid_params(const ComputeContext& ctx) {
 // The grid from dims and box_size alone; particle_per_species particles of each species in the box.
 void describe(ComputeContext& ctx) {
     const kernels::WakefieldParams p = grid_params(ctx);
-    const Precision precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
+    const Precision precision = ctx.choice(kPrecision, node::kSamplePrecisions);
     const kernels::WakefieldGeometry geo = kernels::wakefield_geometry(p);
     ctx.set_output_info(kRho, FieldInfo{geo.grid, precision, "rho", "C/m^3", dimension::charge_density(), false});
     const auto count = static_cast<std::uint64_t>(ctx.integer(kParticlesPerSpecies));
@@ -148,7 +149,7 @@ void compute(ComputeContext& ctx) {
     p.ion_temperature = ctx.number(kIonTemperature);
     p.noise = ctx.number(kNoise);
     p.seed = static_cast<std::uint64_t>(ctx.integer(kSeed));
-    const Precision precision = ctx.string(kPrecision) == "float64" ? Precision::Float64 : Precision::Float32;
+    const Precision precision = ctx.choice(kPrecision, node::kSamplePrecisions);
     const auto count = static_cast<std::size_t>(ctx.integer(kParticlesPerSpecies));
 
     if (auto problem = kernels::check_wakefield(p)) throw ctx.error(ErrorCode::BadParameter, problem->param, problem->message);

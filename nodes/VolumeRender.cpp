@@ -86,6 +86,17 @@ constexpr const char* kAuto = "auto";
 constexpr const char* kSlicing = "slicing";
 constexpr const char* kRaycast = "raycast";
 constexpr const char* kDetail = "detail";
+// What the enum parameters' options stand for (read with ctx.choice).
+const Choices<render::UpAxis> kUpAxes{{"x", render::UpAxis::X}, {"y", render::UpAxis::Y}, {"z", render::UpAxis::Z}};
+// fit: whether distance 0 fits the visible region (true) or the whole box.
+const Choices<bool> kFits{{"visible", true}, {"box", false}};
+const Choices<render::Compositing> kCompositings{{"jittered", render::Compositing::Jittered},
+                                                 {"point", render::Compositing::Point},
+                                                 {"preintegrated", render::Compositing::Preintegrated}};
+const Choices<bool> kShadings{{"off", false}, {"on", true}};
+const Choices<render::TexturePrecision> kTexturePrecisions{{"u8", render::TexturePrecision::U8},
+                                                           {"f16", render::TexturePrecision::F16},
+                                                           {"f32", render::TexturePrecision::F32}};
 
 void request_inputs(ComputeContext& ctx);
 
@@ -97,8 +108,9 @@ void request_inputs(ComputeContext& ctx);
 MemoryNeed memory_need(ComputeContext& ctx) {
     const FieldInfo* in = ctx.input_info(kField);
     if (!in) throw std::runtime_error("the field's grid is unknown");
-    const std::string& p = ctx.string(kPrecision);
-    const std::uint64_t texel = p == "u8" ? 1 : p == "f16" ? 2 : 4;
+    const std::string& p = ctx.string(kPrecision);  // its name, for the text below
+    const render::TexturePrecision tp = ctx.choice(kPrecision, kTexturePrecisions);
+    const std::uint64_t texel = tp == render::TexturePrecision::U8 ? 1 : tp == render::TexturePrecision::F16 ? 2 : 4;
     const auto pixels = static_cast<std::uint64_t>(ctx.integer(kWidth)) * static_cast<std::uint64_t>(ctx.integer(kHeight));
     const Dims3& n = in->grid.dims;
     MemoryNeed need;
@@ -149,23 +161,23 @@ NodeDecl declare() {
                      "orbit angle around the up axis (up z: 0 looks from +x, -90 from -y with +x to the right)"),
         number_param(kElevation, 15.0, -90.0, 90.0, "deg", "angle above the plane normal to the up axis"),
         number_param(kDistance, 0.0, 0.0, std::nullopt, "m", "eye distance from the centre of what is fitted; 0 = fit it in the view (see fit)"),
-        enum_param(kUpAxis, "z", {"x", "y", "z"}, "world axis shown pointing up"),
-        enum_param(kFit, "visible", {"visible", "box"},
+        enum_param(kUpAxis, "z", kUpAxes, "world axis shown pointing up"),
+        enum_param(kFit, "visible", kFits,
                    "what distance 0 fits in the view (and the box overlay outlines): visible = the region whose "
                    "opacity exceeds 2% of the table's peak (e.g. the bubble, not the empty plasma around it), box = the whole field"),
         // 64: with jittered sampling the fewest slices within RMSE 1.0 (8-bit, after a 3 x 3 box
         // filter) of the 2048-slice reference on the wakefield (bench_volume_render --compositing).
         integer_param(kSlices, 64, 1, 8192,
                       "sampling planes across the box diagonal (step = diagonal / slices): the speed/accuracy knob"),
-        enum_param(kCompositing, "jittered", {"jittered", "point", "preintegrated"},
+        enum_param(kCompositing, "jittered", kCompositings,
                    "how the ray is sampled between planes: jittered = each pixel's planes moved by its own fraction of "
                    "a step (no wood-grain rings on thin sheaths, a fine dither instead), point = at the planes only "
                    "(rings when a sheath is thinner than the step), preintegrated = each slab through a pre-integrated "
                    "table (best for sharp colour/opacity bands, biased for sheaths thinner than the step)"),
-        enum_param(kShading, "off", {"off", "on"},
+        enum_param(kShading, "off", kShadings,
                    "gradient shading with a headlight (on: the 3D shape of a sheath reads at a glance; costs six "
                    "more samples per sample)"),
-        enum_param(kPrecision, "f16", {"u8", "f16", "f32"},
+        enum_param(kPrecision, "f16", kTexturePrecisions,
                    "texture precision of the normalised field (u8 is fastest; fields with NaN use at least f16)"),
         // 2: the built-in wakefield's quiet plasma (its noise reaches alpha 2.3e-4) is left out, a
         // third of the box drawn at rest (render/gl/empty_space.hpp).
@@ -237,7 +249,7 @@ std::optional<FieldRequest> field_request(const ComputeContext& ctx) {
     const render::Camera cam = render::orbit_camera(lo, hi, orbit_view_of(ctx), w / h);
     FieldRequest r;
     Vec3 vlo, vhi;
-    if (ctx.string(kFit) == "box") {
+    if (!ctx.choice(kFit, kFits)) {
         if (render::visible_part(cam, w / h, lo, hi, vlo, vhi)) {
             r.box.lo = vlo;
             r.box.hi = vhi;
@@ -336,18 +348,8 @@ Image choose_renderer(ComputeContext& ctx, const render::VolumeScene& scene, std
     return render::render_raycast(scene);
 }
 
-render::TexturePrecision precision_of(const std::string& name) {
-    if (name == "u8") return render::TexturePrecision::U8;
-    if (name == "f32") return render::TexturePrecision::F32;
-    return render::TexturePrecision::F16;
-}
-
-render::UpAxis up_axis_of(const std::string& name) {
-    return name == "x" ? render::UpAxis::X : name == "y" ? render::UpAxis::Y : render::UpAxis::Z;
-}
-
 render::OrbitView orbit_view_of(const ComputeContext& ctx) {
-    return {ctx.number(kAzimuth), ctx.number(kElevation), ctx.number(kDistance), up_axis_of(ctx.string(kUpAxis))};
+    return {ctx.number(kAzimuth), ctx.number(kElevation), ctx.number(kDistance), ctx.choice(kUpAxis, kUpAxes)};
 }
 
 // The scene's parameters that do not depend on the data.
@@ -355,13 +357,10 @@ void scene_parameters(const ComputeContext& ctx, render::VolumeScene& scene) {
     scene.width = static_cast<std::size_t>(ctx.integer(kWidth));
     scene.height = static_cast<std::size_t>(ctx.integer(kHeight));
     scene.slices = static_cast<int>(ctx.integer(kSlices));
-    scene.precision = precision_of(ctx.string(kPrecision));
-    scene.shading = ctx.string(kShading) == "on";
+    scene.precision = ctx.choice(kPrecision, kTexturePrecisions);
+    scene.shading = ctx.choice(kShading, kShadings);
     scene.empty_space_levels = ctx.number(kEmptySpace);
-    const std::string& compositing = ctx.string(kCompositing);
-    scene.compositing = compositing == "point"           ? render::Compositing::Point
-                        : compositing == "preintegrated" ? render::Compositing::Preintegrated
-                                                         : render::Compositing::Jittered;
+    scene.compositing = ctx.choice(kCompositing, kCompositings);
     const Vec3 bg = ctx.vec3(kBackground);
     scene.background = {static_cast<float>(bg[0]), static_cast<float>(bg[1]), static_cast<float>(bg[2]), 1.0f};
 }
@@ -428,7 +427,7 @@ Rendered render_whole(ComputeContext& ctx, const std::shared_ptr<const ScalarFie
     scene_parameters(ctx, scene);
     const render::OrbitView view = orbit_view_of(ctx);
     Vec3 fit_lo = lo, fit_hi = hi;
-    const bool fit_visible = ctx.string(kFit) == "visible" &&
+    const bool fit_visible = ctx.choice(kFit, kFits) &&
                              kernels::visible_region(*field, scene.transfer, 0.02, fit_lo, fit_hi);
     scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
     if (auto m = ctx.optional_input<TriangleMesh>(kMeshes)) {
@@ -578,7 +577,7 @@ void compute_on_ranks(ComputeContext& ctx) {
     scene_parameters(ctx, scene);
     const render::OrbitView view = orbit_view_of(ctx);
     Vec3 fit_lo = lo, fit_hi = hi;
-    const bool fit_visible = ctx.string(kFit) == "visible" &&
+    const bool fit_visible = ctx.choice(kFit, kFits) &&
                              kernels::visible_region_on_ranks(*field, rows, scene.transfer, 0.02, comm, fit_lo, fit_hi);
     scene.camera = render::orbit_camera(fit_lo, fit_hi, view, static_cast<double>(scene.width) / static_cast<double>(scene.height));
     // The box overlay outlines the serial field's box (or the visible region): given explicitly,

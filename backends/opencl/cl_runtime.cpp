@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/sample_memory.hpp"
+#include "core/settings.hpp"
 
 namespace pf::opencl {
 
@@ -179,7 +180,7 @@ std::unique_ptr<DeviceInfo> find_device(const std::string& spec_in, bool gpu_onl
     const auto all = list_devices(&problem);
     std::string spec = spec_in;
     if (spec.empty())
-        if (const char* env = std::getenv("PLASMAFLOW_OPENCL_DEVICE")) spec = env;
+        if (const char* env = env_setting("PLASMAFLOW_OPENCL_DEVICE")) spec = env;
     auto qualifies = [&](const DeviceInfo& d) { return !gpu_only || d.type == "gpu"; };
     std::vector<const DeviceInfo*> match;
     if (spec.empty()) {
@@ -255,7 +256,7 @@ std::string Device::where() const { return "OpenCL device " + info_.label(); }
 
 std::uint64_t Device::max_allocation() const {
     std::uint64_t limit = info_.max_allocation;
-    if (const char* env = std::getenv("PLASMAFLOW_OPENCL_MAX_ALLOC")) {
+    if (const char* env = env_setting("PLASMAFLOW_OPENCL_MAX_ALLOC")) {
         char* end = nullptr;
         const unsigned long long v = std::strtoull(env, &end, 10);
         if (end != env && v > 0) limit = std::min<std::uint64_t>(limit, v);
@@ -286,7 +287,7 @@ std::string Device::real_options(Precision p) const {
 cl_program Device::program(const std::string& name, const std::string& source, const std::string& options) {
     std::string text = source;
     // Before the cache: a forced failure must fail even when the program was built already.
-    if (const char* fail = std::getenv("PLASMAFLOW_OPENCL_FAIL_BUILD"); fail && name == fail)
+    if (const char* fail = env_setting("PLASMAFLOW_OPENCL_FAIL_BUILD"); fail && name == fail)
         text = "#error forced build failure ($PLASMAFLOW_OPENCL_FAIL_BUILD=" + name + ")\n" + text;
     const std::string key = name + '\n' + options + '\n' + text;
     std::lock_guard lock(programs_mutex_);

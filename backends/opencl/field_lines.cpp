@@ -10,6 +10,7 @@
 #include <string>
 
 #include "backends/opencl/field_lines.cl.hpp"
+#include "core/settings.hpp"
 
 namespace pf::opencl {
 
@@ -35,7 +36,7 @@ Polylines empty_polylines() {
 // $PLASMAFLOW_FIELDLINES_FLOAT_KERNEL is set (tests of the path a device without double takes).
 bool double_kernel(const Device& d, Precision p) {
     if (p == Precision::Float64) return true;
-    const char* force = std::getenv("PLASMAFLOW_FIELDLINES_FLOAT_KERNEL");
+    const char* force = env_setting("PLASMAFLOW_FIELDLINES_FLOAT_KERNEL");
     return d.info().fp64 && !(force && *force && std::string(force) != "0");
 }
 

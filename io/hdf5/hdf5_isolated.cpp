@@ -27,6 +27,7 @@
 #include <utility>
 
 #include "io/hdf5/hdf5_file.hpp"
+#include "core/settings.hpp"
 
 extern char** environ;
 
@@ -279,7 +280,7 @@ std::map<FileIdentity, std::optional<UserError>> checked;
 // files (62 of the mutations tried). Generous, since a check reads metadata and two chunks per
 // chunked dataset; PLASMAFLOW_HDF5_CHECK_SECONDS changes it.
 double check_seconds() {
-    if (const char* v = std::getenv("PLASMAFLOW_HDF5_CHECK_SECONDS")) {
+    if (const char* v = env_setting("PLASMAFLOW_HDF5_CHECK_SECONDS")) {
         char* end = nullptr;
         const double s = std::strtod(v, &end);
         if (end != v && *end == '\0' && s > 0 && s <= 86400) return s;
@@ -306,7 +307,7 @@ void append_numbers(const std::vector<hsize_t>& v, std::vector<std::string>& arg
 }  // namespace
 
 Isolation isolation_mode() {
-    const char* v = std::getenv("PLASMAFLOW_HDF5_ISOLATION");
+    const char* v = env_setting("PLASMAFLOW_HDF5_ISOLATION");
     if (!v || !*v || std::strcmp(v, "check") == 0) return Isolation::Check;
     if (std::strcmp(v, "process") == 0) return Isolation::Process;
     if (std::strcmp(v, "off") == 0) return Isolation::Off;
@@ -319,7 +320,7 @@ Isolation isolation_mode() {
 bool isolation_on() { return isolation_mode() == Isolation::Process; }
 
 fs::path reader_executable(const fs::path& file) {
-    if (const char* env = std::getenv("PLASMAFLOW_HDF5_READER"); env && *env) {
+    if (const char* env = env_setting("PLASMAFLOW_HDF5_READER"); env && *env) {
         if (is_executable(env)) return env;
         throw internal_error(std::string("PLASMAFLOW_HDF5_READER is ") + env +
                                  ", which is not an executable file (PLASMAFLOW_HDF5_ISOLATION=off reads HDF5 "

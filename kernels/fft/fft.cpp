@@ -15,6 +15,7 @@
 #include <string>
 
 #include "core/sample_memory.hpp"
+#include "core/settings.hpp"
 
 #include <fftw3.h>
 
@@ -49,7 +50,7 @@ int alignment_of(const void* p) { return fftw_alignment_of(static_cast<double*>(
 
 std::filesystem::path wisdom_path(Precision p) {
     const char* file = p == Precision::Float32 ? "fftw-wisdom-f" : "fftw-wisdom-d";
-    if (const char* dir = std::getenv("PLASMAFLOW_FFTW_WISDOM"); dir && *dir) return std::filesystem::path(dir) / file;
+    if (const char* dir = env_setting("PLASMAFLOW_FFTW_WISDOM"); dir && *dir) return std::filesystem::path(dir) / file;
     std::filesystem::path base;
     if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
         base = x;

@@ -3,6 +3,7 @@
 // (kernels/volume/volume_defaults.hpp, render/transfer_function_defaults.hpp).
 #include "nodes/common/colour_params.hpp"
 
+#include <optional>
 #include <string>
 
 #include "core/errors.hpp"
@@ -20,6 +21,13 @@ constexpr const char* kRange = "range";
 constexpr const char* kRangeLo = "range_lo";
 constexpr const char* kRangeHi = "range_hi";
 constexpr const char* kAuto = "auto";
+// scale: auto (the data's choice) or a scale.
+const Choices<std::optional<render::Scale>> kScales{{kAuto, std::nullopt},
+                                                    {"linear", render::Scale::Linear},
+                                                    {"log", render::Scale::Log},
+                                                    {"symlog", render::Scale::Symlog}};
+// range: whether it is manual (range_lo..range_hi).
+const Choices<bool> kRanges{{kAuto, false}, {"manual", true}};
 
 }  // namespace
 
@@ -30,11 +38,11 @@ std::vector<ParamDecl> colour_params() {
         enum_param(kColormap, kAuto, maps,
                    "auto: diverging (blue-white-red, 0 in the middle) when the data has both signs, else sequential "
                    "(viridis-like); two_colour is the paper's blue-to-red line"),
-        enum_param(kScale, kAuto, {kAuto, "linear", "log", "symlog"},
+        enum_param(kScale, kAuto, kScales,
                    "value scale; auto: log (one sign) or symlog (both signs) when |v| spans over 3 decades, else linear"),
         number_param(kSymlogThreshold, 0.0, 0.0, std::nullopt, "",
                      "symlog: |v| below this is mapped linearly (field's unit); 0 = p25 of the non-zero |v|"),
-        enum_param(kRange, kAuto, {kAuto, "manual"},
+        enum_param(kRange, kAuto, kRanges,
                    "value range: auto = robust percentiles (p0.5..p99.5; +-p99.5(|v|) for both signs), manual = range_lo..range_hi"),
         number_param(kRangeLo, 0.0, std::nullopt, std::nullopt, "", "lower end of a manual range (field's unit)"),
         number_param(kRangeHi, 1.0, std::nullopt, std::nullopt, "", "upper end of a manual range (field's unit)"),
@@ -56,7 +64,8 @@ render::TransferSpec colour_spec(ComputeContext& ctx, const render::DataSummary&
     if (s.finite == 0 && warns)
         ctx.warn(samples == 0 ? "the field has no samples" : "the field has no finite sample: nothing to draw");
     render::TransferSpec spec = render::choose_transfer(s);
-    if (ctx.string(kRange) != kAuto) {
+    const bool manual = ctx.choice(kRange, kRanges);
+    if (manual) {
         spec.lo = ctx.number(kRangeLo);
         spec.hi = ctx.number(kRangeHi);
         if (!(spec.hi > spec.lo))
@@ -66,20 +75,18 @@ render::TransferSpec colour_spec(ComputeContext& ctx, const render::DataSummary&
     }
     const std::string& map = ctx.string(kColormap);
     if (map != kAuto) spec.colormap = *render::colormap_from_name(map);
-    const std::string& scale = ctx.string(kScale);
-    if (scale == "linear") spec.scale = render::Scale::Linear;
-    else if (scale == "log") spec.scale = render::Scale::Log;
-    else if (scale == "symlog") spec.scale = render::Scale::Symlog;
-    if (scale != kAuto && ctx.string(kRange) == kAuto && spec.scale == render::Scale::Log && s.positive_high > 0.0) {
+    const std::optional<render::Scale> scale = ctx.choice(kScale, kScales);
+    if (scale) spec.scale = *scale;
+    if (scale && !manual && spec.scale == render::Scale::Log && s.positive_high > 0.0) {
         spec.lo = s.positive_low, spec.hi = s.positive_high;
     }
-    if (scale == "log" && ctx.string(kRange) == kAuto && !(s.positive_high > 0.0) && s.max > 0.0) {
+    if (scale == render::Scale::Log && !manual && !(s.positive_high > 0.0) && s.max > 0.0) {
         // The summary skipped the positive percentiles (no sign of many decades): compute them now.
         const auto p = positive();
         if (p.size() == 2 && p[1] > p[0]) spec.lo = p[0], spec.hi = p[1];
     }
     if (ctx.number(kSymlogThreshold) > 0.0) spec.linear_threshold = ctx.number(kSymlogThreshold);
-    if (map != kAuto || ctx.string(kRange) != kAuto) spec.ramp = render::default_ramp(spec.colormap, spec.lo, spec.hi);
+    if (map != kAuto || manual) spec.ramp = render::default_ramp(spec.colormap, spec.lo, spec.hi);
     spec.reverse_colormap = spec.ramp == render::AlphaRamp::Falling;
     if (auto msg = render::make_valid(spec, s); msg && warns) ctx.warn(*msg);
     return spec;

@@ -1,5 +1,6 @@
 // Headless GL contexts: OSMesa (llvmpipe) and, when built with EGL, an EGL device context.
 #include "render/gl/gl_context.hpp"
+#include "core/settings.hpp"
 
 // glad first: it stands in for <GL/gl.h>, which osmesa.h would otherwise include (and glad refuses).
 #include <glad/gl.h>
@@ -27,7 +28,7 @@ namespace {
 enum class Choice { Auto, OSMesa, Egl };
 
 Choice requested_backend() {
-    const char* env = std::getenv("PLASMAFLOW_GL");
+    const char* env = env_setting("PLASMAFLOW_GL");
     if (env == nullptr || *env == '\0' || std::strcmp(env, "auto") == 0) return Choice::Auto;
     if (std::strcmp(env, "osmesa") == 0) return Choice::OSMesa;
     if (std::strcmp(env, "egl") == 0) return Choice::Egl;

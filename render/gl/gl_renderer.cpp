@@ -25,6 +25,7 @@
 #include "render/gl/render_thread.hpp"
 #include "render/gl/shaders.hpp"
 #include "render/gl/slice_geometry.hpp"
+#include "core/settings.hpp"
 
 namespace pf::render {
 namespace {
@@ -694,7 +695,7 @@ std::shared_ptr<const gl::BrickRanges> classify_and_upload(gl::RenderThread& thr
 }  // namespace
 
 std::size_t kept_texture_budget_bytes() {
-    if (const char* env = std::getenv("PLASMAFLOW_GL_TEXTURE_MB")) {
+    if (const char* env = env_setting("PLASMAFLOW_GL_TEXTURE_MB")) {
         char* end = nullptr;
         const double mb = std::strtod(env, &end);
         if (end != env && mb >= 0.0) return static_cast<std::size_t>(mb * (1 << 20));

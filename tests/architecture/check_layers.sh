@@ -15,6 +15,9 @@
 #   viewer/    knows no concrete node: it includes no nodes/ header at all.
 #   OpenCL C lives in .cl files beside the host code (embedded at build time, cmake/embed_cl.cmake),
 #              never as a string in a C++ source.
+#   environment variables: PLASMAFLOW_* is read only through env_setting() (core/settings.cpp holds
+#              the one std::getenv of them), every name read is in its table, and docs/settings.md
+#              names every entry of the table.
 #   no folder holds more than 25% of the source lines (the layout stays a layout).
 set -uo pipefail
 root="${1:-$(cd "$(dirname "$0")/../.." && pwd)}"
@@ -50,6 +53,18 @@ done
 
 hits=$(grep -rnE --include='*.cpp' --include='*.hpp' '__kernel[[:space:]]+void' core render kernels io backends nodes viewer cli python 2>/dev/null)
 [ -z "$hits" ] || while IFS= read -r h; do fail "$h (OpenCL C goes in a .cl file beside its host code)"; done <<< "$hits"
+
+hits=$(grep -rnE --include='*.cpp' --include='*.hpp' 'getenv\("PLASMAFLOW_' core render kernels io backends nodes viewer cli python 2>/dev/null | grep -v '^core/settings\.cpp:')
+[ -z "$hits" ] || while IFS= read -r h; do fail "$h (read PLASMAFLOW_* through env_setting(), core/settings.hpp)"; done <<< "$hits"
+if [ -f core/settings.cpp ]; then
+    listed=$(grep -oE '\{"PLASMAFLOW_[A-Z0-9_]+"' core/settings.cpp | tr -d '{"' | sort -u)
+    for name in $(grep -rhoE --include='*.cpp' --include='*.hpp' 'env_setting\("PLASMAFLOW_[A-Z0-9_]+"' core render kernels io backends nodes viewer cli python 2>/dev/null | sed 's/.*("//; s/"$//' | sort -u); do
+        grep -qx "$name" <<< "$listed" || fail "$name is read but not listed in core/settings.cpp"
+    done
+    for name in $listed; do
+        grep -qw "$name" docs/settings.md 2>/dev/null || fail "$name (core/settings.cpp) is not in docs/settings.md"
+    done
+fi
 
 if [ -d nodes ]; then
     for f in nodes/*; do

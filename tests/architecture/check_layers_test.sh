@@ -19,6 +19,10 @@ clean() {
     printf '#include "core/node_type.hpp"\n' > viewer/app/editor.cpp
     printf '#include "nodes/register_all_nodes.hpp"\n#include "nodes/common/software_versions.hpp"\n#include "io/hdf5/hdf5_file.hpp"\n' > cli/cli.cpp
     printf '#include "kernels/fft/fft.hpp"\n' > bench/potential.cpp
+    mkdir -p docs
+    printf '    static const std::vector<EnvSetting> table = {\n        {"PLASMAFLOW_GL", "auto", "...", "render/gl/gl_context.cpp", false},\n' > core/settings.cpp
+    printf '| `PLASMAFLOW_GL` | auto |\n' > docs/settings.md
+    printf 'const char* e = env_setting("PLASMAFLOW_GL");\n' >> render/camera.cpp
     # Lines spread so that no folder holds over a quarter of them.
     for d in core render kernels/fft io/hdf5 backends/opencl nodes/common viewer/app cli bench; do
         printf '// filler\n// filler\n// filler\n' > "$d/filler.hpp"
@@ -49,5 +53,8 @@ clean; printf '// helper\n' > nodes/marching_cubes.cpp; expect fail "a kernel fi
 clean; for i in $(seq 200); do echo "// line" >> kernels/fft/fft.cpp; done; expect fail "one folder holding most of the lines"
 clean; printf 'const char* k = R"CLC(\n__kernel void f(__global float* x) {}\n)CLC";\n' >> backends/opencl/cl_fft.cpp; expect fail "OpenCL C as a string in a C++ file"
 clean; printf '__kernel void f(__global float* x) {}\n' > backends/opencl/f.cl; expect pass "OpenCL C in a .cl file"
+clean; printf 'const char* e = std::getenv("PLASMAFLOW_GL");\n' >> kernels/fft/fft.cpp; expect fail "a PLASMAFLOW_ variable read with getenv outside core/settings.cpp"
+clean; printf 'const char* e = env_setting("PLASMAFLOW_NEW");\n' >> io/hdf5/hdf5_file.cpp; expect fail "a variable read that the table does not list"
+clean; printf '| nothing |\n' > docs/settings.md; expect fail "a listed variable missing from docs/settings.md"
 [ "$failures" -eq 0 ] && echo "check_layers.sh caught every break"
 exit "$failures"

@@ -15,6 +15,8 @@
 #include "tests/support/cli_run.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/node_harness.hpp"
+#include "tests/support/scoped_env.hpp"
+#include "core/settings.hpp"
 
 namespace pf::test {
 namespace {
@@ -44,6 +46,34 @@ TEST(Cli, NodesListsEveryDeclaration) {
     EXPECT_EQ(md.code, 0);
     EXPECT_NE(md.out.find("## Crop"), std::string::npos);
     EXPECT_NE(md.out.find("| `begin` | int3 | [0, 0, 0] |"), std::string::npos) << md.out;
+}
+
+TEST(Cli, SettingsListsEveryEnvironmentVariableWithItsValueNow) {
+    const ScopedEnv gl("PLASMAFLOW_GL", std::string("osmesa"));
+    const ScopedEnv device("PLASMAFLOW_OPENCL_DEVICE", std::nullopt);
+    CliResult r = cli({"settings"});
+    EXPECT_EQ(r.code, 0);
+    ASSERT_FALSE(env_settings().empty());
+    for (const EnvSetting& s : env_settings()) EXPECT_NE(r.out.find("\n" + std::string(s.name)), std::string::npos) << s.name;
+    const auto gl_at = r.out.find("PLASMAFLOW_GL\n");
+    ASSERT_NE(gl_at, std::string::npos);
+    const std::string expected = "PLASMAFLOW_GL\n  now:      'osmesa'\n  unset:    auto\n";
+    EXPECT_EQ(r.out.substr(gl_at, expected.size()), expected);
+    CliResult j = cli({"settings", "--json"});
+    EXPECT_EQ(j.code, 0);
+    const auto doc = nlohmann::json::parse(j.out);
+    ASSERT_EQ(doc.at("settings").size(), env_settings().size());
+    for (const auto& e : doc.at("settings")) {
+        if (e.at("name") == "PLASMAFLOW_GL") {
+            EXPECT_EQ(e.at("value"), "osmesa");
+        }
+        if (e.at("name") == "PLASMAFLOW_OPENCL_DEVICE") {
+            EXPECT_TRUE(e.at("value").is_null());
+        }
+        EXPECT_FALSE(e.at("meaning").get<std::string>().empty());
+    }
+    EXPECT_EQ(cli({"settings", "--bogus"}).code, 2);
+    EXPECT_THROW(env_setting("PLASMAFLOW_NOT_LISTED"), std::logic_error);
 }
 
 TEST(Cli, RunWritesOutputsReportAndSummary) {
