@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "bench/bench_process.hpp"
+#include "core/cache.hpp"
 #include "kernels/poisson/poisson.hpp"
 
 namespace {
@@ -93,7 +94,9 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // One case, in this process: prints "cold warm peak_mb max_rel rms_rel reference".
 int run_case(const Case& c) {
     const ScalarField3D rho = gaussian(c.dims, Precision::Float32);
-    poisson::Options opt{c.boundary, c.kernel, c.precision, c.method, fft::Effort::Estimate};
+    // Warm: the kernel spectrum kept in a run's cache, as a second run of a graph finds it.
+    OutputCache cache;
+    poisson::Options opt{c.boundary, c.kernel, c.precision, c.method, fft::Effort::Estimate, &cache};
     auto t0 = std::chrono::steady_clock::now();
     ScalarField3D v = poisson::potential(rho, opt);
     const double cold = seconds_since(t0);

@@ -30,6 +30,7 @@
 
 #include <nlohmann/json.hpp>
 #include "io/openpmd/openpmd.hpp"
+#include "nodes/common/process_caches.hpp"
 #include "nodes/common/software_versions.hpp"
 #include "core/settings.hpp"
 
@@ -552,6 +553,7 @@ int run_once(const RunArgs& r, const Graph& graph, const NodeRegistry& registry,
         }
     }
     note_auto_backend(*g, result, registry, err);
+    for (auto& k : node::process_caches()) result.kept.push_back(std::move(k));
     for (const auto& n : result.nodes)
         if (!n.error.empty() && n.status != NodeStatus::Failed) err << "error: " << n.error << "\n";
     const bool ranks = r.communicator && r.communicator->distributed();

@@ -3,7 +3,8 @@
 // computed for (core/data_request.hpp). The key without the request is the entry's base: an
 // entry computed for a request that covers another one (a bigger box, finer samples) can serve
 // it (find_covering). Least-recently-used eviction
-// under a byte budget. Thread-safe.
+// under a byte budget. Thread-safe. It also keeps the values kernels derive from their inputs
+// (core/derived_store.hpp: kernel spectra) in the same LRU and budget, so --cache-mb bounds both.
 #pragma once
 
 #include <cstddef>
@@ -13,11 +14,12 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/derived_store.hpp"
 #include "core/node_type.hpp"
 
 namespace pf {
 
-class OutputCache {
+class OutputCache final : public DerivedStore {
 public:
     explicit OutputCache(std::size_t budget_bytes = std::size_t{4} << 30);
 
@@ -41,10 +43,15 @@ public:
     std::optional<CoveringHit> find_covering(const std::string& base, const FieldRequest& r);
     void clear();
 
+    // DerivedStore: kept and evicted with the outputs, never served as outputs.
+    std::shared_ptr<const void> find_derived(const std::string& key) override;
+    void keep_derived(const std::string& key, std::shared_ptr<const void> value, std::size_t bytes) override;
+
     std::size_t budget() const { return budget_; }
     std::size_t used_bytes() const;
     std::size_t entries() const;
     std::size_t evictions() const;
+    std::size_t derived_bytes() const;  // of used_bytes(), what the kept derived values hold
 
 private:
     struct Entry {
@@ -54,7 +61,10 @@ private:
         std::vector<InputFileRecord> files;
         std::string base;  // empty: serves only its exact key
         FieldRequest request;
+        std::shared_ptr<const void> derived;  // set: a derived value, not outputs
     };
+    // Under mutex_: makes room for `bytes` and puts the entry first (false: it alone is too big).
+    bool put(Entry e);
     mutable std::mutex mutex_;
     std::size_t budget_;
     std::size_t used_ = 0;

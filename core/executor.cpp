@@ -211,6 +211,12 @@ public:
         result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         result.memory_plan = std::move(plan);
         for (auto& s : slots_) result.nodes.push_back(std::move(s.record));
+        if (options_.cache) {
+            const std::uint64_t derived = options_.cache->derived_bytes();
+            result.kept.push_back({"run_cache", options_.cache->used_bytes(), options_.cache->budget(),
+                                   "node outputs and derived values (kernel spectra: " + std::to_string(derived) +
+                                       " bytes) kept for later runs, within --cache-mb"});
+        }
         return result;
     }
 
@@ -763,6 +769,10 @@ private:
                                graph_.base_dir, options_.output_dir);
             ctx.attach_provenance(options_.provenance, &upstream_files, &own_files);
             ctx.attach_dataflow(&s.flow, true);
+            // Derived values (kernel spectra) go to the run's cache too. On ranks each rank's cache
+            // may hold different ones: a collective kernel agrees on a hit before using it
+            // (kernels/poisson/poisson_mpi.cpp, kernel_block).
+            ctx.attach_derived_store(options_.cache);
             // Hashing starts now, beside the node's own reading of the same files.
             for (const auto& pd : decl.params)
                 if (pd.file_role == FileRole::Input) ctx.note_input_file(ctx.path(pd.key));
@@ -955,6 +965,10 @@ std::string run_report_json(const RunResult& result) {
         nodes.push_back(std::move(jn));
     }
     root["nodes"] = std::move(nodes);
+    json kept = json::array();
+    for (const auto& k : result.kept)
+        kept.push_back({{"name", k.name}, {"bytes", k.bytes}, {"budget_bytes", k.budget}, {"what", k.what}});
+    root["kept"] = std::move(kept);
     return root.dump(2) + "\n";
 }
 

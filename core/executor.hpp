@@ -52,6 +52,17 @@ struct RunResult {
     std::vector<NodeRecord> nodes;  // the nodes that were needed, in graph order
     double wall_seconds = 0.0;
     MemoryPlan memory_plan;  // what the run planned to allocate, checked before it started
+    // What stays in memory after the run besides what it returns: the run's cache (node outputs and
+    // derived values such as kernel spectra, under --cache-mb) as the executor leaves it, and the
+    // process's own caches (GL kept textures: nodes/common/process_caches.hpp), which the caller
+    // adds. The run report lists them under "kept".
+    struct Kept {
+        std::string name;
+        std::uint64_t bytes = 0;
+        std::uint64_t budget = 0;  // 0: none
+        std::string what;
+    };
+    std::vector<Kept> kept;
 
     bool ok() const;
     const NodeRecord* find(std::string_view id) const;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/data_request.hpp"
+#include "core/derived_store.hpp"
 #include "core/errors.hpp"
 #include "core/node_decl.hpp"
 #include "core/provenance.hpp"
@@ -128,6 +129,12 @@ public:
     // copies back to the host are counted by input()).
     void note_copy_to_device(std::uint64_t bytes) const;
 
+    // Where kernels keep what they derive from their inputs for a later compute (kernel spectra):
+    // the run's cache, under its budget (core/derived_store.hpp). nullptr when the run keeps
+    // nothing (no cache, a distributed run, a bare unit test): then every compute derives anew.
+    DerivedStore* derived_store() const { return derived_; }
+    void attach_derived_store(DerivedStore* store) { derived_ = store; }
+
     // A UserError naming this node, the port or parameter `key` and optionally a file.
     UserError error(ErrorCode code, std::string_view key, std::string message,
                     std::string file = {}, std::string hint = {}) const;
@@ -155,6 +162,7 @@ private:
     InputFileHasher* own_files_ = nullptr;
     NodeDataFlow* flow_ = nullptr;
     bool computing_ = false;
+    DerivedStore* derived_ = nullptr;
 };
 
 using ComputeFn = std::function<void(ComputeContext&)>;

@@ -4,8 +4,9 @@
 // cell-volume factor (multiply the kernel by dV for an integral). The result is on f's grid.
 // Algorithm: zero padding per axis to the smallest 7-smooth size >= N_f + N_g - 1 (so no wrap-
 // around), real-to-complex FFTW transforms (plans cached, FFTW threads on TBB), both inputs
-// scaled by powers of two so float32 never overflows. The kernel's spectrum is cached (small LRU
-// keyed by its samples' hash, dims and padded size) while kernel and grid stay the same.
+// scaled by powers of two so float32 never overflows. The kernel's spectrum is kept in the run's
+// cache (under --cache-mb, keyed by its samples' hash, dims and padded size) while kernel and grid
+// stay the same.
 // Accuracy: float64 ~1e-15, float32 ~1e-6 relative to max |result| (tests, vs a direct sum).
 // Cost: ~2 (3 without the cached kernel) real 3D FFTs of the padded size. Related:
 // PotentialFromDensity (the Coulomb kernel, pruned transforms). backend=opencl: VkFFT transforms and
@@ -13,11 +14,9 @@
 // there; equal to the CPU to 2e-5 (float32) / 1e-12 (float64) of max |result|.
 #include <cmath>
 #include <complex>
-#include <list>
-#include <mutex>
+#include <cstring>
 #include <stdexcept>
 #include <string>
-#include <tuple>
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -128,39 +127,34 @@ fft::Buffer<std::complex<T>> forward(const ScalarField3D& f, const Padded& p, do
     return buf;
 }
 
-// A small process-wide LRU of kernel spectra, keyed by a hash of the kernel's samples, its dims,
-// the padded size and the precision; a mutex guards it (nodes run concurrently).
+// The kernel's spectrum, kept in the run's cache (under --cache-mb; core/derived_store.hpp) under
+// a key of its samples' FNV-1a hash, its dims, the padded size, the scale and the precision, so an
+// unchanged kernel is transformed once however often the signal changes.
 template <class T>
 std::shared_ptr<const fft::Buffer<std::complex<T>>> kernel_spectrum(const ScalarField3D& g, const Padded& p,
-                                                                     double scale, fft::Effort effort) {
-    using Entry = std::pair<std::tuple<std::uint64_t, Dims3, Dims3, double>,
-                            std::shared_ptr<const fft::Buffer<std::complex<T>>>>;
-    static std::mutex mutex;
-    static std::list<Entry> lru;
+                                                                     double scale, fft::Effort effort,
+                                                                     DerivedStore* store) {
+    using Spectrum = fft::Buffer<std::complex<T>>;
     std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the samples
     g.visit([&](const auto& v) {
         const auto* b = reinterpret_cast<const unsigned char*>(v.data());
         for (size_t i = 0, n = v.size() * sizeof(v[0]); i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
     });
-    const auto key = std::make_tuple(h, g.grid().dims, p.m, scale);
-    {
-        std::lock_guard lock(mutex);
-        for (auto it = lru.begin(); it != lru.end(); ++it)
-            if (it->first == key) {
-                lru.splice(lru.begin(), lru, it);
-                return it->second;
-            }
-    }
-    auto spec = std::make_shared<const fft::Buffer<std::complex<T>>>(forward<T>(g, p, scale, effort));
-    std::lock_guard lock(mutex);
-    lru.emplace_front(key, spec);
-    if (lru.size() > 2) lru.pop_back();
+    std::uint64_t scale_bits = 0;
+    std::memcpy(&scale_bits, &scale, sizeof scale_bits);
+    std::string key = "fft-convolve-spectrum:" + std::to_string(sizeof(T)) + ":" + std::to_string(h) + ":" +
+                      std::to_string(scale_bits);
+    for (size_t a = 0; a < 3; ++a) key += ":" + std::to_string(g.grid().dims[a]) + "/" + std::to_string(p.m[a]);
+    if (store)
+        if (auto found = store->find<Spectrum>(key)) return found;
+    auto spec = std::make_shared<const Spectrum>(forward<T>(g, p, scale, effort));
+    if (store) store->keep_derived(key, spec, spec->size() * sizeof(std::complex<T>));
     return spec;
 }
 
 template <class T>
 std::vector<T> fft_convolve(const ScalarField3D& f, const ScalarField3D& g, fft::Effort effort,
-                            const std::function<void()>& check) {
+                            const std::function<void()>& check, DerivedStore* store) {
     const Dims3 nf = f.grid().dims, ng = g.grid().dims;
     Padded p;
     for (size_t a = 0; a < 3; ++a) p.m[a] = fft::good_size(nf[a] + ng[a] - 1);
@@ -171,7 +165,7 @@ std::vector<T> fft_convolve(const ScalarField3D& f, const ScalarField3D& g, fft:
     const int ef = std::ilogb(mf), eg = std::ilogb(mg);
     auto F = forward<T>(f, p, std::ldexp(1.0, -ef), effort);
     check();
-    auto G = kernel_spectrum<T>(g, p, std::ldexp(1.0, -eg), effort);
+    auto G = kernel_spectrum<T>(g, p, std::ldexp(1.0, -eg), effort, store);
     check();
     std::complex<T>* A = F.data();
     const std::complex<T>* B = G->data();
@@ -228,9 +222,9 @@ void compute(ComputeContext& ctx) {
     }
     SampleBuffer out;
     if (ctx.choice(kPrecision, node::kSamplePrecisions) == Precision::Float32)
-        out = fft_convolve<float>(*f, *g, effort, check);
+        out = fft_convolve<float>(*f, *g, effort, check, ctx.derived_store());
     else
-        out = fft_convolve<double>(*f, *g, effort, check);
+        out = fft_convolve<double>(*f, *g, effort, check, ctx.derived_store());
     ctx.progress(1.0);
     ctx.set_output(kResult, std::make_shared<const ScalarField3D>(f->grid(), std::move(out), f->name(), unit));
 }

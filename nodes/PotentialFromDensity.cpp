@@ -203,8 +203,9 @@ void compute_on_ranks(ComputeContext& ctx, const poisson::Options& opt, const Co
 
 void compute(ComputeContext& ctx) {
     auto rho = ctx.input<ScalarField3D>(kDensity);
-    const auto opt = kernels::potential_options(ctx.string(kBoundary), ctx.string(kKernel), ctx.string(kPrecision),
-                                                ctx.string(kMethod), ctx.string(kFftEffort));
+    auto opt = kernels::potential_options(ctx.string(kBoundary), ctx.string(kKernel), ctx.string(kPrecision),
+                                          ctx.string(kMethod), ctx.string(kFftEffort));
+    opt.store = ctx.derived_store();  // the kernel spectrum, kept in the run's cache
     if (opt.method == poisson::Method::Direct && opt.boundary != poisson::Boundary::Free)
         throw ctx.error(ErrorCode::BadParameter, kMethod, "method 'direct' supports boundary 'free' only");
 #ifdef PLASMAFLOW_MPI

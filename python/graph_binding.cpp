@@ -14,6 +14,7 @@
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
 #include "nodes/register_all_nodes.hpp"
+#include "nodes/common/process_caches.hpp"
 #include "nodes/common/software_versions.hpp"
 
 namespace pf::python {
@@ -249,6 +250,7 @@ PyResult PyGraph::run(const std::optional<std::vector<std::string>>& outputs, st
     } catch (const UserError& e) {
         raise_user_error(e);
     }
+    for (auto& k : node::process_caches()) result->kept.push_back(std::move(k));
     PyResult r{result};
     for (const auto& n : result->nodes) {
         if (n.status == NodeStatus::Failed) {

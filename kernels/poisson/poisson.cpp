@@ -8,7 +8,7 @@
 //  C. per x-slab i < N0: inverse c2c along y, c2r along z of the N1 needed rows only, store.
 // The kernel G(d) is even, G(i) = g(min(i, M - i) h) per axis, so its DFT is real and even:
 // it is computed as a DCT-I (REDFT00) of the (M/2+1)^3 octant and stored as that real octant,
-// 1/8 of a complex spectrum. Spectra are cached (see KernelCache).
+// 1/8 of a complex spectrum. Spectra are kept in the caller's store (Options::store).
 // Extremes: rho is scaled by 2^-e (max |rho| in [1, 2)) and the kernel is stored as
 // L <1/r> (L = the largest spacing), so every transform works on O(1) numbers in float32;
 // the physical factor k V_cell / L * 2^e / (M0 M1 M2) is applied once, in double.
@@ -105,44 +105,32 @@ inline T load(S v, double s) {
     return std::isfinite(v) ? static_cast<T>(static_cast<double>(v) * s) : T(0);
 }
 
-// ---- kernel spectrum cache -------------------------------------------------------------
-// A small process-wide LRU of real half-spectra keyed by (padded dims, spacing, kernel type),
-// one per precision. Guarded by a mutex because nodes run concurrently on executor threads;
-// the spectrum itself is computed outside the lock (two threads may both compute one: harmless).
+// ---- kernel spectrum ---------------------------------------------------------------------
+// The real half-spectrum of the Green's function on padded grid m with spacing h: a pure function
+// of (m, h's bits, kernel, precision). Kept in the caller's store (the run's cache: one per run,
+// counted in --cache-mb), and on disk when `keep` (kept_kernel.hpp); a kept one is always read
+// instead of computed. Two nodes missing at once may both compute it: harmless.
 template <class T>
-struct KernelCache {
-    using Key = std::tuple<Dims3, Vec3, Kernel>;
-    std::mutex mutex;
-    std::list<std::pair<Key, std::shared_ptr<const fft::Buffer<T>>>> entries;  // front = newest
-    static constexpr size_t kMax = 2;
-};
-
-template <class T>
-KernelCache<T>& kernel_cache() {
-    static KernelCache<T> c;
-    return c;
+std::string spectrum_key(const Dims3& m, const Vec3& h, Kernel kernel) {
+    std::string k = "poisson-spectrum:" + std::to_string(sizeof(T)) + ":" + std::to_string(static_cast<int>(kernel));
+    for (std::size_t a = 0; a < 3; ++a) {
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, &h[a], sizeof bits);
+        k += ":" + std::to_string(m[a]) + "/" + std::to_string(bits);
+    }
+    return k;
 }
 
-// `keep`: also keep the spectrum on disk (kept_kernel.hpp) when it had to be computed; a kept one
-// is always read instead of computed.
 template <class T>
-std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3& h, Kernel kernel, bool keep) {
-    auto& cache = kernel_cache<T>();
-    const typename KernelCache<T>::Key key{m, h, kernel};
-    {
-        std::lock_guard lock(cache.mutex);
-        for (auto it = cache.entries.begin(); it != cache.entries.end(); ++it)
-            if (it->first == key) {
-                cache.entries.splice(cache.entries.begin(), cache.entries, it);
-                return it->second;
-            }
-    }
+std::shared_ptr<const fft::Buffer<T>> kernel_spectrum(const Dims3& m, const Vec3& h, Kernel kernel, bool keep,
+                                                      DerivedStore* store) {
+    const std::string key = spectrum_key<T>(m, h, kernel);
+    if (store)
+        if (auto found = store->find<fft::Buffer<T>>(key)) return found;
     const Dims3 H{m[0] / 2 + 1, m[1] / 2 + 1, m[2] / 2 + 1};
     auto buf = std::make_shared<fft::Buffer<T>>(H[0] * H[1] * H[2]);
     auto remember = [&](std::shared_ptr<const fft::Buffer<T>> result) {
-        std::lock_guard lock(cache.mutex);
-        cache.entries.emplace_front(key, result);
-        if (cache.entries.size() > KernelCache<T>::kMax) cache.entries.pop_back();
+        if (store) store->keep_derived(key, result, result->size() * sizeof(T));
         return result;
     };
     const kept_kernel::Key kept{m, h, static_cast<int>(kernel), sizeof(T)};
@@ -180,7 +168,7 @@ SampleArray<T> free_fft(const ScalarField3D& rho, double s, const Options& opt, 
     const size_t ss = (m[1] * h2 + 7) / 8 * 8;  // slab stride, a multiple of 64 bytes: one alignment
     const auto P = [](size_t v) { return static_cast<std::ptrdiff_t>(v); };
 
-    auto K = kernel_spectrum<T>(m, g.spacing, opt.kernel, opt.effort == fft::Effort::Measure);
+    auto K = kernel_spectrum<T>(m, g.spacing, opt.kernel, opt.effort == fft::Effort::Measure, opt.store);
     report(hooks, 0.1);
     check_cancel(hooks);
 

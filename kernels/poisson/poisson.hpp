@@ -14,6 +14,7 @@
 #include <string>
 
 #include "core/data_types.hpp"
+#include "core/derived_store.hpp"
 #include "kernels/common/progress.hpp"
 #include "kernels/fft/fft.hpp"
 
@@ -33,6 +34,9 @@ struct Options {
     Precision precision = Precision::Float32;
     Method method = Method::Fft;  // Direct: free boundary only
     fft::Effort effort = fft::Effort::Estimate;
+    // Where the free-space kernel spectrum is kept between calls (the run's cache, under
+    // --cache-mb: core/derived_store.hpp); nullptr: computed (or read from the kept file) each call.
+    DerivedStore* store = nullptr;
 };
 
 // The result does not fit the output precision (float32 overflow): use float64.

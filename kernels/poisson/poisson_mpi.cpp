@@ -27,11 +27,13 @@
 #include <climits>
 #include <cmath>
 #include <complex>
+#include <cstring>
 #include <limits>
 #include <list>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -308,38 +310,27 @@ struct KernelBlock {
     fft::Buffer<T> data;
 };
 
-// A small per-precision cache like the serial one: a repeated solve (timesteps) skips the DCT.
-// The block depends on (M, spacing, kernel, P, rank) only. A hit must happen on every rank or
-// on none (the miss path is collective), so hits are agreed by allreduce.
+// Kept in the caller's store (the run's cache, as the serial spectrum: Options::store), so a
+// repeated solve (timesteps) skips the DCT. The block depends on (M, spacing, kernel, P, rank)
+// only. A hit must happen on every rank or on none (the miss path is collective), so hits are
+// agreed by allreduce: one rank whose cache evicted its block makes every rank compute.
 template <class T>
-struct BlockCache {
-    using Key = std::tuple<Dims3, Vec3, Kernel, int, int>;
-    std::mutex mutex;
-    std::list<std::pair<Key, std::shared_ptr<const KernelBlock<T>>>> entries;  // front = newest
-    static constexpr size_t kMax = 2;
-};
-
-template <class T>
-BlockCache<T>& block_cache() {
-    static BlockCache<T> c;
-    return c;
+std::string block_key(const Dims3& m, const Vec3& h, Kernel kernel, const Communicator& comm) {
+    std::string k = "poisson-mpi-block:" + std::to_string(sizeof(T)) + ":" + std::to_string(static_cast<int>(kernel)) +
+                    ":" + std::to_string(comm.rank()) + "/" + std::to_string(comm.size());
+    for (std::size_t a = 0; a < 3; ++a) {
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, &h[a], sizeof bits);
+        k += ":" + std::to_string(m[a]) + "/" + std::to_string(bits);
+    }
+    return k;
 }
 
 template <class T>
 std::shared_ptr<const KernelBlock<T>> kernel_block(const Dims3& m, const Vec3& h, Kernel kernel,
-                                                   const Communicator& comm) {
-    auto& cache = block_cache<T>();
-    const typename BlockCache<T>::Key key{m, h, kernel, comm.size(), comm.rank()};
-    std::shared_ptr<const KernelBlock<T>> hit;
-    {
-        std::lock_guard lock(cache.mutex);
-        for (auto it = cache.entries.begin(); it != cache.entries.end(); ++it)
-            if (it->first == key) {
-                cache.entries.splice(cache.entries.begin(), cache.entries, it);
-                hit = it->second;
-                break;
-            }
-    }
+                                                   const Communicator& comm, DerivedStore* store) {
+    const std::string key = block_key<T>(m, h, kernel, comm);
+    std::shared_ptr<const KernelBlock<T>> hit = store ? store->find<KernelBlock<T>>(key) : nullptr;
     if (comm.allreduce(hit ? 1.0 : 0.0, ReduceOp::Min) > 0) return hit;
 
     const size_t H0 = m[0] / 2 + 1, H1 = m[1] / 2 + 1, H2 = m[2] / 2 + 1;
@@ -366,9 +357,7 @@ std::shared_ptr<const KernelBlock<T>> kernel_block(const Dims3& m, const Vec3& h
     });
     plan.execute();
     std::shared_ptr<const KernelBlock<T>> result = std::move(block);
-    std::lock_guard lock(cache.mutex);
-    cache.entries.emplace_front(key, result);
-    if (cache.entries.size() > BlockCache<T>::kMax) cache.entries.pop_back();
+    if (store) store->keep_derived(key, result, result->data.size() * sizeof(T));
     return result;
 }
 
@@ -451,7 +440,7 @@ SampleArray<T> free_distributed(const ScalarField3D& rho, const Grid3& global, d
     const auto P = [](size_t v) { return static_cast<std::ptrdiff_t>(v); };
     if (n[0] * m[1] > static_cast<size_t>(INT_MAX)) throw std::length_error("grid too large for one MPI exchange");
 
-    auto K = kernel_block<T>(m, global.spacing, opt.kernel, comm);
+    auto K = kernel_block<T>(m, global.spacing, opt.kernel, comm, opt.store);
     // Every rank's kernel rows decide every rank's columns: ask FFTW's answer rather than assume it.
     std::vector<long long> qs(2 * static_cast<size_t>(comm.size()));
     const long long mine[2] = {static_cast<long long>(K->q.begin), static_cast<long long>(K->q.count)};

@@ -27,6 +27,7 @@
 #include "core/sample_memory.hpp"
 #include "core/slabs.hpp"
 #include "kernels/poisson/poisson.hpp"
+#include "core/cache.hpp"
 #include "kernels/poisson/poisson_mpi.hpp"
 #include "tests/mpi/mpi_test_support.hpp"
 
@@ -244,14 +245,29 @@ TEST(PoissonMpi, MeasuredPlansMatchSerial) {
     std::filesystem::remove_all(dir, ec);
 }
 
-// The second solve takes the kernel block from the cache: the same samples exactly.
+// The second solve takes the kernel block from the run's cache (Options::store): the same samples
+// exactly. A block found on some ranks only (one rank's cache lost it) makes every rank compute
+// it, and nothing hangs.
 TEST(PoissonMpi, RepeatedSolveIsIdentical) {
     for (Precision p : {Precision::Float32, Precision::Float64}) {
         const ScalarField3D rho = random_rho(grid_of({13, 10, 9}, kCubic), p);
-        const Options o = options(Boundary::Free, p, Kernel::Integrated);
-        const ScalarField3D a = distributed(rho, o), b = distributed(rho, o);
+        OutputCache cache(std::size_t{1} << 30);
+        Options o = options(Boundary::Free, p, Kernel::Integrated);
+        o.store = &cache;
+        const ScalarField3D a = distributed(rho, o);
+        const std::size_t block = cache.derived_bytes();
+        EXPECT_GT(block, 0u);
+        const ScalarField3D b = distributed(rho, o);
+        EXPECT_EQ(cache.derived_bytes(), block);
+        OutputCache empty(std::size_t{1} << 30);
+        if (world().rank() == world().size() - 1) o.store = &empty;  // this rank misses
+        const ScalarField3D c = distributed(rho, o);
         ASSERT_EQ(a.size(), b.size());
-        for (std::size_t q = 0; q < a.size(); ++q) ASSERT_EQ(a.value(q), b.value(q)) << q;
+        ASSERT_EQ(a.size(), c.size());
+        for (std::size_t q = 0; q < a.size(); ++q) {
+            ASSERT_EQ(a.value(q), b.value(q)) << q;
+            ASSERT_EQ(a.value(q), c.value(q)) << q;
+        }
     }
 }
 
@@ -387,7 +403,9 @@ void print_rank_line(const std::string& line) {
 TEST(PoissonMpiFigures, DISABLED_Full241x401x401) {
     const Dims3 n{241, 401, 401};
     const RowRange r = my_rows(n[0]);
-    const Options o = options(Boundary::Free, Precision::Float32);
+    OutputCache cache(std::size_t{4} << 30);
+    Options o = options(Boundary::Free, Precision::Float32);
+    o.store = &cache;  // the second run finds the kernel block there
     const ScalarField3D rho = bunch_rows(n, r);
     Grid3 global = rho.grid();
     global.dims = n;

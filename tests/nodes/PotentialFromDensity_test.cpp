@@ -5,6 +5,9 @@
 #include <limits>
 #include <random>
 
+#include "core/cache.hpp"
+#include "core/executor.hpp"
+#include "core/graph_json.hpp"
 #include "kernels/poisson/poisson.hpp"
 #include "tests/support/error_checks.hpp"
 #include "tests/support/node_harness.hpp"
@@ -308,6 +311,52 @@ TEST(PotentialFromDensity, GoodSizesAndPadding) {
     EXPECT_EQ(fft::good_size(11), 12u);
     EXPECT_EQ(poisson::free_padded_dims({241, 401, 401}), (Dims3{486, 810, 810}));
     EXPECT_EQ(poisson::free_padded_dims({1, 2, 3}), (Dims3{1, 4, 6}));
+}
+
+// The free-space kernel spectrum is kept in the run's cache (core/derived_store.hpp), under its
+// budget, and nowhere else: a second density on the same grid finds it there and gives the same
+// potential bit for bit as a run with no cache at all; a budget too small for it keeps nothing.
+RunResult run_potential(std::uint64_t seed, OutputCache* cache) {
+    const std::string text = R"({"format": "plasmaflow-graph", "version": 1,
+      "nodes": [{"id": "wake", "type": "SyntheticWakefield",
+                 "params": {"dims": [24, 32, 32], "particles_per_species": 10, "seed": )" +
+                             std::to_string(seed) + R"(}},
+                {"id": "V", "type": "PotentialFromDensity"}],
+      "links": [{"from": "wake.rho", "to": "V.density"}]})";
+    LoadResult g = graph_from_json_text(text, {});
+    EXPECT_TRUE(g.ok());
+    RunOptions o;
+    o.threads = 2;
+    o.cache = cache;
+    o.targets = {"V"};
+    return Executor(registry()).run(g.graph, o);
+}
+
+std::vector<double> values_of(const RunResult& r) {
+    const NodeRecord* n = r.find("V");
+    EXPECT_TRUE(n && n->status == NodeStatus::Computed) << (n ? n->error : "no node V");
+    auto V = value_as<ScalarField3D>(n->outputs.at("potential"));
+    std::vector<double> v(V->size());
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = V->value(i);
+    return v;
+}
+
+TEST(PotentialFromDensity, TheKernelSpectrumIsKeptInTheRunsCacheUnderItsBudget) {
+    OutputCache cache(std::size_t{1} << 30);
+    run_potential(1, &cache);
+    const std::size_t spectrum = cache.derived_bytes();
+    // The padded grid of 24 x 32 x 32 cells is 48 x 64 x 64: its real octant is 25 x 33 x 33 floats.
+    EXPECT_EQ(spectrum, std::size_t{25} * 33 * 33 * sizeof(float));
+    const RunResult second = run_potential(2, &cache);  // another density: V computes again
+    EXPECT_EQ(cache.derived_bytes(), spectrum);          // and found the spectrum kept
+    EXPECT_EQ(values_of(second), values_of(run_potential(2, nullptr)));
+    bool listed = false;
+    for (const auto& k : second.kept)
+        if (k.name == "run_cache") listed = k.bytes == cache.used_bytes() && k.bytes >= spectrum;
+    EXPECT_TRUE(listed) << "the run report lists the run's cache with its bytes";
+    OutputCache small(spectrum - 1);  // the outputs fit, the spectrum does not
+    EXPECT_EQ(values_of(run_potential(2, &small)), values_of(run_potential(2, nullptr)));
+    EXPECT_EQ(small.derived_bytes(), 0u);
 }
 
 }  // namespace potential_from_density_test
