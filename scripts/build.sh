@@ -29,6 +29,9 @@ case "$flavour" in
 esac
 if command -v ccache >/dev/null; then
   flags+=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  # Paths relative to the checkout in ccache's keys (and no working folder in them), so a clone in
+  # another folder (CI's fresh clone) finds what an earlier build of the same sources compiled.
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
 fi
 jobs="${PLASMAFLOW_JOBS:-$(nproc)}"
 werror=ON
