@@ -78,7 +78,7 @@ cat > chain.json <<'JSON'
  "layout": {"wake": [0, 40], "gradient": [230, 40], "magnitude": [460, 40], "downsample": [0, 300], "render": [230, 300],
             "@view": {"pan": [20, 20], "zoom": 0.9, "shown": ["render"]}}}
 JSON
-printf 'wait-idle\nclick node:render\nclick param:colormap\nframes 2\nmark-edit change\nclick option:colormap=hot\nwait-idle\nquit\n' > chain.txt
+printf 'wait-idle\nclick node:render\nclick param:colour_map\nframes 2\nmark-edit change\nclick option:colour_map=hot\nwait-idle\nquit\n' > chain.txt
 "$exe" edit chain.json --size 1400x860 --events chain.txt --bench-report rchain.json > echain.log 2>&1
 change=$(field rchain.json marks_s.change)
 render_s=$(field rchain.json nodes.render.seconds)

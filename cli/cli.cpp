@@ -21,6 +21,7 @@
 #include "cli/volume.hpp"
 #include "core/atomic_file.hpp"
 #include "core/executor.hpp"
+#include "core/former_keys.hpp"
 #include "core/graph_json.hpp"
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
@@ -99,6 +100,7 @@ std::optional<std::string> parse_run_args(const std::vector<std::string>& a, std
         } else if (allow_run_options && s == "--out") {
             auto v = value("--out");
             if (!v) return need("--out");
+            if (v->empty()) return std::string("--out needs a folder (an empty one was given)");
             r.out_dir = *v;
         } else if (allow_run_options && s == "--report") {
             auto v = value("--report");
@@ -178,7 +180,8 @@ bool out_of_double_range(const std::string& text) {
 
 // Applies `--set node.param=value`. A value for a path parameter typed on the command line is
 // relative to the current folder, so it is made absolute here (graph-file paths stay relative).
-Problems apply_sets(Graph& g, const NodeRegistry& registry, const std::vector<std::string>& sets) {
+Problems apply_sets(Graph& g, const NodeRegistry& registry, const std::vector<std::string>& sets,
+                    std::vector<std::string>& warnings) {
     Problems problems;
     for (const auto& s : sets) {
         auto eq = s.find('=');
@@ -193,7 +196,7 @@ Problems apply_sets(Graph& g, const NodeRegistry& registry, const std::vector<st
             continue;
         }
         const NodeType* type = registry.find(n->type);
-        const ParamDecl* pd = type ? type->decl.find_param(target->key) : nullptr;
+        const ParamDecl* pd = type ? type->decl.find_param_by_any_key(target->key) : nullptr;
         if (!pd) {
             std::string list;
             if (type)
@@ -203,6 +206,9 @@ Problems apply_sets(Graph& g, const NodeRegistry& registry, const std::vector<st
                                            (list.empty() ? "" : " (parameters: " + list + ")")});
             continue;
         }
+        if (pd->key != target->key)
+            warnings.push_back("--set '" + s + "': " + n->type + "'s '" + target->key + "' is now '" + pd->key +
+                               "'; the old key still works");
         std::string text = s.substr(eq + 1);
         Value v;
         if (pd->type == ValueType::String || pd->type == ValueType::Enum || pd->type == ValueType::FilePath) {
@@ -236,6 +242,7 @@ void print_problems(std::ostream& err, const std::string& file, const Problems& 
 std::optional<Graph> load_for_cli(const RunArgs& r, const NodeRegistry& registry, std::ostream& err,
                                   std::vector<std::string>* node_pointers = nullptr) {
     LoadResult loaded = load_graph_file(r.graph);
+    for (const std::string& w : rename_former_keys(loaded.graph, registry)) err << "warning: " << r.graph << ": " << w << "\n";
     Problems problems = loaded.problems;
     Problems flatten_problems;
     std::vector<std::string> pointers;  // empty: the flattened graph is the file's, node for node
@@ -248,7 +255,9 @@ std::optional<Graph> load_for_cli(const RunArgs& r, const NodeRegistry& registry
     }
     // A graph that did not load holds only part of its groups: their faults would be noise.
     if (loaded.ok()) problems.insert(problems.end(), flatten_problems.begin(), flatten_problems.end());
-    Problems set_problems = apply_sets(graph, registry, r.sets);
+    std::vector<std::string> set_warnings;
+    Problems set_problems = apply_sets(graph, registry, r.sets, set_warnings);
+    for (const std::string& w : set_warnings) err << "warning: " << w << "\n";
     problems.insert(problems.end(), set_problems.begin(), set_problems.end());
     if (loaded.ok() && flatten_problems.empty()) {
         Problems v = validate_graph(graph, registry);

@@ -42,6 +42,13 @@ std::string escape_md(std::string s) {
     return out;
 }
 
+// " (formerly `a`, `b`)" for a renamed port or parameter; "" otherwise.
+std::string formerly_text(const std::vector<std::string>& former, const char* quote) {
+    std::string t;
+    for (const auto& f : former) t += (t.empty() ? " (formerly " : ", ") + std::string(quote) + f + quote;
+    return t.empty() ? t : t + ")";
+}
+
 }  // namespace
 
 std::string node_docs_text(const NodeRegistry& registry) {
@@ -51,14 +58,16 @@ std::string node_docs_text(const NodeRegistry& registry) {
         o << d.type << "  [" << d.category << "]\n  " << d.doc << "\n";
         for (const auto& p : d.inputs)
             o << "  in   " << p.key << " : " << value_type_name(p.type) << (p.optional ? " (optional)" : "")
-              << (p.unit.empty() ? "" : " [" + p.unit + "]") << " - " << p.doc << "\n";
+              << (p.unit.empty() ? "" : " [" + p.unit + "]") << " - " << p.doc << formerly_text(p.former_keys, "'")
+              << "\n";
         for (const auto& p : d.outputs)
             o << "  out  " << p.key << " : " << value_type_name(p.type) << (p.unit.empty() ? "" : " [" + p.unit + "]")
               << " - " << p.doc << "\n";
         for (const auto& p : d.params) {
             std::string r = range_of(p);
             o << "  param " << p.key << " : " << value_type_name(p.type) << " = " << default_of(p)
-              << (r.empty() ? "" : " in " + r) << (p.unit.empty() ? "" : " [" + p.unit + "]") << " - " << p.doc << "\n";
+              << (r.empty() ? "" : " in " + r) << (p.unit.empty() ? "" : " [" + p.unit + "]") << " - " << p.doc
+              << formerly_text(p.former_keys, "'") << "\n";
         }
         o << "\n";
     }
@@ -75,7 +84,7 @@ std::string node_docs_markdown(const NodeRegistry& registry) {
             o << "| port | direction | type | unit | doc |\n|---|---|---|---|---|\n";
             for (const auto& p : d.inputs)
                 o << "| `" << p.key << "` | in" << (p.optional ? " (optional)" : "") << " | " << value_type_name(p.type)
-                  << " | " << p.unit << " | " << escape_md(p.doc) << " |\n";
+                  << " | " << p.unit << " | " << escape_md(p.doc) << formerly_text(p.former_keys, "`") << " |\n";
             for (const auto& p : d.outputs)
                 o << "| `" << p.key << "` | out | " << value_type_name(p.type) << " | " << p.unit << " | "
                   << escape_md(p.doc) << " |\n";
@@ -85,7 +94,8 @@ std::string node_docs_markdown(const NodeRegistry& registry) {
             o << "| parameter | type | default | range | unit | doc |\n|---|---|---|---|---|---|\n";
             for (const auto& p : d.params)
                 o << "| `" << p.key << "` | " << value_type_name(p.type) << " | " << escape_md(default_of(p)) << " | "
-                  << escape_md(range_of(p)) << " | " << p.unit << " | " << escape_md(p.doc) << " |\n";
+                  << escape_md(range_of(p)) << " | " << p.unit << " | " << escape_md(p.doc)
+                  << formerly_text(p.former_keys, "`") << " |\n";
             o << "\n";
         }
     }

@@ -12,6 +12,7 @@
 #include "cli/run_graph.hpp"
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
+#include "core/former_keys.hpp"
 #include "core/graph_json.hpp"
 #include "core/node_type.hpp"
 #include "core/sha256.hpp"
@@ -58,8 +59,13 @@ std::optional<json> load_record(const std::string& file, std::ostream& err, cons
     return r;
 }
 
-// The record's graph, loaded (its input paths are absolute: graph_as_run).
-LoadResult embedded_graph(const json& record) { return graph_from_json_text(record["graph"].dump(), fs::current_path()); }
+// The record's graph, loaded (its input paths are absolute: graph_as_run), with the keys renamed
+// since the record was made brought up to date (an older output's record uses the old ones).
+LoadResult embedded_graph(const json& record, const NodeRegistry& registry) {
+    LoadResult r = graph_from_json_text(record["graph"].dump(), fs::current_path());
+    rename_former_keys(r.graph, registry);
+    return r;
+}
 
 std::string str(const json& j, const char* key) {
     auto it = j.find(key);
@@ -101,7 +107,7 @@ void print_record(const json& r, const std::string& file, const NodeRegistry& re
         out << "  command      " << cmd << "\n";
     }
     if (!str(r, "graph_file").empty()) out << "  graph file   " << str(r, "graph_file") << "\n";
-    LoadResult g = embedded_graph(r);
+    LoadResult g = embedded_graph(r, registry);
     out << "  graph        " << g.graph.nodes.size() << " nodes, " << g.graph.links.size() << " links";
     const auto params = non_default_params(g.graph, registry);
     out << (params.empty() ? ", every parameter at its default\n" : "; parameters not at their defaults:\n");
@@ -151,7 +157,7 @@ int cmd_provenance(const std::vector<std::string>& args, const NodeRegistry& reg
     if (!r) return kExitBadInput;
     if (!graph_out.empty()) {
         // The embedded graph as a graph file: edit it, or run it with `plasmaflow run`.
-        LoadResult g = embedded_graph(*r);
+        LoadResult g = embedded_graph(*r, registry);
         try {
             save_graph_file(g.graph, graph_out);
         } catch (const UserError& e) {
@@ -232,7 +238,7 @@ int cmd_reproduce(const std::vector<std::string>& args, const NodeRegistry& regi
         }
     }
 
-    LoadResult loaded = embedded_graph(*r);
+    LoadResult loaded = embedded_graph(*r, registry);
     Problems problems = loaded.problems;
     NodeInstance* w = loaded.graph.find(writer);
     if (!w) problems.push_back(Problem{writer, {}, {}, "the record names writer node '" + writer + "', not in its graph"});

@@ -131,7 +131,10 @@ std::optional<std::string> parse(const std::vector<std::string>& a, VolumeArgs& 
                 r.render["range_lo"] = *lo;
                 r.render["range_hi"] = *hi;
             } else {
-                r.render[s.substr(2)] = *v;  // enum parameters; VolumeRender checks the option
+                // Enum parameters; VolumeRender checks the option. Two flags keep their short names.
+                const std::string flag = s.substr(2);
+                const std::string key = flag == "colormap" ? "colour_map" : flag == "precision" ? "texture_precision" : flag;
+                r.render[key] = *v;
             }
         } else if (!s.empty() && s[0] == '-') {
             return "unknown option '" + s + "'";
@@ -417,7 +420,7 @@ int volume_series(const std::vector<std::string>& args, const VolumeArgs& r, con
         render["range_lo"] = lo;
         render["range_hi"] = hi;
     }
-    if (!render.count("colormap")) render["colormap"] = std::string(render::colormap_name(widest->colormap));
+    if (!render.count("colour_map")) render["colour_map"] = std::string(render::colormap_name(widest->colormap));
     if (!render.count("scale"))
         render["scale"] = std::string(widest->scale == render::Scale::Log      ? "log"
                                       : widest->scale == render::Scale::Symlog ? "symlog"
@@ -425,7 +428,7 @@ int volume_series(const std::vector<std::string>& args, const VolumeArgs& r, con
     if (!render.count("fit")) render["fit"] = std::string("box");
     out << "series: colour range [" << render::short_number(std::get<double>(render.at("range_lo"))) << ", "
         << render::short_number(std::get<double>(render.at("range_hi"))) << "], colormap "
-        << std::get<std::string>(render.at("colormap")) << ", scale " << std::get<std::string>(render.at("scale"))
+        << std::get<std::string>(render.at("colour_map")) << ", scale " << std::get<std::string>(render.at("scale"))
         << ", camera on the whole box, for every frame\n";
     for (std::uint64_t n : pick.iterations) {
         Graph g;

@@ -3,7 +3,7 @@ add_library(plasmaflow_core STATIC
   atomic_file.cpp cache.cpp communicator.cpp slabs.cpp data_request.cpp data_types.cpp errors.cpp executor.cpp graph.cpp memory_plan.cpp graph_json.cpp
   sample_memory.cpp
   node_decl.cpp node_type.cpp problems.cpp provenance.cpp sha256.cpp subgraph.cpp validate.cpp value.cpp
-  settings.cpp unit_dimension.cpp
+  former_keys.cpp settings.cpp unit_dimension.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 target_include_directories(plasmaflow_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(plasmaflow_core PUBLIC TBB::tbb PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json plasmaflow_warnings)

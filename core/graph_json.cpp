@@ -6,6 +6,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
@@ -15,6 +18,28 @@ namespace pf {
 namespace {
 using json = nlohmann::json;
 using ordered_json = nlohmann::ordered_json;
+
+struct DuplicateKey : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+// A key as a message may show it: control characters as \xNN (a NUL or a terminal escape from
+// the file never reaches the terminal raw), at most 80 characters.
+std::string printable(const std::string& key) {
+    static const char* const hex = "0123456789abcdef";
+    std::string out;
+    for (const char c : key.substr(0, 80)) {
+        const auto u = static_cast<unsigned char>(c);
+        if (u < 0x20 || u == 0x7f) {
+            out += "\\x";
+            out += hex[u >> 4];
+            out += hex[u & 15];
+        } else {
+            out += c;
+        }
+    }
+    return key.size() > 80 ? out + "..." : out;
+}
 
 constexpr const char* kFormat = "plasmaflow-graph";
 constexpr int kVersion = 1;
@@ -278,9 +303,23 @@ LoadResult graph_from_json_text(const std::string& text, const std::filesystem::
     try {
         // Deeper nesting than any graph needs is refused while parsing: nlohmann's serialiser is
         // recursive, so a 100,000-deep "metadata" would overflow the stack when saved or embedded.
-        root = json::parse(text, [](int depth, json::parse_event_t, json&) {
+        // A key given twice in one object would silently keep the last value (a parameter set
+        // twice, one of two "nodes" arrays): refused, naming the key. One set of keys per object
+        // being read, innermost last.
+        std::vector<std::set<std::string>> keys;
+        root = json::parse(text, [&keys](int depth, json::parse_event_t event, json& parsed) {
             if (depth > kMaxGraphJsonDepth)
                 throw std::length_error("JSON nested deeper than " + std::to_string(kMaxGraphJsonDepth) + " levels");
+            if (event == json::parse_event_t::object_start) {
+                keys.emplace_back();
+            } else if (event == json::parse_event_t::object_end) {
+                if (!keys.empty()) keys.pop_back();
+            } else if (event == json::parse_event_t::key && !keys.empty()) {
+                const std::string& key = parsed.get_ref<const std::string&>();
+                if (!keys.back().insert(key).second)
+                    throw DuplicateKey("the key \"" + printable(key) + "\" appears twice in one object (the file "
+                                       "would mean only the second): remove one");
+            }
             return true;
         });
     } catch (const json::out_of_range& e) {  // 1e999: no double holds it
@@ -291,6 +330,9 @@ LoadResult graph_from_json_text(const std::string& text, const std::filesystem::
         result.problems.push_back(Problem{{}, {}, "", std::string("malformed JSON: ") + e.what()});
         return result;
     } catch (const std::length_error& e) {
+        result.problems.push_back(Problem{{}, {}, "", e.what()});
+        return result;
+    } catch (const DuplicateKey& e) {
         result.problems.push_back(Problem{{}, {}, "", e.what()});
         return result;
     }

@@ -28,6 +28,31 @@ const PortDecl* NodeDecl::find_input(std::string_view key) const { return find_b
 const PortDecl* NodeDecl::find_output(std::string_view key) const { return find_by_key(outputs, key); }
 const ParamDecl* NodeDecl::find_param(std::string_view key) const { return find_by_key(params, key); }
 
+namespace {
+template <class D>
+const D* find_by_any_key(const std::vector<D>& decls, std::string_view key) {
+    if (const D* d = find_by_key(decls, key)) return d;
+    for (const D& d : decls)
+        for (const std::string& f : d.former_keys)
+            if (f == key) return &d;
+    return nullptr;
+}
+}  // namespace
+
+const PortDecl* NodeDecl::find_input_by_any_key(std::string_view key) const { return find_by_any_key(inputs, key); }
+const PortDecl* NodeDecl::find_output_by_any_key(std::string_view key) const { return find_by_any_key(outputs, key); }
+const ParamDecl* NodeDecl::find_param_by_any_key(std::string_view key) const { return find_by_any_key(params, key); }
+
+PortDecl formerly(PortDecl p, std::string former) {
+    p.former_keys.push_back(std::move(former));
+    return p;
+}
+
+ParamDecl formerly(ParamDecl p, std::string former) {
+    p.former_keys.push_back(std::move(former));
+    return p;
+}
+
 PortDecl with_dimension(PortDecl p, UnitDimension d) {
     p.dimension = d;
     return p;

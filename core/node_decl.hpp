@@ -29,6 +29,9 @@ struct PortDecl {
     // Physical dimension: on an input, the one it expects (links from outputs of another
     // dimension are refused); on an output, the one it always produces. nullopt = any / unknown.
     std::optional<UnitDimension> dimension;
+    // Keys this port had before it was renamed: graphs saved with one still load, renamed to
+    // `key` with a warning (core/former_keys.hpp). Never reused for another port.
+    std::vector<std::string> former_keys;
 };
 
 // How a FilePath parameter is used: the executor resolves the path and, for inputs,
@@ -46,6 +49,8 @@ struct ParamDecl {
     std::string unit;                  // SI unit, "" for dimensionless
     std::string doc;
     FileRole file_role = FileRole::None;
+    // Keys this parameter had before it was renamed (as for ports): still accepted, with a warning.
+    std::vector<std::string> former_keys;
 
     bool required() const { return is_empty(default_value); }
 };
@@ -130,6 +135,10 @@ struct NodeDecl {
     const PortDecl* find_input(std::string_view key) const;
     const PortDecl* find_output(std::string_view key) const;
     const ParamDecl* find_param(std::string_view key) const;
+    // The port or parameter whose key or one of whose former keys is `key` (nullptr: none).
+    const PortDecl* find_input_by_any_key(std::string_view key) const;
+    const PortDecl* find_output_by_any_key(std::string_view key) const;
+    const ParamDecl* find_param_by_any_key(std::string_view key) const;
 };
 
 // Small helpers so declarations read as tables.
@@ -137,6 +146,9 @@ PortDecl port(std::string key, ValueType type, std::string doc, std::string unit
 PortDecl optional_port(std::string key, ValueType type, std::string doc, std::string unit = {});
 // The same port with a declared physical dimension.
 PortDecl with_dimension(PortDecl p, UnitDimension d);
+// The same port or parameter, also known under `former`, the key it had before a rename.
+PortDecl formerly(PortDecl p, std::string former);
+ParamDecl formerly(ParamDecl p, std::string former);
 
 ParamDecl number_param(std::string key, double def, std::optional<double> min,
                        std::optional<double> max, std::string unit, std::string doc);

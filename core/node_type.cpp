@@ -196,6 +196,12 @@ std::vector<std::string> check_declaration(const NodeDecl& decl) {
         if (!out_keys.insert(p.key).second) add("duplicate output key '" + p.key + "'");
         if (p.doc.empty()) add("output '" + p.key + "' has no doc");
     }
+    // A former key (PortDecl/ParamDecl::former_keys) names one thing only, never a current key.
+    std::set<std::string> former;
+    auto add_former = [&](const std::vector<std::string>& f, std::set<std::string>& current) {
+        for (const auto& k : f)
+            if (!former.insert(k).second || current.count(k)) add("former key '" + k + "' is taken");
+    };
     for (const auto& p : decl.params) {
         if (!keys.insert(p.key).second) add("duplicate key '" + p.key + "' (inputs and params share keys)");
         if (p.doc.empty()) add("parameter '" + p.key + "' has no doc");
@@ -206,6 +212,9 @@ std::vector<std::string> check_declaration(const NodeDecl& decl) {
             if (!why.empty()) add("default of '" + p.key + "': " + why);
         }
     }
+    for (const auto& p : decl.inputs) add_former(p.former_keys, keys);
+    for (const auto& p : decl.params) add_former(p.former_keys, keys);
+    for (const auto& p : decl.outputs) add_former(p.former_keys, out_keys);
     return problems;
 }
 

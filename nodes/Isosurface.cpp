@@ -36,7 +36,9 @@ namespace pf {
 namespace {
 
 constexpr const char* kField = "field";
-constexpr const char* kColorField = "color_field";
+constexpr const char* kColorField = "colour_field";  // formerly "color_field"
+// The vertex scalar's name when the colour field has none (as before the port was renamed).
+constexpr const char* kUnnamedColour = "color_field";
 constexpr const char* kMesh = "mesh";
 constexpr const char* kTriangleCount = "triangle_count";
 constexpr const char* kIsoValue = "iso_value";
@@ -91,8 +93,10 @@ NodeDecl declare() {
     d.doc = "Watertight isosurface of a scalar field (marching cubes, or tetrahedra) as an indexed triangle mesh.";
     d.inputs = {
         port(kField, ValueType::ScalarField3D, "the field, e.g. the charge density rho", "C/m^3"),
-        optional_port(kColorField, ValueType::ScalarField3D,
-                      "a field on the same grid sampled (trilinearly) at each vertex, as a vertex scalar named after it"),
+        formerly(optional_port(kColorField, ValueType::ScalarField3D,
+                               "a field on the same grid sampled (trilinearly) at each vertex, as a vertex scalar "
+                               "named after it"),
+                 "color_field"),
     };
     d.outputs = {
         port(kMesh, ValueType::TriangleMesh,
@@ -191,7 +195,7 @@ kernels::IsosurfaceOptions options(const ComputeContext& ctx, double iso, std::s
     opt.stride = stride;
     opt.normals = ctx.boolean(kComputeNormals);
     opt.color = color;
-    if (color) opt.scalar_name = color->name().empty() ? std::string(kColorField) : color->name();
+    if (color) opt.scalar_name = color->name().empty() ? std::string(kUnnamedColour) : color->name();
     else opt.scalar_name = kScalarName;
     return opt;
 }

@@ -33,7 +33,7 @@ constexpr const char* kIndex = "index";
 constexpr const char* kMiddle = "middle";
 constexpr const char* kPixels = "pixels_per_sample";
 constexpr const char* kBackground = "background";
-constexpr const char* kAnnotate = "annotate";
+constexpr const char* kAnnotate = "overlays";  // formerly "annotate", as VolumeRender calls it
 constexpr const char* kRead = "read";
 constexpr const char* kPlane = "plane";
 constexpr const char* kWholeField = "field";
@@ -61,7 +61,7 @@ NodeDecl declare() {
         integer_param(kIndex, 0, 0, std::nullopt, "sample index along the axis (where = index)"),
         integer_param(kPixels, 0, 0, 64, "pixels per sample side; 0 = the most that keeps the longer side <= 1024 px (at least 1)"),
         vec3_param(kBackground, {0.0, 0.0, 0.0}, 0.0, 1.0, "", "margin colour (r, g, b in 0..1)"),
-        bool_param(kAnnotate, true, "draw the axes with SI-scaled ticks and the colour bar"),
+        formerly(bool_param(kAnnotate, true, "draw the axes with SI-scaled ticks and the colour bar"), "annotate"),
         enum_param(kRead, kPlane, {kPlane, kWholeField},
                    "plane: ask the input for only the one or two sample planes the slice needs (a reader reads only "
                    "them; auto colours come from the slice); field: the whole field (auto colours from all of it, "

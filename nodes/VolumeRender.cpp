@@ -68,7 +68,7 @@ constexpr const char* kDistance = "distance";
 constexpr const char* kUpAxis = "up_axis";
 constexpr const char* kFit = "fit";
 constexpr const char* kSlices = "slices";
-constexpr const char* kPrecision = "precision";
+constexpr const char* kPrecision = "texture_precision";  // formerly "precision"
 constexpr const char* kEmptySpace = "empty_space";
 constexpr const char* kCompositing = "compositing";
 constexpr const char* kShading = "shading";
@@ -177,8 +177,9 @@ NodeDecl declare() {
         enum_param(kShading, "off", kShadings,
                    "gradient shading with a headlight (on: the 3D shape of a sheath reads at a glance; costs six "
                    "more samples per sample)"),
-        enum_param(kPrecision, "f16", kTexturePrecisions,
+        formerly(enum_param(kPrecision, "f16", kTexturePrecisions,
                    "texture precision of the normalised field (u8 is fastest; fields with NaN use at least f16)"),
+                 "precision"),
         // 2: the built-in wakefield's quiet plasma (its noise reaches alpha 2.3e-4) is left out, a
         // third of the box drawn at rest (render/gl/empty_space.hpp).
         number_param(kEmptySpace, 2.0, 0.0, 64.0, "8-bit levels",

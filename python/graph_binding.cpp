@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <thread>
 
+#include "core/former_keys.hpp"
 #include "core/graph_json.hpp"
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
@@ -143,6 +144,12 @@ std::vector<std::string> python_command() {
 
 }  // namespace
 
+// A Python warning (warnings.warn), e.g. for a key a graph or a call still uses after a rename.
+void warn_python(const std::string& text) { py::module_::import("warnings").attr("warn")(text); }
+void warn_former(const std::string& type, const std::string& old_key, const std::string& key) {
+    warn_python(type + ": '" + old_key + "' is now '" + key + "'; the old key still works");
+}
+
 // -- Graph --
 
 PyGraph::PyGraph() : cache_(std::make_shared<OutputCache>(std::size_t{2048} << 20)) {}
@@ -150,6 +157,7 @@ PyGraph::PyGraph() : cache_(std::make_shared<OutputCache>(std::size_t{2048} << 2
 PyGraph PyGraph::load(const std::string& path) {
     LoadResult r = load_graph_file(path);
     if (!r.ok()) raise_error(r.problems.front().format(), r.problems.front().node_id, r.problems.front().key, path);
+    for (const std::string& w : rename_former_keys(r.graph, registry())) warn_python(path + ": " + w);
     // Groups are dissolved here, as `plasmaflow run` does: set/get, validation and the run all
     // name the flattened ids ("group__inner").
     Problems flat;
@@ -177,12 +185,13 @@ void PyGraph::set(const std::string& target, const py::handle& value) {
     NodeInstance* n = graph_.find(ep->node);
     if (!n) raise_error("no node '" + ep->node + "' in the graph", ep->node);
     const NodeType& t = node_type(n->type);
-    const ParamDecl* pd = t.decl.find_param(ep->key);
+    const ParamDecl* pd = t.decl.find_param_by_any_key(ep->key);
     if (!pd) {
         std::string list;
         for (const auto& p : t.decl.params) list += (list.empty() ? "" : ", ") + p.key;
         raise_error(n->type + " has no parameter '" + ep->key + "' (parameters: " + list + ")", n->id, ep->key);
     }
+    if (pd->key != ep->key) warn_former(n->type, ep->key, pd->key);
     Value v = param_from_python(value, *pd, n->id);
     // A relative input path typed in Python is relative to the current folder, as with --set.
     if (pd->file_role == FileRole::Input)
@@ -194,7 +203,7 @@ void PyGraph::set(const std::string& target, const py::handle& value) {
 py::object PyGraph::get(const std::string& target) const {
     auto ep = parse_endpoint(target);
     const NodeInstance* n = ep ? graph_.find(ep->node) : nullptr;
-    const ParamDecl* pd = n ? node_type(n->type).decl.find_param(ep->key) : nullptr;
+    const ParamDecl* pd = n ? node_type(n->type).decl.find_param_by_any_key(ep->key) : nullptr;
     if (!pd) raise_error("no parameter '" + target + "' in the graph");
     return plain_to_python(literal_param_value(*n, *pd));
 }
@@ -206,9 +215,10 @@ void PyGraph::add(const std::string& type, const std::string& id, const py::dict
     NodeInstance n{id, type, {}};
     for (auto [k, v] : params) {
         const std::string key = py::str(k);
-        const ParamDecl* pd = t.decl.find_param(key);
+        const ParamDecl* pd = t.decl.find_param_by_any_key(key);
         if (!pd) raise_error(type + " has no parameter '" + key + "'", id, key);
-        n.params[key] = param_from_python(v, *pd, id);
+        if (pd->key != key) warn_former(type, key, pd->key);
+        n.params[pd->key] = param_from_python(v, *pd, id);
     }
     graph_.nodes.push_back(std::move(n));
 }
@@ -315,10 +325,12 @@ py::dict compute(const std::string& type, const py::dict& arguments, std::option
     ValueMap inputs, params;
     for (auto [k, v] : arguments) {
         const std::string key = py::str(k);
-        if (const PortDecl* in = d.find_input(key)) {
-            inputs[key] = input_from_python(v, *in, type);
-        } else if (const ParamDecl* pd = d.find_param(key)) {
-            params[key] = param_from_python(v, *pd, type);
+        if (const PortDecl* in = d.find_input_by_any_key(key)) {
+            if (in->key != key) warn_former(type, key, in->key);
+            inputs[in->key] = input_from_python(v, *in, type);
+        } else if (const ParamDecl* pd = d.find_param_by_any_key(key)) {
+            if (pd->key != key) warn_former(type, key, pd->key);
+            params[pd->key] = param_from_python(v, *pd, type);
         } else {
             std::string list;
             for (const auto& p : d.inputs) list += (list.empty() ? "" : ", ") + p.key;

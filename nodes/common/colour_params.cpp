@@ -14,7 +14,7 @@
 namespace pf::node {
 namespace {
 
-constexpr const char* kColormap = "colormap";
+constexpr const char* kColormap = "colour_map";  // formerly "colormap"
 constexpr const char* kScale = "scale";
 constexpr const char* kSymlogThreshold = "symlog_threshold";
 constexpr const char* kRange = "range";
@@ -35,9 +35,11 @@ std::vector<ParamDecl> colour_params() {
     std::vector<std::string> maps{kAuto};
     for (const auto& n : render::colormap_names()) maps.push_back(n);
     return {
-        enum_param(kColormap, kAuto, maps,
+        formerly(enum_param(kColormap, kAuto, maps,
                    "auto: diverging (blue-white-red, 0 in the middle) when the data has both signs, else sequential "
                    "(viridis-like); two_colour is the paper's blue-to-red line"),
+                 "colormap"),
+
         enum_param(kScale, kAuto, kScales,
                    "value scale; auto: log (one sign) or symlog (both signs) when |v| spans over 3 decades, else linear"),
         number_param(kSymlogThreshold, 0.0, 0.0, std::nullopt, "",

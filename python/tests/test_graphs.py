@@ -81,6 +81,17 @@ def test_building_a_graph_in_python(tmp_path):
     assert g.get("stats.bins") == 32
 
 
+def test_a_renamed_key_still_works_with_a_warning():
+    g = pf.Graph()
+    with pytest.warns(UserWarning, match="'annotate' is now 'overlays'"):
+        g.add("Slice", "s", {"annotate": False})
+    assert g.get("s.overlays") is False
+    with pytest.warns(UserWarning, match="'colormap' is now 'colour_map'"):
+        g.set("s.colormap", "grey")
+    assert g.get("s.colour_map") == "grey"
+    assert [p for p in g.validate() if "annotate" in str(p) or "colormap" in str(p)] == []
+
+
 def test_validate_returns_the_clis_problems_with_json_pointers(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"format": "plasmaflow-graph", "version": 1,

@@ -119,6 +119,9 @@ TEST(Cli, BadCommandLinesExitWithTwo) {
     EXPECT_EQ(range.code, 2);
     EXPECT_NE(range.err.find("node 'stats', 'high_percentile'"), std::string::npos) << range.err;
     EXPECT_EQ(cli({"run", g, "--output", "ghost"}).code, 2);
+    CliResult empty_out = cli({"run", g, "--out", ""});  // was an uncaught exception (abort)
+    EXPECT_EQ(empty_out.code, 2);
+    EXPECT_NE(empty_out.err.find("--out needs a folder"), std::string::npos) << empty_out.err;
     // A number no double holds: one clear line and exit 2, in --set and in the graph file.
     CliResult huge = cli({"run", g, "--set", "stats.high_percentile=1e999"});
     EXPECT_EQ(huge.code, 2);

@@ -59,7 +59,7 @@ TEST(VolumeCli, BadArgumentsAndFilesAreClearErrors) {
     EXPECT_EQ(r.code, 2);
     r = cli({"volume", two_fields(dir).string(), "--colormap", "jet", "-o", (dir / "y.png").string(), "--size", "16x16"});
     EXPECT_EQ(r.code, 2);  // rejected by graph validation: not an option of colormap
-    EXPECT_NE(r.err.find("colormap"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("colour_map"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir / "y.png"));
     EXPECT_EQ(cli({"volume", "--help"}).code, 0);
     r = cli({"volume", two_fields(dir).string(), "--iterations", "1:3", "-o", (dir / "frames").string()});

@@ -221,7 +221,7 @@ TEST(DataRequest, AStridedIsosurfaceGetsItsFieldAndColourOnOneLatticeWhateverEls
         const std::string link = other.empty() ? "" : R"(, {"from": ")" + other + R"(.field", "to": "stats.field"})";
         return graph_from(R"("nodes": [)" + reader(file) + ", " + reader(colour, "readc") + R"(,
             {"id": "iso", "type": "Isosurface", "params": {"mode": "value", "value": 3.0, "stride": 2}})" + stats + R"(],
-            "links": [{"from": "read.field", "to": "iso.field"}, {"from": "readc.field", "to": "iso.color_field"})" +
+            "links": [{"from": "read.field", "to": "iso.field"}, {"from": "readc.field", "to": "iso.colour_field"})" +
                           link + "]");
     };
     const RunResult alone = run(graph(""), true);

@@ -168,6 +168,32 @@ TEST(GraphJson, NestingDeeperThanTheLimitIsRefusedWhileParsing) {
     EXPECT_TRUE(std::holds_alternative<std::string>(parse_param_literal(deep)));
 }
 
+TEST(GraphJson, AKeyGivenTwiceInOneObjectIsRefusedNamingIt) {
+    // At the top, in a node, in params: each would silently keep only the second value.
+    for (const char* text :
+         {R"({"format": "plasmaflow-graph", "version": 1, "nodes": [], "links": [], "nodes": []})",
+          R"({"format": "plasmaflow-graph", "version": 1, "links": [],
+              "nodes": [{"id": "a", "type": "Crop", "id": "b"}]})",
+          R"({"format": "plasmaflow-graph", "version": 1, "links": [],
+              "nodes": [{"id": "a", "type": "Crop", "params": {"begin": [0, 0, 0], "begin": [1, 1, 1]}}]})"}) {
+        const LoadResult r = graph_from_json_text(text, {});
+        ASSERT_EQ(r.problems.size(), 1u) << text;
+        EXPECT_NE(r.problems[0].message.find("appears twice in one object"), std::string::npos) << r.problems[0].message;
+    }
+    const LoadResult named = graph_from_json_text(R"({"format": "plasmaflow-graph", "version": 1, "links": [],
+        "nodes": [{"id": "a", "type": "Crop", "params": {"begin": [0, 0, 0], "begin": [1, 1, 1]}}]})", {});
+    EXPECT_NE(named.problems[0].message.find("\"begin\""), std::string::npos) << named.problems[0].message;
+    // The same key in different objects is fine; a control character in a key is shown escaped.
+    const LoadResult fine = graph_from_json_text(R"({"format": "plasmaflow-graph", "version": 1, "links": [],
+        "nodes": [{"id": "a", "type": "Crop"}, {"id": "b", "type": "Crop"}]})", {});
+    EXPECT_TRUE(fine.ok());
+    const LoadResult escaped = graph_from_json_text(
+        "{\"format\": \"plasmaflow-graph\", \"metadata\": {\"\\u001b[31m\": 1, \"\\u001b[31m\": 2}}", {});
+    ASSERT_EQ(escaped.problems.size(), 1u);
+    EXPECT_EQ(escaped.problems[0].message.find('\x1b'), std::string::npos) << "the escape reached the message raw";
+    EXPECT_NE(escaped.problems[0].message.find("\\x1b[31m"), std::string::npos) << escaped.problems[0].message;
+}
+
 }  // namespace graph_json_test
 }  // namespace
 }  // namespace pf

@@ -192,7 +192,7 @@ TEST(IsosurfaceMpi, TheNodeOnRanksGivesTheSerialSurfaceOnRankZero) {
                           Case{R"("mode": "value", "value": 0.45, "stride": 3)", false, true}}) {
         SCOPED_TRACE(c.params);
         std::string links = R"({"from": "read.field", "to": "iso.field"})";
-        if (c.colour) links += R"(, {"from": "colour.field", "to": "iso.color_field"})";
+        if (c.colour) links += R"(, {"from": "colour.field", "to": "iso.colour_field"})";
         std::string nodes = R"({"id": "read", "type": "ReadHDF5", "params": {"file": "f.h5", "dataset": "/f"}},
             {"id": "iso", "type": "Isosurface", "params": {)" + c.params + "}}";
         if (c.colour) nodes += R"(, {"id": "colour", "type": "ReadHDF5", "params": {"file": "c.h5", "dataset": "/c"}})";

@@ -176,8 +176,8 @@ TEST(VolumeRenderMpi, TheNodeOnRanksGivesTheSerialImageOnRankZero) {
         // Rays towards -x (from +x), towards +x (from -x), across x, along x.
         {"a37.h5", small + R"(, "azimuth": 0, "elevation": 10, "compositing": "point", "shading": "on")"},
         {"a23.h5", small + R"(, "azimuth": 180, "elevation": -20, "compositing": "preintegrated", "shading": "on", "fit": "box")"},
-        {"a37.h5", small + R"(, "azimuth": 90, "elevation": 0, "shading": "on", "precision": "f32", "slices": 150)"},
-        {"a23.h5", small + R"(, "up_axis": "x", "elevation": 89, "compositing": "preintegrated", "precision": "u8")"},
+        {"a37.h5", small + R"(, "azimuth": 90, "elevation": 0, "shading": "on", "texture_precision": "f32", "slices": 150)"},
+        {"a23.h5", small + R"(, "up_axis": "x", "elevation": 89, "compositing": "preintegrated", "texture_precision": "u8")"},
         // Close by (perspective: rays both ways along x), and the overlays refitting the camera.
         {"a37.h5", small + R"(, "distance": 4e-6, "azimuth": 60, "elevation": 30, "up_axis": "y", "compositing": "preintegrated")"},
         {"a37.h5", R"("width": 200, "height": 160, "overlays": true, "shading": "on")"},
@@ -188,10 +188,10 @@ TEST(VolumeRenderMpi, TheNodeOnRanksGivesTheSerialImageOnRankZero) {
         {"a37.h5", small + R"(, "fit": "box", "distance": 5e-6, "azimuth": -60, "elevation": 20)", true},
         // Strided pieces (samples about 4 pixels apart), NaN with u8 (F16 on every rank), log scales.
         {"a37.h5", R"("width": 48, "height": 40, "overlays": false, "detail": "4", "fit": "box")"},
-        {"nan37.h5", small + R"(, "precision": "u8", "azimuth": 0, "elevation": 0)"},
+        {"nan37.h5", small + R"(, "texture_precision": "u8", "azimuth": 0, "elevation": 0)"},
         {"log37.h5", small + R"(, "shading": "on", "compositing": "point")", true},
         {"a37.h5", small + R"(, "scale": "log", "azimuth": -30)"},
-        {"a23.h5", small + R"(, "scale": "symlog", "colormap": "two_colour", "range": "manual", "range_lo": -1, "range_hi": 3)"},
+        {"a23.h5", small + R"(, "scale": "symlog", "colour_map": "two_colour", "range": "manual", "range_lo": -1, "range_hi": 3)"},
     };
     double worst = 0.0;
     int worst_max = 0;

@@ -434,7 +434,7 @@ TEST_P(IsosurfaceMethod, ColorFieldIsSampledAtTheVertices) {
             for (std::size_t k = 0; k < 32; ++k) x[g.index(i, j, k)] = 3 * (-1 + h * i) - (-1 + h * k);
     auto color = std::make_shared<const ScalarField3D>(g, std::move(x), "phi", "V");
     for (std::int64_t stride : {1, 2}) {
-        auto m = iso(f, {{"mode", kValueMode}, {"stride", stride}, {"method", method()}}, {{"color_field", color}})
+        auto m = iso(f, {{"mode", kValueMode}, {"stride", stride}, {"method", method()}}, {{"colour_field", color}})
                      .get<TriangleMesh>("mesh");
         ASSERT_TRUE(m->vertex_scalars.count("phi"));
         EXPECT_FALSE(m->vertex_scalars.count("value"));
@@ -444,8 +444,8 @@ TEST_P(IsosurfaceMethod, ColorFieldIsSampledAtTheVertices) {
             EXPECT_NEAR(s[i], 3 * m->vertices[i][0] - m->vertices[i][2], 1e-5);
     }
     auto other = make_field({4, 4, 4}, [](auto, auto, auto) { return 0.0; });
-    const std::string text = error_of([&] { iso(f, {}, {{"color_field", other}}); }, ErrorCode::BadInput);
-    EXPECT_NE(text.find("color_field"), std::string::npos) << text;
+    const std::string text = error_of([&] { iso(f, {}, {{"colour_field", other}}); }, ErrorCode::BadInput);
+    EXPECT_NE(text.find("colour_field"), std::string::npos) << text;
 }
 
 // A gyroid sampled at about 4 samples per period: saddles everywhere, so many ambiguous faces;
@@ -474,7 +474,7 @@ TEST_P(IsosurfaceMethod, GyroidWithManyAmbiguousFacesIsClosedAndOnTheIso) {
     EXPECT_GT(ambiguous, 500u);
     // The field itself as the colour: each vertex's trilinear sample is the iso, to the 1e-3 of an
     // edge that vertices keep from the samples.
-    NodeRun run = iso(f, {{"mode", kValueMode}, {"value", 0.1}, {"method", method()}}, {{"color_field", f}});
+    NodeRun run = iso(f, {{"mode", kValueMode}, {"value", 0.1}, {"method", method()}}, {{"colour_field", f}});
     auto m = run.get<TriangleMesh>("mesh");
     const Topology t = topology(*m);
     EXPECT_TRUE(t.closed()) << t.boundary_edges << " " << t.nonmanifold_edges << " " << t.misoriented_edges;
@@ -493,7 +493,7 @@ TEST_P(IsosurfaceMethod, GyroidWithManyAmbiguousFacesIsClosedAndOnTheIso) {
 
 TEST(Isosurface, CubesVertexValuesOnASphereAreTheIso) {  // (why not tetrahedra: see the gyroid)
     auto f = sphere64();
-    NodeRun run = iso(f, {{"mode", kValueMode}, {"value", 0.05}}, {{"color_field", f}});
+    NodeRun run = iso(f, {{"mode", kValueMode}, {"value", 0.05}}, {{"colour_field", f}});
     auto m = run.get<TriangleMesh>("mesh");
     double worst = 0;
     ASSERT_EQ(m->vertex_scalars.size(), 1u);

@@ -24,7 +24,7 @@ TEST(Slice, ImageShowsTheSliceWithAxesAndDivergingColours) {
     EXPECT_DOUBLE_EQ(run.number("value_lo"), -run.number("value_hi"));
     EXPECT_NEAR(run.number("position_used"), 1.5e-6, 1e-15);  // the middle of 0..3 um
     // Without annotations the image is exactly the plot: left column blue-ish, right column red-ish.
-    auto bare = run_node("Slice", {{"field", ramp()}}, {{"pixels_per_sample", std::int64_t{2}}, {"annotate", false}});
+    auto bare = run_node("Slice", {{"field", ramp()}}, {{"pixels_per_sample", std::int64_t{2}}, {"overlays", false}});
     auto b = bare.get<Image>("image");
     ASSERT_EQ(b->width, 18u);
     ASSERT_EQ(b->height, 12u);
@@ -34,7 +34,7 @@ TEST(Slice, ImageShowsTheSliceWithAxesAndDivergingColours) {
     EXPECT_GT(right[0], right[2] + 50);
     // Axis x at index 0: every pixel has the colour of -4 (the low end).
     auto x0 = run_node("Slice", {{"field", ramp()}}, {{"axis", std::string("x")}, {"where", std::string("index")},
-                                                      {"index", std::int64_t{0}}, {"annotate", false}, {"pixels_per_sample", std::int64_t{1}}});
+                                                      {"index", std::int64_t{0}}, {"overlays", false}, {"pixels_per_sample", std::int64_t{1}}});
     auto xi = x0.get<Image>("image");
     EXPECT_EQ(xi->width, 6u);   // y to the right
     EXPECT_EQ(xi->height, 4u);  // z up
@@ -46,7 +46,7 @@ TEST(Slice, PositionBetweenPlanesInterpolates) {
     // whole field's colour scale, read = field, so that the three slices share it).
     auto at = [&](const char* where, double pos, std::int64_t idx) {
         auto r = run_node("Slice", {{"field", ramp()}}, {{"axis", std::string("x")}, {"where", std::string(where)}, {"position", pos},
-                                                        {"index", idx}, {"annotate", false}, {"pixels_per_sample", std::int64_t{1}},
+                                                        {"index", idx}, {"overlays", false}, {"pixels_per_sample", std::int64_t{1}},
                                                         {"read", std::string("field")}});
         return r.get<Image>("image")->rgba;
     };
@@ -70,7 +70,7 @@ TEST(Slice, BadPositionIndexAndSizeAreClearErrors) {
 
 TEST(Slice, ConstantNaNAndTinyFieldsStillGiveAnImage) {
     auto nan = make_field({3, 3, 3}, [](auto i, auto, auto) { return i == 1 ? std::nan("") : 1e-30; });
-    auto r = run_node("Slice", {{"field", nan}}, {{"annotate", false}, {"pixels_per_sample", std::int64_t{1}}});
+    auto r = run_node("Slice", {{"field", nan}}, {{"overlays", false}, {"pixels_per_sample", std::int64_t{1}}});
     auto img = r.get<Image>("image");
     ASSERT_TRUE(img);
     EXPECT_EQ(img->rgba[(1 * 3 + 1) * 4], 128);  // the NaN column is mid grey

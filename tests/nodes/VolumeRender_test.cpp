@@ -57,7 +57,7 @@ TEST(VolumeRender, ParametersChangeThePicture) {
         return img->rgba != base->rgba;
     };
     EXPECT_TRUE(differs({{"azimuth", 30.0}}));
-    EXPECT_TRUE(differs({{"colormap", std::string("grey")}}));
+    EXPECT_TRUE(differs({{"colour_map", std::string("grey")}}));
     EXPECT_TRUE(differs({{"opacity_scale", 0.1}}));
     EXPECT_TRUE(differs({{"shading", std::string("on")}}));
     EXPECT_TRUE(differs({{"compositing", std::string("point")}}));

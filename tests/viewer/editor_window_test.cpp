@@ -207,18 +207,18 @@ click check:show
 wait-idle
 expect-state volume_render done
 picture before
-# change a parameter in the panel: the colormap
-click param:colormap
+# change a parameter in the panel: the colour map
+click param:colour_map
 frames 2
-click option:colormap=hot
+click option:colour_map=hot
 wait-idle
-expect-param volume_render.colormap "hot"
+expect-param volume_render.colour_map "hot"
 expect-picture-differs before
 screenshot edited.png
 # undo: the parameter and the picture come back
 key ctrl+z
 wait-idle
-expect-param volume_render.colormap default
+expect-param volume_render.colour_map default
 expect-picture-same before
 key ctrl+z
 expect-no-link wake.rho volume_render.field

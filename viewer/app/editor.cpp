@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#include "core/former_keys.hpp"
 #include "core/atomic_file.hpp"
 #include "core/graph_json.hpp"
 #include "core/subgraph.hpp"
@@ -267,6 +268,7 @@ private:
 
     void restore(Graph g) {
         g.base_dir = doc_.graph().base_dir;
+        rename_former_keys(g, doc_.registry());  // an autosave of an older version
         doc_.replace_graph(std::move(g), "Restore autosave");
         state_.say("restored the autosave " + autosave_.path().string());
     }
@@ -778,6 +780,8 @@ int run_editor(const NodeRegistry& registry, const EditorOptions& options, std::
             for (const auto& p : loaded.problems) err << "error: " << options.graph_file.string() << ": " << p.format() << "\n";
             return 2;
         }
+        for (const std::string& w : rename_former_keys(loaded.graph, registry))
+            err << "warning: " << options.graph_file.string() << ": " << w << "\n";
         graph = std::move(loaded.graph);
     } else if (!options.graph_file.empty()) {
         graph.base_dir = fs::absolute(options.graph_file).parent_path();  // a new file, saved on Ctrl+S

@@ -68,10 +68,9 @@ void file_picker(EditorState& s, const std::string& node, const ParamDecl& pd, c
 }
 
 // The colour map and the opacity ramp a node's colour parameters give, drawn as a bar with the
-// alpha curve over it (VolumeRender, Slice: any node with a "colormap" parameter).
+// alpha curve over it (VolumeRender, Slice: any node with a "colour_map" parameter).
 void colormap_preview(const NodeInstance& n, const NodeDecl& d) {
-    if (!d.find_param("colormap")) return;
-    const ParamDecl* cm = d.find_param("colormap");
+    const ParamDecl* cm = d.find_param("colour_map");
     if (!cm) return;
     std::string name = std::get<std::string>(*coerce_plain(literal_param_value(n, *cm), ValueType::Enum));
     auto map = render::colormap_from_name(name);

@@ -6,6 +6,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "core/former_keys.hpp"
 #include "core/graph_json.hpp"
 #include "core/subgraph.hpp"
 #include "core/validate.hpp"
@@ -315,6 +316,7 @@ EditResult GraphDocument::paste(const std::string& json, double dx, double dy) {
         return EditResult::refused(why);
     }
     if (loaded.graph.nodes.empty()) return EditResult::refused("the clipboard's graph has no nodes");
+    rename_former_keys(loaded.graph, registry_);  // copied from a graph of an older version
     return apply("Paste", [&](Graph& g) {
         std::set<std::string, std::less<>> used;
         for (const auto& n : g.nodes) used.insert(n.id);
