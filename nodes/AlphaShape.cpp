@@ -52,6 +52,11 @@ constexpr const char* kOptimalScale = "optimal_scale";
 constexpr const char* kMaxPoints = "max_points";
 constexpr const char* kSeed = "seed";
 constexpr const char* kTriangulation = "triangulation";
+enum class Mode { Value, Optimal, List };
+const Choices<Mode> kModes{{kValue, Mode::Value}, {kOptimal, Mode::Optimal}, {kList, Mode::List}};
+const Choices<kernels::TriangulationMode> kTriangulations{{"auto", kernels::TriangulationMode::Auto},
+                                                          {"sequential", kernels::TriangulationMode::Sequential},
+                                                          {"parallel", kernels::TriangulationMode::Parallel}};
 constexpr const char* kComputeNormals = "compute_normals";
 
 NodeDecl declare() {
@@ -73,7 +78,7 @@ NodeDecl declare() {
         port(kPointsUsed, ValueType::Integer, "points triangulated (after max_points and skipping NaN/Inf)"),
     };
     d.params = {
-        enum_param(kMode, kOptimal, {kValue, kOptimal, kList},
+        enum_param(kMode, kOptimal, kModes,
                    "value: the alpha parameter; optimal: CGAL's smallest alpha with one solid component and every "
                    "point on or inside it; list: the alphas parameter, one mesh per level of detail"),
         number_param(kAlpha, 1e-12, 0, std::nullopt, "m^2",
@@ -88,7 +93,7 @@ NodeDecl declare() {
         integer_param(kMaxPoints, 0, 0, std::nullopt,
                       "triangulate at most this many points, a uniform random subsample (0 = all)"),
         integer_param(kSeed, 1, 0, 9007199254740992.0, "seed of the max_points subsample"),
-        enum_param(kTriangulation, "auto", {"auto", "sequential", "parallel"},
+        enum_param(kTriangulation, "auto", kTriangulations,
                    "Delaunay triangulation: auto = CGAL's Parallel_tag (TBB) from 100000 points when the run has "
                    "4 or more threads (on 2 it was slower than sequential)"),
         bool_param(kComputeNormals, true, "per-vertex normals (area-weighted facet normals, outward)"),
@@ -126,21 +131,18 @@ bool parse_alphas(const std::string& text, std::vector<double>& out, std::string
 
 void compute(ComputeContext& ctx) {
     auto points = ctx.input<Particles>(kPoints);
-    const std::string& mode = ctx.string(kMode);
+    const Mode mode = ctx.choice(kMode, kModes);
     kernels::AlphaShapeOptions opt;
-    opt.optimal = mode == kOptimal;
+    opt.optimal = mode == Mode::Optimal;
     opt.optimal_scale = ctx.number(kOptimalScale);
-    if (mode == kValue) opt.alphas = {ctx.number(kAlpha)};
-    if (mode == kList) {
+    if (mode == Mode::Value) opt.alphas = {ctx.number(kAlpha)};
+    if (mode == Mode::List) {
         std::string why;
         if (!parse_alphas(ctx.string(kAlphas), opt.alphas, why)) throw ctx.error(ErrorCode::BadParameter, kAlphas, why);
     }
     opt.max_points = static_cast<std::size_t>(ctx.integer(kMaxPoints));
     opt.seed = static_cast<std::uint64_t>(ctx.integer(kSeed));
-    const std::string& tri = ctx.string(kTriangulation);
-    opt.triangulation = tri == "sequential" ? kernels::TriangulationMode::Sequential
-                        : tri == "parallel" ? kernels::TriangulationMode::Parallel
-                                            : kernels::TriangulationMode::Auto;
+    opt.triangulation = ctx.choice(kTriangulation, kTriangulations);
     opt.normals = ctx.boolean(kComputeNormals);
     for (const auto& axis : points->position)
         if (axis.size() != points->count())

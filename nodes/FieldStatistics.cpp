@@ -49,6 +49,8 @@ constexpr const char* kBins = "bins";
 constexpr const char* kHistogramRange = "histogram_range";
 constexpr const char* kRangePercentiles = "percentiles";
 constexpr const char* kRangeMinMax = "minmax";
+// Whether the histogram spans the finite min..max (true) or the percentiles.
+const Choices<bool> kHistogramRanges{{kRangePercentiles, false}, {kRangeMinMax, true}};
 
 // A copy of the samples when some are not finite (errs high: all finite are read in place). On
 // several ranks no copy: the passes read the rank's own rows in place.
@@ -92,7 +94,7 @@ NodeDecl declare() {
         number_param(kHighPercentile, 99.0, 0.0, 100.0, "%",
                      "percentile reported as 'high' and 'abs_high' (and the histogram's upper end)"),
         integer_param(kBins, 256, 1, 1e6, "number of histogram bins"),
-        enum_param(kHistogramRange, kRangePercentiles, {kRangePercentiles, kRangeMinMax},
+        enum_param(kHistogramRange, kRangePercentiles, kHistogramRanges,
                    "histogram range: [low, high] (outliers in below/above) or [min, max]"),
     };
     d.memory = memory_need;
@@ -130,7 +132,7 @@ void compute(ComputeContext& ctx) {
     auto field = ctx.input<ScalarField3D>(kField);
     const kernels::StatsOptions opt{ctx.number(kLowPercentile), ctx.number(kHighPercentile),
                                     static_cast<std::size_t>(ctx.integer(kBins)),
-                                    ctx.string(kHistogramRange) == kRangeMinMax};
+                                    ctx.choice(kHistogramRange, kHistogramRanges)};
     if (opt.low_percentile > opt.high_percentile)
         throw ctx.error(ErrorCode::BadParameter, kLowPercentile,
                         "low_percentile " + plain_to_string(opt.low_percentile) + " exceeds high_percentile " +

@@ -44,6 +44,10 @@ constexpr const char* kMethod = "method";
 constexpr const char* kNonfinite = "nonfinite";
 constexpr const char* kFftEffort = "fft_effort";
 constexpr const char* kResolution = "resolution";
+// Whether a NaN/Inf sample is an error (true) or taken as zero; whether the potential follows the
+// requested resolution (true) or is computed on the whole grid.
+const Choices<bool> kNonfiniteIsError{{"error", true}, {"zero", false}};
+const Choices<bool> kFollowsRequest{{"full", false}, {"follow", true}};
 
 // The same grid. A global operator: every sample of the density contributes to every sample of
 // the potential, so it asks for the whole density (the default request).
@@ -85,9 +89,9 @@ NodeDecl declare() {
         enum_param(kMethod, "fft", {"fft", "direct"},
                    "fft: O(N log N); direct: the O(N^2) sum with the same kernel, the reference for small grids "
                    "(free boundary only)"),
-        enum_param(kNonfinite, "error", {"error", "zero"},
+        enum_param(kNonfinite, "error", kNonfiniteIsError,
                    "NaN/Inf in the density: error naming the first bad voxel, or treat as zero charge with a warning"),
-        enum_param(kResolution, "full", {"full", "follow"},
+        enum_param(kResolution, "full", kFollowsRequest,
                    "full: always solve on every sample of the density; follow: when the consumers need only coarser "
                    "samples (a preview, a strided isosurface, --preview), ask the density for those and solve on them "
                    "(a global operator: the whole box either way)"),
@@ -105,7 +109,7 @@ NodeDecl declare() {
     d.request_inputs = [](ComputeContext& ctx) {
         // The default: the whole density (on several ranks the executor cuts it to each rank's rows,
         // always at full resolution).
-        if (ctx.string(kResolution) != "follow" || ctx.communicator().distributed()) return;
+        if (!ctx.choice(kResolution, kFollowsRequest) || ctx.communicator().distributed()) return;
         FieldRequest r;
         r.max_spacing = ctx.request().max_spacing;
         ctx.request_input(kDensity, r);
@@ -182,7 +186,7 @@ void compute_on_ranks(ComputeContext& ctx, const poisson::Options& opt, const Co
         const std::string where = "(" + std::to_string(f / plane) + ", " + std::to_string(f / global.dims[2] % global.dims[1]) +
                                   ", " + std::to_string(f % global.dims[2]) + ")";
         const std::string what = std::to_string(bad) + " non-finite sample(s) (NaN or Inf), the first at voxel " + where;
-        if (ctx.string(kNonfinite) == "error")
+        if (ctx.choice(kNonfinite, kNonfiniteIsError))
             throw ctx.error(ErrorCode::BadInput, kDensity, what, {}, "set nonfinite=zero to treat them as zero charge");
         if (comm.rank() == 0) ctx.warn("input 'density': " + what + " treated as zero charge");
     }
@@ -217,7 +221,7 @@ void compute(ComputeContext& ctx) {
         const std::size_t i = scan.first_bad / (n[1] * n[2]), j = scan.first_bad / n[2] % n[1], k = scan.first_bad % n[2];
         const std::string where = "(" + std::to_string(i) + ", " + std::to_string(j) + ", " + std::to_string(k) + ")";
         const std::string what = std::to_string(scan.bad) + " non-finite sample(s) (NaN or Inf), the first at voxel " + where;
-        if (ctx.string(kNonfinite) == "error")
+        if (ctx.choice(kNonfinite, kNonfiniteIsError))
             throw ctx.error(ErrorCode::BadInput, kDensity, what, {}, "set nonfinite=zero to treat them as zero charge");
         ctx.warn("input 'density': " + what + " treated as zero charge");
     }

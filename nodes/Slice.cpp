@@ -37,6 +37,11 @@ constexpr const char* kAnnotate = "overlays";  // formerly "annotate", as Volume
 constexpr const char* kRead = "read";
 constexpr const char* kPlane = "plane";
 constexpr const char* kWholeField = "field";
+// read: whether only the plane is read (true) or the whole field.
+const Choices<bool> kReadsPlane{{kPlane, true}, {kWholeField, false}};
+const Choices<std::size_t> kAxes{{"x", 0}, {"y", 1}, {"z", 2}};
+enum class Where { Middle, Position, Index };
+const Choices<Where> kWheres{{kMiddle, Where::Middle}, {kPosition, Where::Position}, {kIndex, Where::Index}};
 
 void request_inputs(ComputeContext& ctx);
 
@@ -54,15 +59,15 @@ NodeDecl declare() {
         port(kPositionOut, ValueType::Number, "coordinate of the slice along the axis (m)", "m"),
     };
     d.params = {
-        enum_param(kAxis, "z", {"x", "y", "z"}, "axis normal to the slice (z: the x-y plane)"),
-        enum_param(kWhere, kMiddle, {kMiddle, kPosition, kIndex},
+        enum_param(kAxis, "z", kAxes, "axis normal to the slice (z: the x-y plane)"),
+        enum_param(kWhere, kMiddle, kWheres,
                    "where along the axis: the middle of the box, at position (m), or at sample index"),
         number_param(kPosition, 0.0, std::nullopt, std::nullopt, "m", "coordinate along the axis (where = position)"),
         integer_param(kIndex, 0, 0, std::nullopt, "sample index along the axis (where = index)"),
         integer_param(kPixels, 0, 0, 64, "pixels per sample side; 0 = the most that keeps the longer side <= 1024 px (at least 1)"),
         vec3_param(kBackground, {0.0, 0.0, 0.0}, 0.0, 1.0, "", "margin colour (r, g, b in 0..1)"),
         formerly(bool_param(kAnnotate, true, "draw the axes with SI-scaled ticks and the colour bar"), "annotate"),
-        enum_param(kRead, kPlane, {kPlane, kWholeField},
+        enum_param(kRead, kPlane, kReadsPlane,
                    "plane: ask the input for only the one or two sample planes the slice needs (a reader reads only "
                    "them; auto colours come from the slice); field: the whole field (auto colours from all of it, "
                    "one scale for slices at any position)"),
@@ -73,8 +78,7 @@ NodeDecl declare() {
 }
 
 std::size_t normal_axis(const ComputeContext& ctx) {
-    const std::string& axis_name = ctx.string(kAxis);
-    return axis_name == "x" ? 0 : axis_name == "y" ? 1 : 2;
+    return ctx.choice(kAxis, kAxes);
 }
 
 // The plane as a fractional sample index along the axis of the whole field's grid `g`.
@@ -82,14 +86,14 @@ double plane_index(const ComputeContext& ctx, const Grid3& g, std::size_t axis) 
     const std::string& axis_name = ctx.string(kAxis);
     const std::size_t n = g.dims[axis];
     double f = 0.5 * static_cast<double>(n - 1);
-    const std::string& where = ctx.string(kWhere);
-    if (where == kIndex) {
+    const Where where = ctx.choice(kWhere, kWheres);
+    if (where == Where::Index) {
         const auto i = ctx.integer(kIndex);
         if (static_cast<std::size_t>(i) >= n)
             throw ctx.error(ErrorCode::BadParameter, kIndex,
                             "index " + std::to_string(i) + " is outside 0.." + std::to_string(n - 1) + " on axis " + axis_name);
         f = static_cast<double>(i);
-    } else if (where == kPosition) {
+    } else if (where == Where::Position) {
         const double p = ctx.number(kPosition);
         f = (p - g.origin[axis]) / g.spacing[axis];
         if (!(f >= -1e-9 && f <= static_cast<double>(n - 1) + 1e-9))
@@ -105,7 +109,7 @@ double plane_index(const ComputeContext& ctx, const Grid3& g, std::size_t axis) 
 // Only the planes around the slice's position, the whole of them (read = plane).
 void request_inputs(ComputeContext& ctx) {
     const FieldInfo* whole = ctx.input_info(kField);
-    if (!whole || whole->grid.size() == 0 || ctx.string(kRead) != kPlane) return;
+    if (!whole || whole->grid.size() == 0 || !ctx.choice(kRead, kReadsPlane)) return;
     const std::size_t axis = normal_axis(ctx);
     const double p = whole->grid.origin[axis] + plane_index(ctx, whole->grid, axis) * whole->grid.spacing[axis];
     FieldRequest r;
@@ -134,7 +138,7 @@ void compute(ComputeContext& ctx) {
     // Auto colours from the planes shown (read = plane), so that they do not depend on how much of
     // the field the upstream node gave; or from all of it (read = field: one scale everywhere).
     std::shared_ptr<const ScalarField3D> colour_source = field;
-    if (ctx.string(kRead) == kPlane) {
+    if (ctx.choice(kRead, kReadsPlane)) {
         FieldRequest planes;
         planes.box.lo[axis] = planes.box.hi[axis] = at;
         colour_source = restrict_field(field, select_samples(g, planes));
