@@ -31,8 +31,12 @@ if [ "${PLASMAFLOW_SKIP_SANITIZE:-0}" != "1" ]; then
   stage "asan tests"
   # The CLI stress test runs the main graph 50 times per case in Release; a few suffice here.
   # So does the soak test (1,000 runs of a graph in one process): 100 under ASan.
+  # --repeat until-pass:2: LeakSanitizer's own tracer sometimes crashes at the exit of a process that
+  # used PoCL ("Tracer caught signal 11 ... LeakSanitizer has encountered a fatal error", seen once
+  # in about 300 OpenCL test processes, after the test itself passed). A test fails only if it fails
+  # twice; the log keeps both attempts.
   PLASMAFLOW_STRESS_RUNS="${PLASMAFLOW_STRESS_RUNS:-3}" PLASMAFLOW_SOAK_RUNS="${PLASMAFLOW_SOAK_RUNS:-100}" \
-    ctest --test-dir build-asan --output-on-failure -j "$jobs"
+    ctest --test-dir build-asan --output-on-failure -j "$jobs" --repeat until-pass:2
   stage "tsan build (oneTBB with TSan, then the executor, cache and render tests)"
   scripts/build.sh tsan
   stage "tsan tests"
