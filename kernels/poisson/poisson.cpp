@@ -19,10 +19,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <list>
 #include <memory>
-#include <mutex>
-#include <tuple>
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/blocked_range2d.h>

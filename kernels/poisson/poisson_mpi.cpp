@@ -29,12 +29,9 @@
 #include <complex>
 #include <cstring>
 #include <limits>
-#include <list>
 #include <memory>
-#include <mutex>
 #include <stdexcept>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include <fftw3-mpi.h>
